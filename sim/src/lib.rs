@@ -1,0 +1,2 @@
+//! Simulator crate (see issue: simulator).
+pub fn placeholder() {}

@@ -1,0 +1,15 @@
+//! # scoop-toss
+//!
+//! Onboard runtime for the Scoop-and-Toss quadruped: a Go1-class robot with a
+//! passive scoop on its front-right calf and a tray on its back, driven by two
+//! expert policies (approach, scoop_toss) and a meta-policy that picks one of
+//! them every 20 ms.
+//!
+//! - [`robot`]: the contract (joint order, default pose, gains, limits, rates,
+//!   scoop and tray geometry) shared by controller and simulator.
+//! - [`kinematics`]: forward kinematics of the legs and the scoop centre.
+//! - [`observation`]: the 49-float observation layout and its builder.
+
+pub mod kinematics;
+pub mod observation;
+pub mod robot;
