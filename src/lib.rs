@@ -11,5 +11,6 @@
 //! - [`observation`]: the 49-float observation layout and its builder.
 
 pub mod kinematics;
+pub mod mlp;
 pub mod observation;
 pub mod robot;

@@ -1,0 +1,81 @@
+//! ELU with a polynomial `exp`, written so the compiler vectorizes it (libm
+//! `exp` alone cost 1-2 us per forward here).
+
+const LOG2E: f32 = core::f32::consts::LOG2_E;
+// ln 2 split in a high part exact in f32 and a low remainder (Cody-Waite).
+const LN2_HI: f32 = 0.693_359_4;
+const LN2_LO: f32 = -2.121_944_4e-4;
+// 1.5 * 2^23: adding it rounds to an integer held in the low mantissa bits.
+const ROUND_MAGIC: f32 = 12_582_912.0;
+
+/// `exp(x)` for `x` in [-87, 0]; relative error below 2e-7 there.
+#[inline(always)]
+fn exp_neg(x: f32) -> f32 {
+    let x = x.max(-87.0);
+    // Plain mul/add (no fused ops): every SIMD path and the portable one give
+    // bit-identical results, and the portable build never calls a soft fma.
+    let t = x * LOG2E + ROUND_MAGIC;
+    let n = t - ROUND_MAGIC;
+    let r = (x - n * LN2_HI) - n * LN2_LO;
+    // Taylor to degree 6 on |r| <= ln2/2 (error ~2e-8 relative).
+    let p = 1.0 / 720.0;
+    let p = p * r + 1.0 / 120.0;
+    let p = p * r + 1.0 / 24.0;
+    let p = p * r + 1.0 / 6.0;
+    let p = p * r + 0.5;
+    let p = p * r + 1.0;
+    let p = p * r + 1.0;
+    let bits = (t.to_bits() as i32).wrapping_sub(ROUND_MAGIC.to_bits() as i32);
+    let scale = f32::from_bits(((bits + 127) << 23) as u32);
+    p * scale
+}
+
+/// ELU (alpha 1) of one value.
+#[inline(always)]
+pub fn elu(x: f32) -> f32 {
+    let e = exp_neg(x.min(0.0)) - 1.0;
+    // Two selects so a NaN input stays NaN (the caller's finiteness check
+    // must see it) while the whole thing still vectorizes.
+    if x > 0.0 {
+        x
+    } else if x <= 0.0 {
+        e
+    } else {
+        x
+    }
+}
+
+/// ELU in place over a slice.
+#[inline(always)]
+pub fn elu_in_place(xs: &mut [f32]) {
+    for x in xs {
+        *x = elu(*x);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matches_libm_over_the_range() {
+        let mut worst = 0.0f64;
+        let mut x = -90.0f32;
+        while x < 10.0 {
+            let want = if x > 0.0 { x as f64 } else { (x as f64).exp_m1() };
+            let got = elu(x) as f64;
+            worst = worst.max((got - want).abs());
+            x += 0.001;
+        }
+        assert!(worst < 2e-7, "worst abs error {worst}");
+    }
+
+    #[test]
+    fn edge_values() {
+        assert_eq!(elu(0.0), 0.0);
+        assert_eq!(elu(3.5), 3.5);
+        assert_eq!(elu(-1000.0), -1.0);
+        assert_eq!(elu(f32::NEG_INFINITY), -1.0);
+        assert!(elu(f32::NAN).is_nan());
+    }
+}

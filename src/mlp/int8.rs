@@ -1,0 +1,313 @@
+//! int8 inference: per-output-channel symmetric int8 weights, activations
+//! quantized per layer and per call to u8 with a zero point, i32
+//! accumulation, f32 bias, dequantization and ELU.
+//!
+//! Per layer, with input `x` (f32) and weights `W[o][i] ~ s_w[o] * q[o][i]`:
+//! `x[i] ~ s_x * (xq[i] - z)` with `s_x = (max(x,0) - min(x,0)) / 255`, so
+//! `y[o] = s_x * s_w[o] * (sum_i xq[i] q[o][i] - z * sum_i q[o][i]) + b[o]`.
+//! Dynamic (per call) activation ranges need no calibration set and cannot be
+//! out of range for inputs the calibration never saw. The u8 x i8 product is
+//! exactly what AVX512-VNNI `vpdpbusd` computes, 64 MACs per instruction.
+//!
+//! Packed weights are `[out / 16][in / 4][16][4]`: one 64-byte line holds, for
+//! 16 outputs, the 4 weights of 4 consecutive inputs, the operand layout of
+//! `vpdpbusd` against 4 input bytes broadcast to every lane.
+
+use super::cpu::Isa;
+use super::elu::elu_in_place;
+use super::f32_kernel::UnsupportedIsa;
+use super::{Activation, DenseLayer, DenseMlp, Scratch};
+
+/// One quantized layer in plain form (the model file's representation).
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuantizedLayer {
+    /// Input width.
+    pub in_dim: usize,
+    /// Output width.
+    pub out_dim: usize,
+    /// `out_dim * in_dim` int8 weights, row-major `[out][in]`, in -127..=127.
+    pub weight: Vec<i8>,
+    /// Per-output-channel scale: `W[o][i] ~ scale[o] * weight[o][i]`.
+    pub scale: Vec<f32>,
+    /// `out_dim` f32 biases.
+    pub bias: Vec<f32>,
+}
+
+impl QuantizedLayer {
+    /// Symmetric per-output-channel quantization of an f32 layer.
+    pub fn quantize(l: &DenseLayer) -> Self {
+        let mut weight = Vec::with_capacity(l.weight.len());
+        let mut scale = Vec::with_capacity(l.out_dim);
+        for row in l.weight.chunks_exact(l.in_dim) {
+            let max = row.iter().fold(0.0f32, |m, w| m.max(w.abs()));
+            let s = if max > 0.0 { max / 127.0 } else { 1.0 };
+            weight.extend(row.iter().map(|w| (w / s).round_ties_even().clamp(-127.0, 127.0) as i8));
+            scale.push(s);
+        }
+        Self { in_dim: l.in_dim, out_dim: l.out_dim, weight, scale, bias: l.bias.clone() }
+    }
+
+    /// The f32 layer these int8 weights stand for.
+    pub fn dequantize(&self) -> DenseLayer {
+        let weight = self
+            .weight
+            .chunks_exact(self.in_dim)
+            .zip(&self.scale)
+            .flat_map(|(row, &s)| row.iter().map(move |&q| q as f32 * s))
+            .collect();
+        DenseLayer { in_dim: self.in_dim, out_dim: self.out_dim, weight, bias: self.bias.clone() }
+    }
+}
+
+/// A quantized MLP in plain form.
+#[derive(Clone, Debug, PartialEq)]
+pub struct QuantizedMlp {
+    /// Layers, input first.
+    pub layers: Vec<QuantizedLayer>,
+    /// Activation between layers.
+    pub activation: Activation,
+}
+
+impl QuantizedMlp {
+    /// Quantizes every layer of `net`.
+    pub fn quantize(net: &DenseMlp) -> Self {
+        Self { layers: net.layers.iter().map(QuantizedLayer::quantize).collect(), activation: net.activation }
+    }
+
+    /// The f32 network of the dequantized weights.
+    pub fn dequantize(&self) -> DenseMlp {
+        DenseMlp { layers: self.layers.iter().map(QuantizedLayer::dequantize).collect(), activation: self.activation }
+    }
+}
+
+/// 64-byte aligned line of packed int8 weights.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Line([i8; 64]);
+
+#[derive(Clone, Debug)]
+struct PackedLayer {
+    in_dim: usize,
+    /// Input rounded up to a multiple of 4.
+    in_pad: usize,
+    out_dim: usize,
+    /// Output rounded up to a multiple of 16.
+    out_pad: usize,
+    /// `[out_pad / 16][in_pad / 4]` lines.
+    weight: Vec<Line>,
+    /// `sum_i q[o][i]`, for the zero-point correction.
+    weight_sum: Vec<i32>,
+    scale: Vec<f32>,
+    bias: Vec<f32>,
+}
+
+impl PackedLayer {
+    fn pack(l: &QuantizedLayer) -> Self {
+        let in_pad = l.in_dim.next_multiple_of(4);
+        let out_pad = l.out_dim.next_multiple_of(16);
+        let groups = in_pad / 4;
+        let mut weight = vec![Line([0; 64]); out_pad / 16 * groups];
+        let mut weight_sum = vec![0i32; out_pad];
+        for o in 0..l.out_dim {
+            for i in 0..l.in_dim {
+                let q = l.weight[o * l.in_dim + i];
+                weight[(o / 16) * groups + i / 4].0[(o % 16) * 4 + i % 4] = q;
+                weight_sum[o] += q as i32;
+            }
+        }
+        let mut scale = vec![0.0; out_pad];
+        scale[..l.out_dim].copy_from_slice(&l.scale);
+        let mut bias = vec![0.0; out_pad];
+        bias[..l.out_dim].copy_from_slice(&l.bias);
+        Self { in_dim: l.in_dim, in_pad, out_dim: l.out_dim, out_pad, weight, weight_sum, scale, bias }
+    }
+}
+
+/// An int8 MLP ready for batch-1 inference.
+#[derive(Clone, Debug)]
+pub struct MlpInt8 {
+    layers: Vec<PackedLayer>,
+    activation: Activation,
+    isa: Isa,
+}
+
+impl MlpInt8 {
+    /// Packs `net` for the best path on this CPU (VNNI, else portable).
+    pub fn new(net: &QuantizedMlp) -> Self {
+        let isa = if Isa::detect() == Isa::Avx512Vnni { Isa::Avx512Vnni } else { Isa::Portable };
+        Self::with_isa(net, isa).expect("detected ISA is supported")
+    }
+
+    /// Packs `net` for a given path. Only `Avx512Vnni` and `Portable` have
+    /// int8 kernels (other levels map to portable).
+    pub fn with_isa(net: &QuantizedMlp, isa: Isa) -> Result<Self, UnsupportedIsa> {
+        if !isa.is_supported() {
+            return Err(UnsupportedIsa(isa));
+        }
+        let isa = if isa == Isa::Avx512Vnni { isa } else { Isa::Portable };
+        Ok(Self { layers: net.layers.iter().map(PackedLayer::pack).collect(), activation: net.activation, isa })
+    }
+
+    /// The ISA the integer kernels run on.
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Input width.
+    pub fn in_dim(&self) -> usize {
+        self.layers[0].in_dim
+    }
+
+    /// Output width.
+    pub fn out_dim(&self) -> usize {
+        self.layers[self.layers.len() - 1].out_dim
+    }
+
+    /// Bytes of packed weights, scales, sums and biases a forward reads.
+    pub fn weight_bytes(&self) -> usize {
+        self.layers.iter().map(|l| l.weight.len() * 64 + l.out_pad * 12).sum()
+    }
+
+    /// Scratch buffers sized for this network.
+    pub fn scratch(&self) -> Scratch {
+        Scratch::with_width(self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).max().unwrap_or(0))
+    }
+
+    /// Runs the network on `input`, writing `out_dim` values to `out`.
+    /// Allocates nothing.
+    ///
+    /// # Panics
+    /// If a buffer is smaller than the network needs (checked once per call).
+    pub fn forward(&self, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
+        assert!(input.len() >= self.in_dim() && out.len() >= self.out_dim(), "buffer too small");
+        let need = self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).max().unwrap_or(0);
+        assert!(scratch.a.len() >= need && scratch.q.len() >= need && scratch.acc.len() >= need, "scratch too small");
+        match self.isa {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `with_isa` checked the CPU supports AVX512-VNNI.
+            Isa::Avx512Vnni => unsafe { forward_vnni(self, input, scratch, out) },
+            _ => forward_generic(self, input, scratch, out, dot_portable),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512vnni,avx2,fma")]
+unsafe fn forward_vnni(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
+    forward_generic(net, input, scratch, out, |l, xq, acc| {
+        // SAFETY: this function only runs where VNNI is supported, and the
+        // packed layer and buffers have the sizes `dot_vnni` reads.
+        unsafe { dot_vnni(l, xq, acc) }
+    })
+}
+
+/// The float stages around the integer dot product; inlined into each ISA
+/// wrapper. Every float operation is plain mul/add so all paths agree bit
+/// for bit.
+#[inline(always)]
+fn forward_generic(
+    net: &MlpInt8,
+    input: &[f32],
+    scratch: &mut Scratch,
+    out: &mut [f32],
+    dot: impl Fn(&PackedLayer, &[u8], &mut [i32]),
+) {
+    let Scratch { a, q, acc, .. } = scratch;
+    let last = net.layers.len() - 1;
+    for (k, l) in net.layers.iter().enumerate() {
+        let x: &[f32] = if k == 0 { &input[..l.in_dim] } else { &a[..l.in_dim] };
+        let (s_x, z) = quantize_activations(x, &mut q[..l.in_pad]);
+        dot(l, &q[..l.in_pad], &mut acc[..l.out_pad]);
+        let y = &mut a[..l.out_pad];
+        for o in 0..l.out_pad {
+            let centred = acc[o] - z * l.weight_sum[o];
+            y[o] = centred as f32 * (s_x * l.scale[o]) + l.bias[o];
+        }
+        if k < last {
+            match net.activation {
+                Activation::Elu => elu_in_place(&mut y[..l.out_dim]),
+            }
+        } else {
+            out[..l.out_dim].copy_from_slice(&y[..l.out_dim]);
+        }
+    }
+}
+
+/// Quantizes `x` into `xq` (u8 with zero point), zero-filling the padding.
+/// Returns the scale and the zero point.
+#[inline(always)]
+fn quantize_activations(x: &[f32], xq: &mut [u8]) -> (f32, i32) {
+    let (lo, hi) = x.iter().fold((0.0f32, 0.0f32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+    let range = hi - lo;
+    let s = if range > 0.0 && range.is_finite() { range / 255.0 } else { 1.0 };
+    let inv = 1.0 / s;
+    let z = (-lo * inv).round_ties_even().clamp(0.0, 255.0);
+    for (q, &v) in xq.iter_mut().zip(x) {
+        *q = (v * inv + z).round_ties_even().clamp(0.0, 255.0) as u8;
+    }
+    xq[x.len()..].fill(0);
+    (s, z as i32)
+}
+
+/// Integer dot products of one layer, plain Rust.
+fn dot_portable(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
+    let groups = l.in_pad / 4;
+    for (blk, a) in acc.chunks_exact_mut(16).enumerate() {
+        let mut s = [0i32; 16];
+        for (g, x4) in xq.chunks_exact(4).enumerate() {
+            let w = &l.weight[blk * groups + g].0;
+            for j in 0..16 {
+                for k in 0..4 {
+                    s[j] += x4[k] as i32 * w[j * 4 + k] as i32;
+                }
+            }
+        }
+        a.copy_from_slice(&s);
+    }
+}
+
+/// Integer dot products of one layer with `vpdpbusd`, four output blocks at
+/// a time so four accumulators hide the instruction's latency.
+///
+/// # Safety
+/// The CPU must support AVX512-VNNI; `xq` holds `in_pad` bytes and `acc`
+/// `out_pad` values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+unsafe fn dot_vnni(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
+    let groups = l.in_pad / 4;
+    let blocks = l.out_pad / 16;
+    debug_assert!(xq.len() >= l.in_pad && acc.len() >= l.out_pad);
+    let w = l.weight.as_ptr().cast::<i8>();
+    let mut blk = 0;
+    // SAFETY (all calls): block `blk..blk+U` lies inside `weight`, which has
+    // `blocks * groups` lines; `acc` has 16 values per block.
+    while blk + 4 <= blocks {
+        unsafe { vnni_blocks::<4>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
+        blk += 4;
+    }
+    while blk < blocks {
+        unsafe { vnni_blocks::<1>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
+        blk += 1;
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn vnni_blocks<const U: usize>(w: *const i8, xq: *const u8, groups: usize, out: *mut i32) {
+    use core::arch::x86_64::*;
+    // SAFETY: the caller guarantees VNNI support and in-bounds pointers.
+    unsafe {
+        let mut acc = [_mm512_setzero_si512(); U];
+        for g in 0..groups {
+            let x4 = _mm512_set1_epi32(xq.add(4 * g).cast::<i32>().read_unaligned());
+            for (u, a) in acc.iter_mut().enumerate() {
+                let wv = _mm512_load_si512(w.add((u * groups + g) * 64).cast());
+                *a = _mm512_dpbusd_epi32(*a, x4, wv);
+            }
+        }
+        for (u, a) in acc.iter().enumerate() {
+            _mm512_storeu_si512(out.add(16 * u).cast(), *a);
+        }
+    }
+}

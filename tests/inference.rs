@@ -1,0 +1,164 @@
+//! The inference kernels against the naive reference, and the SIMD paths
+//! against the portable one.
+
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+use scoop_toss::mlp::DenseMlp;
+use scoop_toss::mlp::cpu::Isa;
+use scoop_toss::mlp::f32_kernel::MlpF32;
+use scoop_toss::mlp::int8::{MlpInt8, QuantizedMlp};
+
+const EXPERT: [usize; 5] = [49, 256, 128, 64, 12];
+const META: [usize; 5] = [49, 256, 128, 64, 2];
+
+fn inputs(n: usize, dim: usize, seed: u64) -> Vec<Vec<f32>> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    (0..n).map(|_| (0..dim).map(|_| rng.sample::<f32, _>(StandardNormal)).collect()).collect()
+}
+
+/// `|a - b| <= 1e-5 * max(1, |b|)`: 1e-5 relative, with an absolute floor
+/// for outputs near zero.
+fn assert_close(got: &[f32], want: &[f32], what: &str) {
+    for (i, (&g, &w)) in got.iter().zip(want).enumerate() {
+        let tol = 1e-5 * w.abs().max(1.0);
+        assert!((g - w).abs() <= tol, "{what}: output {i}: {g} vs {w}");
+    }
+}
+
+#[test]
+fn f32_kernels_match_the_reference_on_every_isa() {
+    for dims in [&EXPERT[..], &META[..], &[7, 33, 17, 5][..], &[3, 16, 1][..]] {
+        let net = DenseMlp::random(dims, 7);
+        for isa in Isa::supported() {
+            let mlp = MlpF32::with_isa(&net, isa).unwrap();
+            let mut scratch = mlp.scratch();
+            let mut out = vec![0.0; mlp.out_dim()];
+            for x in inputs(50, dims[0], 1) {
+                mlp.forward(&x, &mut scratch, &mut out);
+                assert_close(&out, &net.forward_reference(&x), &format!("{dims:?} on {isa}"));
+            }
+        }
+    }
+}
+
+#[test]
+fn f32_simd_paths_agree_with_portable() {
+    let net = DenseMlp::random(&EXPERT, 3);
+    let portable = MlpF32::with_isa(&net, Isa::Portable).unwrap();
+    let (mut sp, mut op) = (portable.scratch(), vec![0.0; 12]);
+    for isa in Isa::supported() {
+        let mlp = MlpF32::with_isa(&net, isa).unwrap();
+        let (mut s, mut o) = (mlp.scratch(), vec![0.0; 12]);
+        for x in inputs(50, 49, 2) {
+            mlp.forward(&x, &mut s, &mut o);
+            portable.forward(&x, &mut sp, &mut op);
+            assert_close(&o, &op, &format!("{isa} vs portable"));
+        }
+    }
+}
+
+/// Max and mean absolute error of int8 against f32 over `n` N(0,1) inputs.
+fn int8_error(net: &DenseMlp, isa: Isa, n: usize) -> (f32, f32) {
+    let q = MlpInt8::with_isa(&QuantizedMlp::quantize(net), isa).unwrap();
+    let f = MlpF32::new(net);
+    let (mut sq, mut sf) = (q.scratch(), f.scratch());
+    let (mut oq, mut of) = (vec![0.0; q.out_dim()], vec![0.0; f.out_dim()]);
+    let (mut max, mut sum, mut count) = (0.0f32, 0.0f32, 0);
+    for x in inputs(n, net.in_dim(), 9) {
+        q.forward(&x, &mut sq, &mut oq);
+        f.forward(&x, &mut sf, &mut of);
+        for (a, b) in oq.iter().zip(&of) {
+            max = max.max((a - b).abs());
+            sum += (a - b).abs();
+            count += 1;
+        }
+    }
+    (max, sum / count as f32)
+}
+
+/// The stated int8 bound: on Xavier-initialized 49-256-128-64-12 networks and
+/// N(0,1) inputs (outputs of order 1), max abs error < 0.1 and mean < 0.012.
+#[test]
+fn int8_is_within_the_stated_bound_of_f32() {
+    for seed in [1, 2, 3] {
+        let net = DenseMlp::random(&EXPERT, seed);
+        let (max, mean) = int8_error(&net, Isa::Portable, 500);
+        eprintln!("int8 vs f32, seed {seed}: max {max:.4}, mean {mean:.5}");
+        assert!(max < 0.1 && mean < 0.012, "max {max}, mean {mean}");
+    }
+}
+
+#[test]
+fn int8_vnni_is_bit_identical_to_portable() {
+    if !Isa::Avx512Vnni.is_supported() {
+        eprintln!("skipped: no AVX512-VNNI on this CPU");
+        return;
+    }
+    for dims in [&EXPERT[..], &META[..], &[5, 20, 3][..]] {
+        let q = QuantizedMlp::quantize(&DenseMlp::random(dims, 5));
+        let v = MlpInt8::with_isa(&q, Isa::Avx512Vnni).unwrap();
+        let p = MlpInt8::with_isa(&q, Isa::Portable).unwrap();
+        assert_eq!(v.isa(), Isa::Avx512Vnni);
+        let (mut sv, mut sp) = (v.scratch(), p.scratch());
+        let (mut ov, mut op) = (vec![0.0; v.out_dim()], vec![0.0; p.out_dim()]);
+        for x in inputs(200, dims[0], 4) {
+            v.forward(&x, &mut sv, &mut ov);
+            p.forward(&x, &mut sp, &mut op);
+            assert_eq!(ov, op);
+        }
+    }
+}
+
+#[test]
+fn int8_matches_its_own_dequantized_weights_closely() {
+    // With the weights' rounding removed, what is left is the activation
+    // quantization: a tighter check that the integer arithmetic is right.
+    let q = QuantizedMlp::quantize(&DenseMlp::random(&EXPERT, 11));
+    let deq = q.dequantize();
+    let (max, _) = int8_error(&deq, Isa::detect(), 200);
+    assert!(max < 0.06, "max {max}");
+}
+
+#[test]
+fn quantization_round_trips_per_channel() {
+    let net = DenseMlp::random(&[8, 4], 1);
+    let q = QuantizedMlp::quantize(&net);
+    for (l, d) in q.layers.iter().zip(&net.layers) {
+        for o in 0..l.out_dim {
+            let row = &l.weight[o * l.in_dim..(o + 1) * l.in_dim];
+            assert_eq!(row.iter().map(|v| v.unsigned_abs()).max(), Some(127), "each channel uses the full range");
+            for i in 0..l.in_dim {
+                let w = d.weight[o * l.in_dim + i];
+                assert!((row[i] as f32 * l.scale[o] - w).abs() <= l.scale[o] * 0.5 + 1e-7);
+            }
+        }
+    }
+}
+
+#[test]
+fn zero_and_constant_inputs_are_handled() {
+    let net = DenseMlp::random(&EXPERT, 2);
+    let q = MlpInt8::new(&QuantizedMlp::quantize(&net));
+    let f = MlpF32::new(&net);
+    for x in [vec![0.0; 49], vec![3.0; 49], vec![-2.0; 49]] {
+        let (mut sq, mut sf) = (q.scratch(), f.scratch());
+        let (mut oq, mut of) = (vec![0.0; 12], vec![0.0; 12]);
+        q.forward(&x, &mut sq, &mut oq);
+        f.forward(&x, &mut sf, &mut of);
+        for (a, b) in oq.iter().zip(&of) {
+            assert!((a - b).abs() < 0.1, "{a} vs {b}");
+        }
+    }
+}
+
+#[test]
+fn non_finite_input_gives_non_finite_output() {
+    // The controller's fault check relies on NaN reaching the output.
+    let net = DenseMlp::random(&EXPERT, 2);
+    let f = MlpF32::new(&net);
+    let mut x = vec![0.1; 49];
+    x[10] = f32::NAN;
+    let (mut s, mut o) = (f.scratch(), vec![0.0; 12]);
+    f.forward(&x, &mut s, &mut o);
+    assert!(o.iter().any(|v| !v.is_finite()));
+}
