@@ -9,8 +9,14 @@
 //!   scoop and tray geometry) shared by controller and simulator.
 //! - [`kinematics`]: forward kinematics of the legs and the scoop centre.
 //! - [`observation`]: the 49-float observation layout and its builder.
+//! - [`mlp`]: allocation-free f32 and int8 MLP kernels (AVX-512 / VNNI /
+//!   AVX2 / portable, chosen at run time).
+//! - [`model`]: self-describing safetensors model files, rsl_rl import.
+//! - [`policy`]: the hierarchy: meta-policy picks approach or scoop_toss.
 
 pub mod kinematics;
 pub mod mlp;
+pub mod model;
 pub mod observation;
+pub mod policy;
 pub mod robot;

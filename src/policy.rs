@@ -1,0 +1,225 @@
+//! The hierarchical policy of the paper: every tick the meta-policy's two
+//! logits pick an expert (argmax: 0 = approach, 1 = scoop_toss) and that
+//! expert maps the same observation to 12 joint actions.
+//!
+//! The selection can be forced to one expert (the joystick mode, the
+//! "scoop_toss only" ablation, expert evaluation); then the meta network is
+//! not run. Nothing here allocates after construction.
+
+use std::path::Path;
+
+use crate::mlp::Scratch;
+use crate::mlp::cpu::Isa;
+use crate::mlp::f32_kernel::MlpF32;
+use crate::mlp::int8::MlpInt8;
+use crate::model::{Model, ModelError, Role, Weights};
+use crate::observation::{OBS_DIM, Observation, ObservationScales};
+use crate::robot::NUM_JOINTS;
+
+/// One of the two experts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Expert {
+    /// pi_approach.
+    Approach = 0,
+    /// pi_scoop_toss.
+    ScoopToss = 1,
+}
+
+impl Expert {
+    /// The expert for a meta-policy output index.
+    pub fn from_index(i: u8) -> Option<Self> {
+        match i {
+            0 => Some(Expert::Approach),
+            1 => Some(Expert::ScoopToss),
+            _ => None,
+        }
+    }
+
+    /// Name in the paper's words.
+    pub fn name(self) -> &'static str {
+        match self {
+            Expert::Approach => "approach",
+            Expert::ScoopToss => "scoop_toss",
+        }
+    }
+}
+
+/// Who chooses the expert this tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Selection {
+    /// The meta-policy (argmax of its logits).
+    Meta,
+    /// A fixed expert; the meta network is skipped.
+    Forced(Expert),
+}
+
+/// What one tick of the hierarchy produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PolicyOutput {
+    /// The expert that ran.
+    pub expert: Expert,
+    /// Its action (not yet mapped to joint targets, see
+    /// [`crate::robot::action_to_targets`]).
+    pub action: [f32; NUM_JOINTS],
+    /// The meta-policy's logits, when it ran.
+    pub meta_logits: Option<[f32; 2]>,
+}
+
+impl PolicyOutput {
+    /// Whether every number the networks produced is finite (a fault
+    /// otherwise: the caller must not use the action).
+    pub fn is_finite(&self) -> bool {
+        self.action.iter().all(|a| a.is_finite()) && self.meta_logits.is_none_or(|l| l.iter().all(|v| v.is_finite()))
+    }
+}
+
+/// Weights packed for inference in the file's precision.
+#[derive(Clone, Debug)]
+enum Kernel {
+    F32(MlpF32),
+    Int8(MlpInt8),
+}
+
+/// One network with its observation scaling and buffers.
+#[derive(Clone, Debug)]
+pub struct PolicyNetwork {
+    kernel: Kernel,
+    scales: ObservationScales,
+    input: [f32; OBS_DIM],
+    scratch: Scratch,
+    role: Role,
+}
+
+impl PolicyNetwork {
+    /// Packs `model` for the `role` slot on this CPU's best ISA, after
+    /// checking it fits the slot and the robot.
+    pub fn new(model: &Model, role: Role) -> Result<Self, ModelError> {
+        Self::with_isa(model, role, Isa::detect())
+    }
+
+    /// As [`PolicyNetwork::new`] on a given ISA.
+    pub fn with_isa(model: &Model, role: Role, isa: Isa) -> Result<Self, ModelError> {
+        model.check_compatible(role)?;
+        let unsupported = |e: crate::mlp::f32_kernel::UnsupportedIsa| ModelError::Incompatible(e.to_string());
+        let (kernel, scratch) = match &model.weights {
+            Weights::F32(n) => {
+                let k = MlpF32::with_isa(n, isa).map_err(unsupported)?;
+                let s = k.scratch();
+                (Kernel::F32(k), s)
+            }
+            Weights::Int8(n) => {
+                let k = MlpInt8::with_isa(n, isa).map_err(unsupported)?;
+                let s = k.scratch();
+                (Kernel::Int8(k), s)
+            }
+        };
+        Ok(Self { kernel, scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role })
+    }
+
+    /// The slot this network fills.
+    pub fn role(&self) -> Role {
+        self.role
+    }
+
+    /// `"f32"` or `"int8"`, and the ISA of the kernels.
+    pub fn describe(&self) -> (&'static str, Isa) {
+        match &self.kernel {
+            Kernel::F32(k) => ("f32", k.isa()),
+            Kernel::Int8(k) => ("int8", k.isa()),
+        }
+    }
+
+    /// Scales and clips `obs` as the model was trained, then runs the
+    /// network into `out` (its output width). Allocates nothing.
+    pub fn run(&mut self, obs: &Observation, out: &mut [f32]) {
+        self.scales.apply(obs, &mut self.input);
+        match &self.kernel {
+            Kernel::F32(k) => k.forward(&self.input, &mut self.scratch, out),
+            Kernel::Int8(k) => k.forward(&self.input, &mut self.scratch, out),
+        }
+    }
+}
+
+/// Meta-policy plus the two experts.
+#[derive(Clone, Debug)]
+pub struct HierarchicalPolicy {
+    meta: PolicyNetwork,
+    approach: PolicyNetwork,
+    scoop_toss: PolicyNetwork,
+}
+
+/// Precision of a set of model files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// `*.f32.safetensors`.
+    F32,
+    /// `*.int8.safetensors`.
+    Int8,
+}
+
+impl Precision {
+    /// The file name of `role`'s model in this precision
+    /// (`approach.f32.safetensors`, ...).
+    pub fn file_name(self, role: Role) -> String {
+        let p = match self {
+            Precision::F32 => "f32",
+            Precision::Int8 => "int8",
+        };
+        format!("{}.{p}.safetensors", role.name())
+    }
+}
+
+impl HierarchicalPolicy {
+    /// Builds the hierarchy from three loaded models.
+    pub fn new(meta: &Model, approach: &Model, scoop_toss: &Model) -> Result<Self, ModelError> {
+        Self::with_isa(meta, approach, scoop_toss, Isa::detect())
+    }
+
+    /// As [`HierarchicalPolicy::new`] on a given ISA.
+    pub fn with_isa(meta: &Model, approach: &Model, scoop_toss: &Model, isa: Isa) -> Result<Self, ModelError> {
+        Ok(Self {
+            meta: PolicyNetwork::with_isa(meta, Role::Meta, isa)?,
+            approach: PolicyNetwork::with_isa(approach, Role::Approach, isa)?,
+            scoop_toss: PolicyNetwork::with_isa(scoop_toss, Role::ScoopToss, isa)?,
+        })
+    }
+
+    /// Loads `meta`, `approach` and `scoop_toss` files of one precision from
+    /// a directory (see [`Precision::file_name`]).
+    pub fn load_dir(dir: impl AsRef<Path>, precision: Precision) -> Result<Self, ModelError> {
+        let dir = dir.as_ref();
+        let load = |role| Model::load(dir.join(precision.file_name(role)));
+        Self::new(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?)
+    }
+
+    /// One tick: choose the expert, run it.
+    pub fn step(&mut self, obs: &Observation, selection: Selection) -> PolicyOutput {
+        let (expert, meta_logits) = match selection {
+            Selection::Forced(e) => (e, None),
+            Selection::Meta => {
+                let mut logits = [0.0f32; 2];
+                self.meta.run(obs, &mut logits);
+                // NaN logits pick approach; `PolicyOutput::is_finite` still
+                // reports the fault.
+                let e = if logits[1] > logits[0] { Expert::ScoopToss } else { Expert::Approach };
+                (e, Some(logits))
+            }
+        };
+        let mut action = [0.0f32; NUM_JOINTS];
+        match expert {
+            Expert::Approach => self.approach.run(obs, &mut action),
+            Expert::ScoopToss => self.scoop_toss.run(obs, &mut action),
+        }
+        PolicyOutput { expert, action, meta_logits }
+    }
+
+    /// The network in a slot (for inspection and benches).
+    pub fn network(&self, role: Role) -> &PolicyNetwork {
+        match role {
+            Role::Meta => &self.meta,
+            Role::Approach => &self.approach,
+            Role::ScoopToss => &self.scoop_toss,
+        }
+    }
+}
