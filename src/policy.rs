@@ -130,6 +130,22 @@ impl PolicyNetwork {
         }
     }
 
+    /// Evicts the weights from the CPU caches (benchmarks: the cold case).
+    pub fn flush_from_cache(&self) {
+        match &self.kernel {
+            Kernel::F32(k) => k.flush_from_cache(),
+            Kernel::Int8(k) => k.flush_from_cache(),
+        }
+    }
+
+    /// Bytes of packed weights one forward reads.
+    pub fn weight_bytes(&self) -> usize {
+        match &self.kernel {
+            Kernel::F32(k) => k.weight_bytes(),
+            Kernel::Int8(k) => k.weight_bytes(),
+        }
+    }
+
     /// Scales and clips `obs` as the model was trained, then runs the
     /// network into `out` (its output width). Allocates nothing.
     pub fn run(&mut self, obs: &Observation, out: &mut [f32]) {
@@ -212,6 +228,13 @@ impl HierarchicalPolicy {
             Expert::ScoopToss => self.scoop_toss.run(obs, &mut action),
         }
         PolicyOutput { expert, action, meta_logits }
+    }
+
+    /// Evicts all three networks' weights from the CPU caches (benchmarks).
+    pub fn flush_from_cache(&self) {
+        self.meta.flush_from_cache();
+        self.approach.flush_from_cache();
+        self.scoop_toss.flush_from_cache();
     }
 
     /// The network in a slot (for inspection and benches).

@@ -127,9 +127,8 @@ fn quantization_round_trips_per_channel() {
         for o in 0..l.out_dim {
             let row = &l.weight[o * l.in_dim..(o + 1) * l.in_dim];
             assert_eq!(row.iter().map(|v| v.unsigned_abs()).max(), Some(127), "each channel uses the full range");
-            for i in 0..l.in_dim {
-                let w = d.weight[o * l.in_dim + i];
-                assert!((row[i] as f32 * l.scale[o] - w).abs() <= l.scale[o] * 0.5 + 1e-7);
+            for (&q, &w) in row.iter().zip(&d.weight[o * l.in_dim..]) {
+                assert!((q as f32 * l.scale[o] - w).abs() <= l.scale[o] * 0.5 + 1e-7);
             }
         }
     }
@@ -156,9 +155,18 @@ fn non_finite_input_gives_non_finite_output() {
     // The controller's fault check relies on NaN reaching the output.
     let net = DenseMlp::random(&EXPERT, 2);
     let f = MlpF32::new(&net);
-    let mut x = vec![0.1; 49];
+    let mut x = vec![0.1f32; 49];
     x[10] = f32::NAN;
     let (mut s, mut o) = (f.scratch(), vec![0.0; 12]);
     f.forward(&x, &mut s, &mut o);
     assert!(o.iter().any(|v| !v.is_finite()));
+    for isa in Isa::supported() {
+        let q = MlpInt8::with_isa(&QuantizedMlp::quantize(&net), isa).unwrap();
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            x[10] = bad;
+            let mut s = q.scratch();
+            q.forward(&x, &mut s, &mut o);
+            assert!(o.iter().all(|v| v.is_nan()), "int8 on {isa} with {bad}: {o:?}");
+        }
+    }
 }

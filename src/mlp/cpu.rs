@@ -58,3 +58,26 @@ impl fmt::Display for Isa {
         })
     }
 }
+
+/// Evicts the cache lines of `bytes` from every cache level (x86 `clflush`;
+/// a no-op elsewhere). Benchmarks use it to measure a forward whose weights
+/// come from DRAM, the worst case a 50 Hz loop sharing its core meets.
+pub fn flush_from_cache(bytes: &[u8]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        for line in bytes.chunks(64) {
+            // SAFETY: clflush takes any readable address; SSE2 is part of x86_64.
+            unsafe { core::arch::x86_64::_mm_clflush(line.as_ptr()) };
+        }
+        // SAFETY: plain fence, always available on x86_64.
+        unsafe { core::arch::x86_64::_mm_mfence() };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = bytes;
+}
+
+/// Views any plain-data slice as bytes (for [`flush_from_cache`]).
+pub(crate) fn as_bytes<T: Copy>(v: &[T]) -> &[u8] {
+    // SAFETY: reading the bytes of initialized `Copy` data of the given length.
+    unsafe { core::slice::from_raw_parts(v.as_ptr().cast::<u8>(), core::mem::size_of_val(v)) }
+}

@@ -45,7 +45,7 @@ struct PackedLayer {
 impl PackedLayer {
     fn pack(l: &super::DenseLayer, widest_block: usize) -> Self {
         let out16 = l.out_dim.next_multiple_of(16);
-        let block = [128, 64, 16].into_iter().find(|&b| b <= widest_block && out16 % b == 0).unwrap_or(16);
+        let block = [128, 64, 16].into_iter().find(|&b| b <= widest_block && out16.is_multiple_of(b)).unwrap_or(16);
         let out_pad = l.out_dim.next_multiple_of(block);
         let mut weight = vec![Line::default(); out_pad * l.in_dim / 16];
         let w = lines_as_f32_mut(&mut weight);
@@ -113,6 +113,15 @@ impl MlpF32 {
     /// Bytes of packed weights and biases a forward reads.
     pub fn weight_bytes(&self) -> usize {
         self.layers.iter().map(|l| l.weight.len() * 64 + l.bias.len() * 4).sum()
+    }
+
+    /// Evicts this network's weights from the CPU caches (benchmarks: the
+    /// cold-cache case).
+    pub fn flush_from_cache(&self) {
+        for l in &self.layers {
+            super::cpu::flush_from_cache(super::cpu::as_bytes(&l.weight));
+            super::cpu::flush_from_cache(super::cpu::as_bytes(&l.bias));
+        }
     }
 
     /// Scratch buffers sized for this network.

@@ -168,6 +168,18 @@ impl MlpInt8 {
         self.layers.iter().map(|l| l.weight.len() * 64 + l.out_pad * 12).sum()
     }
 
+    /// Evicts this network's weights from the CPU caches (benchmarks: the
+    /// cold-cache case).
+    pub fn flush_from_cache(&self) {
+        use super::cpu::{as_bytes, flush_from_cache};
+        for l in &self.layers {
+            flush_from_cache(as_bytes(&l.weight));
+            flush_from_cache(as_bytes(&l.weight_sum));
+            flush_from_cache(as_bytes(&l.scale));
+            flush_from_cache(as_bytes(&l.bias));
+        }
+    }
+
     /// Scratch buffers sized for this network.
     pub fn scratch(&self) -> Scratch {
         Scratch::with_width(self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).max().unwrap_or(0))
@@ -216,12 +228,17 @@ fn forward_generic(
     let last = net.layers.len() - 1;
     for (k, l) in net.layers.iter().enumerate() {
         let x: &[f32] = if k == 0 { &input[..l.in_dim] } else { &a[..l.in_dim] };
-        let (s_x, z) = quantize_activations(x, &mut q[..l.in_pad]);
+        let Some((s_x, z)) = quantize_activations(x, &mut q[..l.in_pad]) else {
+            out[..net.out_dim()].fill(f32::NAN);
+            return;
+        };
         dot(l, &q[..l.in_pad], &mut acc[..l.out_pad]);
         let y = &mut a[..l.out_pad];
-        for o in 0..l.out_pad {
-            let centred = acc[o] - z * l.weight_sum[o];
-            y[o] = centred as f32 * (s_x * l.scale[o]) + l.bias[o];
+        // Zipped equal-length slices: indexing here kept bounds checks in
+        // the loop and stopped it vectorizing.
+        let terms = acc[..l.out_pad].iter().zip(&l.weight_sum).zip(&l.scale).zip(&l.bias);
+        for (y, (((&acc, &sum), &scale), &bias)) in y.iter_mut().zip(terms) {
+            *y = (acc - z * sum) as f32 * (s_x * scale) + bias;
         }
         if k < last {
             match net.activation {
@@ -234,19 +251,46 @@ fn forward_generic(
 }
 
 /// Quantizes `x` into `xq` (u8 with zero point), zero-filling the padding.
-/// Returns the scale and the zero point.
+/// Returns the scale and the zero point, or `None` if `x` holds a NaN or an
+/// infinity (the caller then reports a non-finite output rather than
+/// computing with a meaningless range).
 #[inline(always)]
-fn quantize_activations(x: &[f32], xq: &mut [u8]) -> (f32, i32) {
-    let (lo, hi) = x.iter().fold((0.0f32, 0.0f32), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+fn quantize_activations(x: &[f32], xq: &mut [u8]) -> Option<(f32, i32)> {
+    // Sixteen independent lanes: a single running min/max is a serial chain
+    // the compiler will not reorder (it cost ~0.8 us per forward).
+    let (mut lo16, mut hi16) = ([0.0f32; 16], [0.0f32; 16]);
+    let mut finite = true;
+    let (chunks, rest) = x.as_chunks::<16>();
+    for c in chunks {
+        for j in 0..16 {
+            lo16[j] = if c[j] < lo16[j] { c[j] } else { lo16[j] };
+            hi16[j] = if c[j] > hi16[j] { c[j] } else { hi16[j] };
+            finite &= c[j].is_finite();
+        }
+    }
+    for (j, &v) in rest.iter().enumerate() {
+        lo16[j] = if v < lo16[j] { v } else { lo16[j] };
+        hi16[j] = if v > hi16[j] { v } else { hi16[j] };
+        finite &= v.is_finite();
+    }
+    if !finite {
+        return None;
+    }
+    let lo = lo16.iter().fold(0.0f32, |a, &b| a.min(b));
+    let hi = hi16.iter().fold(0.0f32, |a, &b| a.max(b));
     let range = hi - lo;
     let s = if range > 0.0 && range.is_finite() { range / 255.0 } else { 1.0 };
     let inv = 1.0 / s;
     let z = (-lo * inv).round_ties_even().clamp(0.0, 255.0);
     for (q, &v) in xq.iter_mut().zip(x) {
-        *q = (v * inv + z).round_ties_even().clamp(0.0, 255.0) as u8;
+        // Adding 1.5 * 2^23 rounds to the nearest integer (ties to even) and
+        // leaves it in the low mantissa bits: a pure bit operation that
+        // vectorizes, unlike a float -> u8 cast.
+        let t = (v * inv + z).clamp(0.0, 255.0) + 12_582_912.0;
+        *q = t.to_bits() as u8;
     }
     xq[x.len()..].fill(0);
-    (s, z as i32)
+    Some((s, z as i32))
 }
 
 /// Integer dot products of one layer, plain Rust.
@@ -266,8 +310,9 @@ fn dot_portable(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
     }
 }
 
-/// Integer dot products of one layer with `vpdpbusd`, four output blocks at
-/// a time so four accumulators hide the instruction's latency.
+/// Integer dot products of one layer with `vpdpbusd`, eight (or four) output
+/// blocks at a time so independent accumulators hide the instruction's
+/// latency.
 ///
 /// # Safety
 /// The CPU must support AVX512-VNNI; `xq` holds `in_pad` bytes and `acc`
@@ -282,6 +327,10 @@ unsafe fn dot_vnni(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
     let mut blk = 0;
     // SAFETY (all calls): block `blk..blk+U` lies inside `weight`, which has
     // `blocks * groups` lines; `acc` has 16 values per block.
+    while blk + 8 <= blocks {
+        unsafe { vnni_blocks::<8>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
+        blk += 8;
+    }
     while blk + 4 <= blocks {
         unsafe { vnni_blocks::<4>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
         blk += 4;
