@@ -1,0 +1,87 @@
+//! Quantizing an f32 model file to int8, and measuring what it costs on
+//! observations.
+
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, Normal};
+
+use super::{Model, ModelError, Weights};
+use crate::mlp::int8::QuantizedMlp;
+use crate::observation::{Observation, RobotState, build_observation};
+use crate::policy::PolicyNetwork;
+use crate::robot::{DEFAULT_POSE, NUM_JOINTS};
+
+/// The int8 model of an f32 model: per-output-channel symmetric weights,
+/// same metadata, provenance extended.
+pub fn quantize_model(model: &Model) -> Result<Model, ModelError> {
+    let Weights::F32(net) = &model.weights else {
+        return Err(ModelError::Incompatible("the model is already int8".into()));
+    };
+    let mut meta = model.meta.clone();
+    meta.provenance = format!("{} | quantized to int8 (per-output-channel symmetric weights)", meta.provenance);
+    Ok(Model { meta, weights: Weights::Int8(QuantizedMlp::quantize(net)) })
+}
+
+/// Output difference between two models of one role over observations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OutputError {
+    /// Largest absolute difference of any output.
+    pub max: f32,
+    /// Mean absolute difference over all outputs.
+    pub mean: f32,
+    /// Largest output magnitude of the reference (for scale).
+    pub reference_max: f32,
+    /// Observations evaluated.
+    pub samples: usize,
+}
+
+/// Runs both models on every observation and compares their outputs.
+pub fn output_error(reference: &Model, other: &Model, observations: &[Observation]) -> Result<OutputError, ModelError> {
+    let role = reference.meta.role;
+    let mut a = PolicyNetwork::new(reference, role)?;
+    let mut b = PolicyNetwork::new(other, role)?;
+    let n = role.out_dim();
+    let (mut oa, mut ob) = (vec![0.0f32; n], vec![0.0f32; n]);
+    let (mut max, mut sum, mut reference_max) = (0.0f32, 0.0f64, 0.0f32);
+    for obs in observations {
+        a.run(obs, &mut oa);
+        b.run(obs, &mut ob);
+        for (x, y) in oa.iter().zip(&ob) {
+            max = max.max((x - y).abs());
+            sum += (x - y).abs() as f64;
+            reference_max = reference_max.max(x.abs());
+        }
+    }
+    let count = (observations.len() * n).max(1);
+    Ok(OutputError { max, mean: (sum / count as f64) as f32, reference_max, samples: observations.len() })
+}
+
+/// Observations a walking robot plausibly produces: small tilt, body rates
+/// around 0.5 rad/s, joints within ~0.3 rad of the default pose, targets
+/// within 5 m. For quantization error reports when no recording is at hand.
+pub fn synthetic_observations(n: usize, seed: u64) -> Vec<Observation> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let normal = |s: f32| Normal::new(0.0f32, s).expect("finite std");
+    let (tilt, rate, acc, joint, vel, act) =
+        (normal(0.05), normal(0.5), normal(1.0), normal(0.3), normal(2.0), normal(0.5));
+    (0..n)
+        .map(|_| {
+            let (roll, pitch, yaw) = (tilt.sample(&mut rng), tilt.sample(&mut rng), rng.random_range(-3.14f32..3.14));
+            let q = nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+            let mut state = RobotState {
+                orientation: [q.w, q.i, q.j, q.k],
+                gyro: [rate.sample(&mut rng), rate.sample(&mut rng), rate.sample(&mut rng)],
+                accel: [acc.sample(&mut rng), acc.sample(&mut rng), 9.81 + acc.sample(&mut rng)],
+                q: DEFAULT_POSE,
+                dq: [0.0; NUM_JOINTS],
+            };
+            for j in 0..NUM_JOINTS {
+                state.q[j] += joint.sample(&mut rng);
+                state.dq[j] = vel.sample(&mut rng);
+            }
+            let prev: [f32; NUM_JOINTS] = core::array::from_fn(|_| act.sample(&mut rng));
+            let r = 5.0 * rng.random::<f32>().sqrt();
+            let a = rng.random_range(-3.14f32..3.14);
+            build_observation(&state, &prev, &[r * a.cos(), r * a.sin(), -0.3])
+        })
+        .collect()
+}
