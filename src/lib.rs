@@ -13,8 +13,13 @@
 //!   AVX2 / portable, chosen at run time).
 //! - [`model`]: self-describing safetensors model files, rsl_rl import.
 //! - [`policy`]: the hierarchy: meta-policy picks approach or scoop_toss.
+//! - [`messages`]: the iceoryx2 payloads between robot side and controller.
+//! - [`controller`]: the deterministic tick, its safety state machine,
+//!   telemetry and the flight recorder.
 
+pub mod controller;
 pub mod kinematics;
+pub mod messages;
 pub mod mlp;
 pub mod model;
 pub mod observation;

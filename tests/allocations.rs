@@ -103,3 +103,48 @@ fn the_counter_counts() {
     assert_eq!(n, 1);
     drop(v);
 }
+
+#[test]
+fn controller_ticks_and_recording_allocate_nothing() {
+    use scoop_toss::controller::recorder::{Header, Record, Recorder};
+    use scoop_toss::controller::{Controller, ControllerConfig, RunMode, TickInput};
+    use scoop_toss::messages::{ObjectEntry, ObjectsMsg, RobotStateMsg, TeleopMsg};
+
+    let policy = HierarchicalPolicy::new(
+        &model(Role::Meta, true, 1),
+        &model(Role::Approach, true, 2),
+        &model(Role::ScoopToss, true, 3),
+    )
+    .unwrap();
+    let mut c = Controller::new(policy, ControllerConfig { mode: RunMode::Auto, auto_start: true });
+    let dir = tempfile::tempdir().unwrap();
+    let header = Header {
+        layout_version: scoop_toss::messages::LAYOUT_VERSION,
+        record_size: scoop_toss::controller::recorder::RECORD_SIZE,
+        mode: "auto".into(),
+        auto_start: true,
+        models: Default::default(),
+    };
+    let mut rec = Recorder::create(dir.path().join("r.rec"), &header).unwrap();
+    let mut objects = ObjectsMsg::EMPTY;
+    objects.count = 1;
+    objects.objects[0] = ObjectEntry { position: [1.0, 0.3, -0.28], collected: 0 };
+    let (allocations, ran) = counting(|| {
+        let mut ran = 0;
+        for seq in 1..=100_000u64 {
+            let mut s = RobotStateMsg::from_state(seq, 0, &RobotState::standing(), 0);
+            // Every 5000 ticks a stale stretch: the fault path runs too.
+            if seq % 5000 < 5 {
+                s.sequence = seq - seq % 5000;
+            }
+            let teleop = TeleopMsg::IDLE;
+            let cmd = c.tick(&TickInput { state: &s, objects: &objects, teleop: &teleop });
+            ran += (cmd.expert != 255) as u32;
+            rec.record(&Record { tick: seq, state: s, objects, teleop, cmd }).unwrap();
+        }
+        ran
+    });
+    assert!(ran > 50_000, "the policy ran on {ran} ticks");
+    assert!(c.counters().faults[0] > 0, "the stale path ran");
+    assert_eq!(allocations, 0);
+}

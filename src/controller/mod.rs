@@ -1,0 +1,368 @@
+//! The controller core: one deterministic, allocation-free tick from the
+//! newest robot state, objects and teleop input to a joint command.
+//!
+//! The same [`Controller::tick`] runs in the real-time process
+//! (`scoop-controller`), in replay of a flight recording, and in the
+//! simulator's in-process evaluation, so all three agree bit for bit. It
+//! reads no clock: time is the tick count.
+//!
+//! Safety, every tick: the state is checked (staleness, NaN/Inf, ranges,
+//! e-stop); a fault damps the motors at once ([`state_machine`]). Every
+//! target is clamped to the joint limits and to a maximum change per tick;
+//! a non-finite network output is a fault, never a command.
+
+pub mod recorder;
+pub mod state_machine;
+pub mod telemetry;
+
+use crate::messages::{JointCmdMsg, ObjectsMsg, RobotStateMsg, TeleopMsg, status};
+use crate::observation::build_observation;
+use crate::policy::{Expert, HierarchicalPolicy, Selection};
+use crate::robot::{
+    DEFAULT_POSE, KD, KP, NUM_JOINTS, Q_MAX, Q_MIN, VELOCITY_LIMIT, action_to_targets, clamp_to_limits,
+};
+use state_machine::{Entered, Events, TRANSITION_TICKS};
+pub use state_machine::{Mode, ModeRequest, RunMode, StateMachine};
+
+/// Kinds of fault, as bit indices of [`JointCmdMsg::fault_flags`] and
+/// indices of [`crate::messages::TelemetryMsg::faults`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum Fault {
+    /// No new state for more than [`STALE_TICKS`] ticks.
+    Stale = 0,
+    /// A NaN or infinity in the state.
+    NonFiniteState = 1,
+    /// A state field outside its physical range.
+    OutOfRangeState = 2,
+    /// A network produced a NaN or infinity.
+    NonFiniteOutput = 3,
+    /// The robot reports its emergency stop.
+    Estop = 4,
+    /// The objects message was unusable (non-finite target).
+    BadObjects = 5,
+}
+
+impl Fault {
+    /// All kinds, in bit order.
+    pub const ALL: [Fault; 6] = [
+        Fault::Stale,
+        Fault::NonFiniteState,
+        Fault::OutOfRangeState,
+        Fault::NonFiniteOutput,
+        Fault::Estop,
+        Fault::BadObjects,
+    ];
+
+    /// The bit of this fault.
+    pub const fn bit(self) -> u32 {
+        1 << self as u32
+    }
+
+    /// Name for logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Fault::Stale => "stale state",
+            Fault::NonFiniteState => "non-finite state",
+            Fault::OutOfRangeState => "out-of-range state",
+            Fault::NonFiniteOutput => "non-finite network output",
+            Fault::Estop => "e-stop",
+            Fault::BadObjects => "bad objects",
+        }
+    }
+}
+
+/// A state is stale when no new sample came for more than this many ticks.
+pub const STALE_TICKS: u32 = 3;
+
+/// Damping gain in Passive and Damping, N*m*s/rad (kp is 0).
+pub const DAMPING_KD: f32 = 1.0;
+
+/// Distance of the joystick target along the stick direction, m.
+pub const TELEOP_TARGET_DISTANCE: f32 = 1.0;
+
+/// Height of a ground object's centre relative to the standing base, m
+/// (used for targets the controller makes up: joystick, scoop button).
+pub const GROUND_TARGET_Z: f32 = -0.28;
+
+/// Joint positions for sitting down (legs folded).
+pub const SIT_POSE: [f32; NUM_JOINTS] = [0.0, 1.2, -2.6, 0.0, 1.2, -2.6, 0.0, 1.2, -2.6, 0.0, 1.2, -2.6];
+
+/// Largest target change per tick, rad: twice what the motor's velocity
+/// limit allows in one tick. Catches jumps, never the policy's fastest motion.
+pub fn max_step() -> [f32; NUM_JOINTS] {
+    core::array::from_fn(|j| 2.0 * VELOCITY_LIMIT[j] * crate::robot::CONTROL_DT)
+}
+
+/// Tunables of the controller core.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// The run mode after standing up.
+    pub mode: RunMode,
+    /// Stand up by itself when a good state arrives, and again after a
+    /// cleared fault.
+    pub auto_start: bool,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        Self { mode: RunMode::Auto, auto_start: true }
+    }
+}
+
+/// Counters the controller keeps (no allocation; read by telemetry).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Counters {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Faults by kind.
+    pub faults: [u64; 6],
+    /// Changes of the running expert.
+    pub expert_switches: u64,
+}
+
+/// The controller core.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    policy: HierarchicalPolicy,
+    sm: StateMachine,
+    /// Action fed back as the observation's previous action.
+    prev_action: [f32; NUM_JOINTS],
+    /// Last targets sent (for the rate limit and the stand-up / sit-down start).
+    last_target: [f32; NUM_JOINTS],
+    /// Pose captured when a transition started.
+    transition_from: [f32; NUM_JOINTS],
+    last_state_sequence: Option<u64>,
+    ticks_without_state: u32,
+    last_teleop_sequence: u64,
+    last_expert: Option<Expert>,
+    cmd_sequence: u64,
+    counters: Counters,
+    max_step: [f32; NUM_JOINTS],
+}
+
+/// One tick's input: the newest samples available.
+#[derive(Clone, Copy, Debug)]
+pub struct TickInput<'a> {
+    /// The newest robot state (may be the same sample as last tick).
+    pub state: &'a RobotStateMsg,
+    /// The newest objects.
+    pub objects: &'a ObjectsMsg,
+    /// The newest teleop sample.
+    pub teleop: &'a TeleopMsg,
+}
+
+impl Controller {
+    /// A controller around a loaded policy.
+    pub fn new(policy: HierarchicalPolicy, config: ControllerConfig) -> Self {
+        Self {
+            policy,
+            sm: StateMachine::new(config.mode, config.auto_start),
+            prev_action: [0.0; NUM_JOINTS],
+            last_target: DEFAULT_POSE,
+            transition_from: DEFAULT_POSE,
+            last_state_sequence: None,
+            ticks_without_state: u32::MAX / 2,
+            last_teleop_sequence: 0,
+            last_expert: None,
+            cmd_sequence: 0,
+            counters: Counters::default(),
+            max_step: max_step(),
+        }
+    }
+
+    /// Current mode.
+    pub fn mode(&self) -> Mode {
+        self.sm.mode
+    }
+
+    /// Counters so far.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// The expert that ran last tick, if any.
+    pub fn expert(&self) -> Option<Expert> {
+        self.last_expert
+    }
+
+    /// One control tick. Never panics, never allocates; the command's
+    /// targets are always within the joint limits.
+    pub fn tick(&mut self, input: &TickInput<'_>) -> JointCmdMsg {
+        self.counters.ticks += 1;
+        let state = input.state;
+
+        // Staleness: count ticks since the sequence last advanced.
+        let new_state = self.last_state_sequence != Some(state.sequence);
+        if new_state {
+            self.last_state_sequence = Some(state.sequence);
+            self.ticks_without_state = 0;
+        } else {
+            self.ticks_without_state = self.ticks_without_state.saturating_add(1);
+        }
+        let mut fault = check_state(state);
+        if self.ticks_without_state > STALE_TICKS {
+            fault |= Fault::Stale.bit();
+        }
+
+        let request = if input.teleop.sequence != self.last_teleop_sequence {
+            self.last_teleop_sequence = input.teleop.sequence;
+            ModeRequest::from_code(input.teleop.mode_request)
+        } else {
+            None
+        };
+
+        // A policy tick is computed before the state machine steps, so a
+        // non-finite output faults this very tick.
+        let mut expert = None;
+        let mut policy_targets = None;
+        if fault == 0
+            && let Mode::Run(run) = self.sm.mode
+        {
+            match self.run_policy(run, state, input) {
+                Ok(Some((e, t))) => {
+                    expert = Some(e);
+                    policy_targets = Some(t);
+                }
+                Ok(None) => {}
+                Err(f) => fault |= f,
+            }
+        }
+
+        for f in Fault::ALL {
+            if fault & f.bit() != 0 {
+                self.counters.faults[f as usize] += 1;
+            }
+        }
+        let entered = self.sm.step(Events { fault, request });
+        match entered {
+            Entered::StandUp => self.transition_from = measured_pose(state, &self.last_target),
+            Entered::SitDown => self.transition_from = self.last_target,
+            Entered::Nothing => {}
+        }
+        if !matches!(self.sm.mode, Mode::Run(_)) {
+            expert = None;
+            policy_targets = None;
+            self.prev_action = [0.0; NUM_JOINTS];
+        }
+        if expert.is_some() && self.last_expert.is_some() && expert != self.last_expert {
+            self.counters.expert_switches += 1;
+        }
+        self.last_expert = expert;
+
+        let (mut q_target, kp, kd) = match self.sm.mode {
+            Mode::Passive | Mode::Damping { .. } => (measured_pose(state, &self.last_target), 0.0, DAMPING_KD),
+            Mode::StandUp { tick } => (interpolate(&self.transition_from, &DEFAULT_POSE, tick), KP, KD),
+            Mode::SitDown { tick } => (interpolate(&self.transition_from, &SIT_POSE, tick), KP, KD),
+            Mode::Run(_) => (policy_targets.unwrap_or(DEFAULT_POSE), KP, KD),
+        };
+        // Rate limit while the motors hold a position (kp > 0); in damping
+        // the target only follows the measured pose.
+        for j in 0..NUM_JOINTS {
+            if kp > 0.0 {
+                let d = (q_target[j] - self.last_target[j]).clamp(-self.max_step[j], self.max_step[j]);
+                q_target[j] = self.last_target[j] + d;
+            }
+            q_target[j] = clamp_to_limits(j, q_target[j]);
+        }
+        self.last_target = q_target;
+        self.cmd_sequence += 1;
+        JointCmdMsg {
+            sequence: self.cmd_sequence,
+            state_sequence: state.sequence,
+            q_target,
+            kp: [kp; NUM_JOINTS],
+            kd: [kd; NUM_JOINTS],
+            expert: expert.map_or(255, |e| e as u8),
+            mode: self.sm.mode.code(),
+            _pad: [0; 6],
+            fault_flags: fault,
+            _pad2: 0,
+        }
+    }
+
+    /// Runs the hierarchy for a run mode. `Ok(None)`: hold the default pose
+    /// (no target, or stick centred).
+    #[allow(clippy::type_complexity)]
+    fn run_policy(
+        &mut self,
+        run: RunMode,
+        state: &RobotStateMsg,
+        input: &TickInput<'_>,
+    ) -> Result<Option<(Expert, [f32; NUM_JOINTS])>, u32> {
+        let nearest = input.objects.nearest_uncollected();
+        let (selection, target) = match run {
+            RunMode::Hold => return Ok(None),
+            RunMode::Auto => match nearest {
+                Some(t) => (Selection::Meta, t),
+                None => return Ok(None),
+            },
+            RunMode::Forced(e) => match nearest {
+                Some(t) => (Selection::Forced(e), t),
+                None => return Ok(None),
+            },
+            RunMode::Teleop => {
+                let t = input.teleop;
+                if t.scoop_button != 0 {
+                    let target = nearest.unwrap_or([0.45, -0.13, GROUND_TARGET_Z]);
+                    (Selection::Forced(Expert::ScoopToss), target)
+                } else {
+                    let [x, y] = t.stick;
+                    let norm = (x * x + y * y).sqrt();
+                    if !norm.is_finite() || norm < 0.1 {
+                        return Ok(None);
+                    }
+                    let d = TELEOP_TARGET_DISTANCE / norm;
+                    (Selection::Forced(Expert::Approach), [x * d, y * d, GROUND_TARGET_Z])
+                }
+            }
+        };
+        if target.iter().any(|v| !v.is_finite()) {
+            return Err(Fault::BadObjects.bit());
+        }
+        let obs = build_observation(&state.robot_state(), &self.prev_action, &target);
+        let out = self.policy.step(&obs, selection);
+        if !out.is_finite() {
+            return Err(Fault::NonFiniteOutput.bit());
+        }
+        let mut targets = [0.0; NUM_JOINTS];
+        action_to_targets(&out.action, &mut targets).map_err(|_| Fault::NonFiniteOutput.bit())?;
+        self.prev_action = out.action;
+        Ok(Some((out.expert, targets)))
+    }
+}
+
+/// The measured joint positions if they are usable, else the last target.
+fn measured_pose(state: &RobotStateMsg, fallback: &[f32; NUM_JOINTS]) -> [f32; NUM_JOINTS] {
+    if state.q.iter().all(|q| q.is_finite()) { state.q } else { *fallback }
+}
+
+/// Smoothstep interpolation from `a` to `b` at `tick` of [`TRANSITION_TICKS`].
+fn interpolate(a: &[f32; NUM_JOINTS], b: &[f32; NUM_JOINTS], tick: u32) -> [f32; NUM_JOINTS] {
+    let s = ((tick + 1) as f32 / TRANSITION_TICKS as f32).clamp(0.0, 1.0);
+    let s = s * s * (3.0 - 2.0 * s);
+    core::array::from_fn(|j| a[j] + (b[j] - a[j]) * s)
+}
+
+/// Margin beyond the joint limits a measured position may read, rad.
+const Q_MARGIN: f32 = 0.3;
+
+/// Fault bits of a robot state's content (not its age).
+pub fn check_state(s: &RobotStateMsg) -> u32 {
+    let finite = s.orientation.iter().chain(&s.gyro).chain(&s.accel).chain(&s.q).chain(&s.dq).all(|v| v.is_finite());
+    if !finite {
+        return Fault::NonFiniteState.bit();
+    }
+    let mut f = 0;
+    let norm2: f32 = s.orientation.iter().map(|v| v * v).sum();
+    let q_ok = (0..NUM_JOINTS).all(|j| s.q[j] >= Q_MIN[j] - Q_MARGIN && s.q[j] <= Q_MAX[j] + Q_MARGIN);
+    let dq_ok = (0..NUM_JOINTS).all(|j| s.dq[j].abs() <= 3.0 * VELOCITY_LIMIT[j]);
+    let imu_ok = s.gyro.iter().all(|w| w.abs() <= 60.0) && s.accel.iter().all(|a| a.abs() <= 300.0);
+    if !(0.81..=1.21).contains(&norm2) || !q_ok || !dq_ok || !imu_ok {
+        f |= Fault::OutOfRangeState.bit();
+    }
+    if s.status & status::ESTOP != 0 {
+        f |= Fault::Estop.bit();
+    }
+    f
+}

@@ -1,0 +1,194 @@
+//! Flight recorder: every tick's inputs and output, to a file that replays
+//! bit-exactly and opens outside this project.
+//!
+//! Format (little-endian):
+//!
+//! ```text
+//! magic    8 bytes  "SCOOPREC"
+//! version  u32      1
+//! hlen     u32      length of the JSON header that follows
+//! header   hlen bytes of UTF-8 JSON: {"layout_version", "record_size", "mode",
+//!          "auto_start", "models": {"meta", "approach", "scoop_toss"} (content hashes)}
+//! records  until EOF, each `record_size` (704) bytes:
+//!          tick u64 | RobotStateMsg (208) | ObjectsMsg (280) | TeleopMsg (32) | JointCmdMsg (176)
+//! ```
+//!
+//! Each message is its `#[repr(C)]` bytes as documented in
+//! [`crate::messages`]; e.g. in Python `numpy.fromfile(f, dtype=..., offset=16 + hlen)`
+//! with a structured dtype of those fields.
+
+use std::fs::File;
+use std::io::{BufReader, BufWriter, Read, Write};
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::messages::{JointCmdMsg, LAYOUT_VERSION, ObjectsMsg, RobotStateMsg, TeleopMsg};
+
+/// File magic.
+pub const MAGIC: &[u8; 8] = b"SCOOPREC";
+/// Format version.
+pub const VERSION: u32 = 1;
+/// Bytes per record.
+pub const RECORD_SIZE: usize = 8
+    + core::mem::size_of::<RobotStateMsg>()
+    + core::mem::size_of::<ObjectsMsg>()
+    + core::mem::size_of::<TeleopMsg>()
+    + core::mem::size_of::<JointCmdMsg>();
+
+/// The JSON header.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Header {
+    /// [`LAYOUT_VERSION`] of the messages.
+    pub layout_version: u32,
+    /// [`RECORD_SIZE`].
+    pub record_size: usize,
+    /// Mode code the controller was configured with.
+    pub mode: String,
+    /// Whether it stood up by itself.
+    pub auto_start: bool,
+    /// Content hashes of the models, by role name.
+    pub models: std::collections::BTreeMap<String, String>,
+}
+
+/// Message types stored as raw bytes.
+///
+/// # Safety
+/// Implementors are `#[repr(C)]` structs of integers and floats only, with
+/// no implicit padding, so every byte pattern is a valid value.
+pub unsafe trait Plain: Copy {}
+// SAFETY: all four are repr(C) integer/float structs with explicit padding
+// fields (their layouts are asserted in `messages::tests`).
+unsafe impl Plain for RobotStateMsg {}
+// SAFETY: as above.
+unsafe impl Plain for ObjectsMsg {}
+// SAFETY: as above.
+unsafe impl Plain for TeleopMsg {}
+// SAFETY: as above.
+unsafe impl Plain for JointCmdMsg {}
+
+/// The bytes of a message.
+pub fn bytes_of<T: Plain>(v: &T) -> &[u8] {
+    // SAFETY: `Plain` types have no padding, so all bytes are initialized.
+    unsafe { core::slice::from_raw_parts((v as *const T).cast::<u8>(), core::mem::size_of::<T>()) }
+}
+
+/// A message from its bytes (`b` must hold at least `size_of::<T>()`).
+fn from_bytes<T: Plain>(b: &[u8]) -> T {
+    assert!(b.len() >= core::mem::size_of::<T>());
+    // SAFETY: length checked; every byte pattern is a valid `Plain` value.
+    unsafe { core::ptr::read_unaligned(b.as_ptr().cast::<T>()) }
+}
+
+/// One recorded tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    /// Tick index.
+    pub tick: u64,
+    /// State input.
+    pub state: RobotStateMsg,
+    /// Objects input.
+    pub objects: ObjectsMsg,
+    /// Teleop input.
+    pub teleop: TeleopMsg,
+    /// Command output.
+    pub cmd: JointCmdMsg,
+}
+
+/// Appends records to a file through a buffer; no allocation per record.
+pub struct Recorder {
+    out: BufWriter<File>,
+}
+
+impl Recorder {
+    /// Creates the file and writes the header.
+    pub fn create(path: impl AsRef<Path>, header: &Header) -> std::io::Result<Self> {
+        let mut out = BufWriter::with_capacity(1 << 16, File::create(path)?);
+        let json = serde_json::to_vec(header).map_err(std::io::Error::other)?;
+        out.write_all(MAGIC)?;
+        out.write_all(&VERSION.to_le_bytes())?;
+        out.write_all(&(json.len() as u32).to_le_bytes())?;
+        out.write_all(&json)?;
+        Ok(Self { out })
+    }
+
+    /// Appends one tick.
+    pub fn record(&mut self, r: &Record) -> std::io::Result<()> {
+        self.out.write_all(&r.tick.to_le_bytes())?;
+        self.out.write_all(bytes_of(&r.state))?;
+        self.out.write_all(bytes_of(&r.objects))?;
+        self.out.write_all(bytes_of(&r.teleop))?;
+        self.out.write_all(bytes_of(&r.cmd))
+    }
+
+    /// Flushes buffered records to the file.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+}
+
+/// Why a recording could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    /// I/O.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// Not a recording or another version.
+    #[error("not a scoop-toss flight recording (bad magic or version {0})")]
+    Format(u32),
+    /// Header JSON unreadable.
+    #[error("bad recording header: {0}")]
+    Header(String),
+    /// Recorded with other message layouts.
+    #[error(
+        "recording has layout version {found} / record size {size}, this build reads {LAYOUT_VERSION} / {RECORD_SIZE}"
+    )]
+    Layout {
+        /// Layout version in the file.
+        found: u32,
+        /// Record size in the file.
+        size: usize,
+    },
+}
+
+/// Reads a whole recording. A trailing partial record (the process died
+/// mid-write) is dropped; everything before it is kept.
+pub fn read(path: impl AsRef<Path>) -> Result<(Header, Vec<Record>), RecordingError> {
+    let mut f = BufReader::new(File::open(path)?);
+    let mut fixed = [0u8; 16];
+    f.read_exact(&mut fixed)?;
+    let version = u32::from_le_bytes(fixed[8..12].try_into().expect("4 bytes"));
+    if &fixed[..8] != MAGIC || version != VERSION {
+        return Err(RecordingError::Format(version));
+    }
+    let hlen = u32::from_le_bytes(fixed[12..16].try_into().expect("4 bytes")) as usize;
+    if hlen > 1 << 20 {
+        return Err(RecordingError::Header(format!("header length {hlen} is implausible")));
+    }
+    let mut json = vec![0u8; hlen];
+    f.read_exact(&mut json)?;
+    let header: Header = serde_json::from_slice(&json).map_err(|e| RecordingError::Header(e.to_string()))?;
+    if header.layout_version != LAYOUT_VERSION || header.record_size != RECORD_SIZE {
+        return Err(RecordingError::Layout { found: header.layout_version, size: header.record_size });
+    }
+    let mut data = Vec::new();
+    f.read_to_end(&mut data)?;
+    let records = data
+        .chunks_exact(RECORD_SIZE)
+        .map(|b| {
+            let (s, o, t) =
+                (8, 8 + size_of::<RobotStateMsg>(), 8 + size_of::<RobotStateMsg>() + size_of::<ObjectsMsg>());
+            let c = t + size_of::<TeleopMsg>();
+            Record {
+                tick: u64::from_le_bytes(b[..8].try_into().expect("8 bytes")),
+                state: from_bytes(&b[s..]),
+                objects: from_bytes(&b[o..]),
+                teleop: from_bytes(&b[t..]),
+                cmd: from_bytes(&b[c..]),
+            }
+        })
+        .collect();
+    Ok((header, records))
+}
+
+use core::mem::size_of;
