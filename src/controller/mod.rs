@@ -258,12 +258,12 @@ impl Controller {
         };
         // Rate limit while the motors hold a position (kp > 0); in damping
         // the target only follows the measured pose.
-        for j in 0..NUM_JOINTS {
+        for (j, q) in q_target.iter_mut().enumerate() {
             if kp > 0.0 {
-                let d = (q_target[j] - self.last_target[j]).clamp(-self.max_step[j], self.max_step[j]);
-                q_target[j] = self.last_target[j] + d;
+                let d = (*q - self.last_target[j]).clamp(-self.max_step[j], self.max_step[j]);
+                *q = self.last_target[j] + d;
             }
-            q_target[j] = clamp_to_limits(j, q_target[j]);
+            *q = clamp_to_limits(j, *q);
         }
         self.last_target = q_target;
         self.cmd_sequence += 1;

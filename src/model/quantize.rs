@@ -65,7 +65,11 @@ pub fn synthetic_observations(n: usize, seed: u64) -> Vec<Observation> {
         (normal(0.05), normal(0.5), normal(1.0), normal(0.3), normal(2.0), normal(0.5));
     (0..n)
         .map(|_| {
-            let (roll, pitch, yaw) = (tilt.sample(&mut rng), tilt.sample(&mut rng), rng.random_range(-3.14f32..3.14));
+            let (roll, pitch, yaw) = (
+                tilt.sample(&mut rng),
+                tilt.sample(&mut rng),
+                rng.random_range(-core::f32::consts::PI..core::f32::consts::PI),
+            );
             let q = nalgebra::UnitQuaternion::from_euler_angles(roll, pitch, yaw);
             let mut state = RobotState {
                 orientation: [q.w, q.i, q.j, q.k],
@@ -80,7 +84,7 @@ pub fn synthetic_observations(n: usize, seed: u64) -> Vec<Observation> {
             }
             let prev: [f32; NUM_JOINTS] = core::array::from_fn(|_| act.sample(&mut rng));
             let r = 5.0 * rng.random::<f32>().sqrt();
-            let a = rng.random_range(-3.14f32..3.14);
+            let a = rng.random_range(-core::f32::consts::PI..core::f32::consts::PI);
             build_observation(&state, &prev, &[r * a.cos(), r * a.sin(), -0.3])
         })
         .collect()
