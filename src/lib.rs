@@ -18,6 +18,7 @@
 //!   telemetry and the flight recorder.
 
 pub mod controller;
+pub mod ipc;
 pub mod kinematics;
 pub mod messages;
 pub mod mlp;

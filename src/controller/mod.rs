@@ -11,6 +11,7 @@
 //! target is clamped to the joint limits and to a maximum change per tick;
 //! a non-finite network output is a fault, never a command.
 
+pub mod realtime;
 pub mod recorder;
 pub mod state_machine;
 pub mod telemetry;

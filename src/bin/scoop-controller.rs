@@ -1,0 +1,244 @@
+//! `scoop-controller`: the onboard controller process.
+//!
+//! Loads the three model files, opens the iceoryx2 services and runs the
+//! 50 Hz loop (lockstep with a simulator, or free-run on a robot) with the
+//! safety state machine; `replay` re-runs a flight recording.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use scoop_toss::controller::realtime::{self, LoopConfig, RealTime, Sync, Wake};
+use scoop_toss::controller::recorder::{self, Header, bytes_of};
+use scoop_toss::controller::{Controller, ControllerConfig, RunMode, TickInput};
+use scoop_toss::messages::{LAYOUT_VERSION, ServiceNames};
+use scoop_toss::model::{Model, Role};
+use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision};
+
+/// The Scoop-and-Toss onboard controller.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PrecisionArg {
+    F32,
+    Int8,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ModeArg {
+    /// The meta-policy picks approach or scoop_toss every tick.
+    Auto,
+    /// Joystick on robot/teleop: the stick steers the approach expert, the
+    /// button runs scoop_toss.
+    Teleop,
+    /// Stand at the default pose.
+    Hold,
+    /// The approach expert only.
+    Approach,
+    /// The scoop_toss expert only.
+    ScoopToss,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SyncArg {
+    /// Tick on every new state and answer it (simulator pairing).
+    Lockstep,
+    /// Tick on absolute 50 Hz deadlines with the newest state (robot).
+    FreeRun,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum WakeArg {
+    /// Spin on the state subscriber (lowest latency; uses a whole core).
+    BusyPoll,
+    /// Sleep on the state_ready event.
+    Event,
+}
+
+#[derive(clap::Args)]
+struct ModelArgs {
+    /// Directory with meta/approach/scoop_toss.{f32,int8}.safetensors.
+    #[arg(long, default_value = "models")]
+    models: PathBuf,
+    /// Which files to load.
+    #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
+    precision: PrecisionArg,
+    /// What runs once the robot stands.
+    #[arg(long, value_enum, default_value_t = ModeArg::Auto)]
+    mode: ModeArg,
+    /// Do not stand up by itself: wait for a mode request on robot/teleop
+    /// (use on hardware).
+    #[arg(long)]
+    no_auto_start: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the control loop.
+    Run {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Service name prefix (two robots or test runs on one machine use
+        /// different prefixes).
+        #[arg(long, default_value = "scoop")]
+        prefix: String,
+        /// Loop clocking.
+        #[arg(long, value_enum, default_value_t = SyncArg::Lockstep)]
+        sync: SyncArg,
+        /// How lockstep waits for a state.
+        #[arg(long, value_enum, default_value_t = WakeArg::Event)]
+        wake: WakeArg,
+        /// Record every tick's inputs and outputs to this file.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Lock memory (mlockall).
+        #[arg(long)]
+        mlock: bool,
+        /// Run SCHED_FIFO at this priority (1-99; needs privileges).
+        #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
+        rt_priority: Option<i32>,
+        /// Pin to this CPU.
+        #[arg(long)]
+        cpu: Option<usize>,
+        /// Stop after this many ticks.
+        #[arg(long)]
+        max_ticks: Option<u64>,
+        /// Print a status line every this many ticks (0: never).
+        #[arg(long, default_value_t = 250)]
+        print_every: u64,
+    },
+    /// Re-run a flight recording through the same policy and report
+    /// whether every command is bit-identical.
+    Replay {
+        /// The recording.
+        file: PathBuf,
+        #[command(flatten)]
+        model: ModelArgs,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("scoop-controller: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Error>> {
+    let precision = match args.precision {
+        PrecisionArg::F32 => Precision::F32,
+        PrecisionArg::Int8 => Precision::Int8,
+    };
+    let mut models = BTreeMap::new();
+    let mut loaded = Vec::new();
+    for role in [Role::Meta, Role::Approach, Role::ScoopToss] {
+        let path = args.models.join(precision.file_name(role));
+        let m = Model::load(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+        eprintln!("loaded {} ({}): {}", path.display(), m.content_hash()?, m.meta.provenance);
+        models.insert(role.name().to_string(), m.content_hash()?);
+        loaded.push(m);
+    }
+    let policy = HierarchicalPolicy::new(&loaded[0], &loaded[1], &loaded[2])?;
+    let mode = match args.mode {
+        ModeArg::Auto => RunMode::Auto,
+        ModeArg::Teleop => RunMode::Teleop,
+        ModeArg::Hold => RunMode::Hold,
+        ModeArg::Approach => RunMode::Forced(Expert::Approach),
+        ModeArg::ScoopToss => RunMode::Forced(Expert::ScoopToss),
+    };
+    let config = ControllerConfig { mode, auto_start: !args.no_auto_start };
+    let header = Header {
+        layout_version: LAYOUT_VERSION,
+        record_size: recorder::RECORD_SIZE,
+        mode: format!("{mode:?}"),
+        auto_start: config.auto_start,
+        models,
+    };
+    Ok((Controller::new(policy, config), header))
+}
+
+fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Run { model, prefix, sync, wake, record, mlock, rt_priority, cpu, max_ticks, print_every } => {
+            let (mut controller, header) = load(&model)?;
+            for line in realtime::setup_realtime(&RealTime { lock_memory: mlock, fifo_priority: rt_priority, cpu }) {
+                eprintln!("{line}");
+            }
+            let cfg = LoopConfig {
+                names: ServiceNames::new(&prefix),
+                node_name: "scoop-controller".into(),
+                sync: match sync {
+                    SyncArg::Lockstep => Sync::Lockstep,
+                    SyncArg::FreeRun => Sync::FreeRun,
+                },
+                wake: match wake {
+                    WakeArg::BusyPoll => Wake::BusyPoll,
+                    WakeArg::Event => Wake::Event,
+                },
+                record: record.map(|p| (p, header)),
+                max_ticks,
+                telemetry_every: 10,
+                print_every,
+            };
+            eprintln!("controller on {prefix}/robot/*: waiting for robot/state");
+            let s = realtime::run(&mut controller, &cfg)?;
+            println!(
+                "ticks {}, latency p50 {:.1} us, p99 {:.1} us, max {:.1} us, deadline misses {}, expert switches {}, faults: {}",
+                s.ticks,
+                s.latency.quantile(0.5) as f64 / 1e3,
+                s.latency.quantile(0.99) as f64 / 1e3,
+                s.latency.max() as f64 / 1e3,
+                s.deadline_misses,
+                s.expert_switches,
+                realtime::fault_report(&s.faults),
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay { file, model } => {
+            let (header, records) = recorder::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            let (mut controller, ours) = load(&model)?;
+            if header.models != ours.models {
+                return Err(format!(
+                    "the recording was made with other models: {:?}, loaded {:?}",
+                    header.models, ours.models
+                )
+                .into());
+            }
+            if header.mode != ours.mode || header.auto_start != ours.auto_start {
+                return Err(format!(
+                    "the recording used mode {} (auto start {}); pass the same --mode / --no-auto-start",
+                    header.mode, header.auto_start
+                )
+                .into());
+            }
+            let mut first_mismatch = None;
+            let mut mismatches = 0usize;
+            for r in &records {
+                let cmd = controller.tick(&TickInput { state: &r.state, objects: &r.objects, teleop: &r.teleop });
+                if bytes_of(&cmd) != bytes_of(&r.cmd) {
+                    mismatches += 1;
+                    first_mismatch.get_or_insert(r.tick);
+                }
+            }
+            match first_mismatch {
+                None => {
+                    println!("replayed {} ticks: every command bit-identical", records.len());
+                    Ok(ExitCode::SUCCESS)
+                }
+                Some(t) => {
+                    println!("replayed {} ticks: {mismatches} commands differ, first at tick {t}", records.len());
+                    Ok(ExitCode::from(3))
+                }
+            }
+        }
+    }
+}

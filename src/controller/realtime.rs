@@ -1,0 +1,316 @@
+//! The controller process's loop around [`super::Controller::tick`]: wait
+//! for a state (lockstep) or a deadline (free-run), tick, publish, record,
+//! report. Nothing in here allocates once the loop runs.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use super::recorder::{Header, Record, Recorder};
+use super::telemetry::LatencyHistogram;
+use super::{Controller, Fault, TickInput};
+use crate::ipc::{ControllerPorts, IpcError, publish, receive_newest, wait_event};
+use crate::messages::{ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg};
+use crate::robot::CONTROL_DT;
+
+/// How the loop is clocked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sync {
+    /// Tick on every new state (simulator pairing): the command answers it.
+    Lockstep,
+    /// Tick on absolute 50 Hz deadlines with the newest state (robot).
+    FreeRun,
+}
+
+/// How the lockstep loop waits for a state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Wake {
+    /// Spin on the subscriber: lowest latency, burns a core.
+    BusyPoll,
+    /// Sleep on the `state_ready` event.
+    Event,
+}
+
+/// Optional real-time setup of the process.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RealTime {
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)`: no page faults in the loop.
+    pub lock_memory: bool,
+    /// SCHED_FIFO at this priority (1-99).
+    pub fifo_priority: Option<i32>,
+    /// Pin the process to this CPU.
+    pub cpu: Option<usize>,
+}
+
+/// Everything the loop needs besides the controller.
+#[derive(Clone, Debug)]
+pub struct LoopConfig {
+    /// Service names.
+    pub names: ServiceNames,
+    /// iceoryx2 node name.
+    pub node_name: String,
+    /// Clocking.
+    pub sync: Sync,
+    /// Lockstep wake-up.
+    pub wake: Wake,
+    /// Flight recording file and its header.
+    pub record: Option<(PathBuf, Header)>,
+    /// Stop after this many ticks (tests, benchmarks).
+    pub max_ticks: Option<u64>,
+    /// Publish telemetry every this many ticks.
+    pub telemetry_every: u64,
+    /// Print a status line every this many ticks (0: never).
+    pub print_every: u64,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct Summary {
+    /// Ticks run.
+    pub ticks: u64,
+    /// Tick latency histogram (state in hand -> command published).
+    pub latency: LatencyHistogram,
+    /// Free-run deadlines missed.
+    pub deadline_misses: u64,
+    /// Faults by kind.
+    pub faults: [u64; 6],
+    /// Expert switches.
+    pub expert_switches: u64,
+}
+
+/// Applies [`RealTime`]; returns one line per setting saying what the OS
+/// did. Refusals (no privilege, no such CPU) are reported, not fatal.
+pub fn setup_realtime(rt: &RealTime) -> Vec<String> {
+    let mut report = Vec::new();
+    let os_err = || std::io::Error::last_os_error();
+    if rt.lock_memory {
+        // SAFETY: plain syscall with constant flags.
+        let r = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+        report.push(if r == 0 {
+            "mlockall: ok".into()
+        } else {
+            format!("mlockall: refused ({}), continuing", os_err())
+        });
+    }
+    if let Some(prio) = rt.fifo_priority {
+        let param = libc::sched_param { sched_priority: prio };
+        // SAFETY: valid pointer to an initialized sched_param.
+        let r = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        report.push(if r == 0 {
+            format!("SCHED_FIFO priority {prio}: ok")
+        } else {
+            format!("SCHED_FIFO priority {prio}: refused ({}), continuing with the default scheduler", os_err())
+        });
+    }
+    if let Some(cpu) = rt.cpu {
+        // SAFETY: cpu_set_t is plain data; CPU_SET indexes within its size
+        // (checked against CPU_SETSIZE first).
+        let r = unsafe {
+            let mut set: libc::cpu_set_t = core::mem::zeroed();
+            if cpu >= libc::CPU_SETSIZE as usize {
+                -1
+            } else {
+                libc::CPU_SET(cpu, &mut set);
+                libc::sched_setaffinity(0, core::mem::size_of::<libc::cpu_set_t>(), &set)
+            }
+        };
+        report.push(if r == 0 {
+            format!("CPU affinity {cpu}: ok")
+        } else {
+            format!("CPU affinity {cpu}: refused, continuing")
+        });
+    }
+    report
+}
+
+/// Absolute-deadline sleep on CLOCK_MONOTONIC (no drift, unlike sleep(20 ms)).
+struct Deadline {
+    next: libc::timespec,
+    period_ns: i64,
+}
+
+impl Deadline {
+    fn now() -> libc::timespec {
+        let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+        // SAFETY: valid out-pointer.
+        unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+        ts
+    }
+
+    fn ns(ts: &libc::timespec) -> i64 {
+        ts.tv_sec * 1_000_000_000 + ts.tv_nsec
+    }
+
+    fn start(period: Duration) -> Self {
+        let mut d = Self { next: Self::now(), period_ns: period.as_nanos() as i64 };
+        d.advance();
+        d
+    }
+
+    fn advance(&mut self) {
+        let t = Self::ns(&self.next) + self.period_ns;
+        self.next = libc::timespec { tv_sec: t / 1_000_000_000, tv_nsec: t % 1_000_000_000 };
+    }
+
+    fn sleep(&self) {
+        // SAFETY: valid timespec; EINTR just wakes us early (loop re-checks).
+        unsafe { libc::clock_nanosleep(libc::CLOCK_MONOTONIC, libc::TIMER_ABSTIME, &self.next, core::ptr::null_mut()) };
+    }
+
+    /// Moves to the next deadline; returns how many were missed.
+    fn next_after_tick(&mut self) -> u64 {
+        self.advance();
+        let now = Self::ns(&Self::now());
+        let mut missed = 0;
+        while Self::ns(&self.next) < now {
+            self.advance();
+            missed += 1;
+        }
+        missed
+    }
+}
+
+/// Runs the loop until a signal, `max_ticks`, or an IPC error.
+pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, IpcError> {
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let _ = signal_hook::flag::register(sig, Arc::clone(&stop));
+    }
+    crate::ipc::cleanup_dead_nodes();
+    let ports = ControllerPorts::open(&cfg.node_name, &cfg.names)?;
+    let mut recorder = match &cfg.record {
+        Some((path, header)) => Some(
+            Recorder::create(path, header)
+                .map_err(|e| IpcError::Transfer(format!("cannot create recording {}: {e}", path.display())))?,
+        ),
+        None => None,
+    };
+
+    let mut state = RobotStateMsg::ZERO;
+    let mut objects = ObjectsMsg::EMPTY;
+    let mut teleop = TeleopMsg::IDLE;
+    let mut latency = LatencyHistogram::default();
+    let mut window = LatencyHistogram::default();
+    let mut deadline_misses = 0u64;
+    let mut deadline = Deadline::start(Duration::from_secs_f32(CONTROL_DT));
+    let period = Duration::from_secs_f32(CONTROL_DT);
+    let mut telemetry_seq = 0u64;
+    let mut ticks = 0u64;
+    let mut last_print = Instant::now();
+
+    while !stop.load(Ordering::Relaxed) && cfg.max_ticks.is_none_or(|m| ticks < m) {
+        // Wait for the next tick's reason to run.
+        let got_state = match cfg.sync {
+            Sync::FreeRun => {
+                deadline.sleep();
+                receive_newest(&ports.state, &mut state)?
+            }
+            Sync::Lockstep => match cfg.wake {
+                Wake::BusyPoll => {
+                    let t0 = Instant::now();
+                    let mut got = false;
+                    // Spin, but tick anyway after one period without a state,
+                    // so a dead peer is detected as stale.
+                    while !got && t0.elapsed() < period && !stop.load(Ordering::Relaxed) {
+                        got = receive_newest(&ports.state, &mut state)?;
+                        if !got {
+                            core::hint::spin_loop();
+                        }
+                    }
+                    got
+                }
+                Wake::Event => {
+                    let mut got = receive_newest(&ports.state, &mut state)?;
+                    if !got {
+                        wait_event(&ports.state_ready, period)?;
+                        got = receive_newest(&ports.state, &mut state)?;
+                    }
+                    got
+                }
+            },
+        };
+        if stop.load(Ordering::Relaxed) {
+            break;
+        }
+        // Until the first state ever arrives there is nothing to control
+        // (and nothing to call stale).
+        if !got_state && state.sequence == 0 && cfg.sync == Sync::Lockstep {
+            continue;
+        }
+        let t_in = Instant::now();
+        receive_newest(&ports.objects, &mut objects)?;
+        receive_newest(&ports.teleop, &mut teleop)?;
+        let cmd = controller.tick(&TickInput { state: &state, objects: &objects, teleop: &teleop });
+        publish(&ports.joint_cmd, cmd)?;
+        // The notify is a system call (~5-10 us); a busy-polling peer does
+        // not need it.
+        if cfg.wake == Wake::Event {
+            let _ = ports.cmd_ready.notify();
+        }
+        let ns = t_in.elapsed().as_nanos() as u64;
+        if got_state || cfg.sync == Sync::FreeRun {
+            latency.record(ns);
+            window.record(ns);
+        }
+        ticks += 1;
+        if let Some(r) = recorder.as_mut() {
+            let rec = Record { tick: ticks, state, objects, teleop, cmd };
+            r.record(&rec).map_err(|e| IpcError::Transfer(format!("recording: {e}")))?;
+        }
+        if cfg.sync == Sync::FreeRun {
+            deadline_misses += deadline.next_after_tick();
+        }
+        if cfg.telemetry_every > 0 && ticks.is_multiple_of(cfg.telemetry_every) {
+            telemetry_seq += 1;
+            let c = controller.counters();
+            let msg = TelemetryMsg {
+                sequence: telemetry_seq,
+                ticks,
+                latency_p50_ns: window.quantile(0.5),
+                latency_p99_ns: window.quantile(0.99),
+                latency_max_ns: window.max(),
+                deadline_misses,
+                expert_switches: c.expert_switches,
+                faults: c.faults,
+                mode: controller.mode().code(),
+                expert: controller.expert().map_or(255, |e| e as u8),
+                _pad: [0; 6],
+            };
+            publish(&ports.telemetry, msg)?;
+        }
+        if cfg.print_every > 0 && ticks.is_multiple_of(cfg.print_every) {
+            // Printing allocates; it runs once every few seconds, off the
+            // latency-critical part of the tick (after the command is out).
+            let c = controller.counters();
+            let faults: u64 = c.faults.iter().sum();
+            eprintln!(
+                "tick {ticks}: mode {}, expert {}, latency p50 {:.1} us p99 {:.1} us max {:.1} us, misses {deadline_misses}, faults {faults}, switches {} ({:.1} s)",
+                controller.mode().name(),
+                controller.expert().map_or("-", |e| e.name()),
+                window.quantile(0.5) as f64 / 1e3,
+                window.quantile(0.99) as f64 / 1e3,
+                window.max() as f64 / 1e3,
+                c.expert_switches,
+                last_print.elapsed().as_secs_f32(),
+            );
+            window.clear();
+            last_print = Instant::now();
+        }
+    }
+    if let Some(r) = recorder.as_mut() {
+        r.flush().map_err(|e| IpcError::Transfer(format!("recording: {e}")))?;
+    }
+    let c = controller.counters();
+    Ok(Summary { ticks, latency, deadline_misses, faults: c.faults, expert_switches: c.expert_switches })
+}
+
+/// One line per fault kind that occurred.
+pub fn fault_report(faults: &[u64; 6]) -> String {
+    let parts: Vec<String> = Fault::ALL
+        .iter()
+        .filter(|f| faults[**f as usize] > 0)
+        .map(|f| format!("{} x{}", f.name(), faults[*f as usize]))
+        .collect();
+    if parts.is_empty() { "none".into() } else { parts.join(", ") }
+}

@@ -1,0 +1,272 @@
+//! iceoryx2 ports for both sides of the link: [`ControllerPorts`] for the
+//! controller, [`RobotPorts`] for whatever supplies the robot (the
+//! simulator, a hardware bridge, the stand-in robot of the tests).
+//!
+//! Both sides open every service with the same settings through
+//! [`open_pubsub`] / [`open_event`], with iceoryx2's built-in default
+//! configuration (not a config file looked up relative to the working
+//! directory), so two processes always agree. A peer built with another
+//! payload layout fails here with [`IpcError::Open`], naming the service,
+//! the type this build expects and its size.
+
+use core::fmt::Debug;
+use core::time::Duration;
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::messages::{JointCmdMsg, ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg};
+
+/// The iceoryx2 service flavour: inter-process, single-threaded ports.
+pub type Svc = ipc::Service;
+
+/// What went wrong opening or using the link.
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// Creating the iceoryx2 node failed.
+    #[error("cannot create iceoryx2 node: {0}")]
+    Node(String),
+    /// A service name is invalid.
+    #[error("invalid service name {name:?}: {reason}")]
+    Name {
+        /// The name.
+        name: String,
+        /// Why.
+        reason: String,
+    },
+    /// Opening a service or port failed (e.g. the peer uses another layout).
+    #[error(
+        "cannot open {service:?} for {type_name} ({size} bytes): {reason} (a peer built with another message layout version?)"
+    )]
+    Open {
+        /// Service name.
+        service: String,
+        /// The payload type this build uses.
+        type_name: &'static str,
+        /// Its size.
+        size: usize,
+        /// iceoryx2's error.
+        reason: String,
+    },
+    /// Sending or receiving failed.
+    #[error("{0}")]
+    Transfer(String),
+}
+
+/// Creates a node with the built-in default configuration.
+pub fn node(name: &str) -> Result<Node<Svc>, IpcError> {
+    let name = NodeName::new(name).map_err(|e| IpcError::Node(format!("{e:?}")))?;
+    NodeBuilder::new()
+        .name(&name)
+        .config(&iceoryx2::config::Config::default())
+        // Our loops watch SIGINT/SIGTERM themselves (signal-hook flags).
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<Svc>()
+        .map_err(|e| IpcError::Node(format!("{e:?}")))
+}
+
+fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(name).map_err(|e| IpcError::Name { name: name.into(), reason: format!("{e:?}") })
+}
+
+fn open_err<T>(service: &str, e: impl Debug) -> IpcError {
+    IpcError::Open {
+        service: service.into(),
+        type_name: core::any::type_name::<T>(),
+        size: core::mem::size_of::<T>(),
+        reason: format!("{e:?}"),
+    }
+}
+
+/// Opens (or creates) a publish-subscribe service with this project's
+/// settings: a subscriber sees the newest samples (history 1, small buffer,
+/// the oldest dropped when full), up to 4 publishers and 8 subscribers.
+pub fn open_pubsub<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>, IpcError> {
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
+        .history_size(1)
+        .subscriber_max_buffer_size(4)
+        .enable_safe_overflow(true)
+        .max_publishers(4)
+        .max_subscribers(8)
+        .max_nodes(16)
+        .open_or_create()
+        .map_err(|e| open_err::<T>(name, e))
+}
+
+/// Opens (or creates) an event service with one event id (the listener
+/// then scans a one-bit set, ~5 us cheaper per wake than the default 255).
+pub fn open_event(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, IpcError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .event_id_max_value(1)
+        .max_notifiers(4)
+        .max_listeners(4)
+        .max_nodes(16)
+        .open_or_create()
+        .map_err(|e| open_err::<u8>(name, e))
+}
+
+fn publisher<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<Publisher<Svc, T, ()>, IpcError> {
+    open_pubsub::<T>(node, name)?.publisher_builder().create().map_err(|e| open_err::<T>(name, e))
+}
+
+fn subscriber<T: Debug + ZeroCopySend + Copy + 'static>(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<Subscriber<Svc, T, ()>, IpcError> {
+    open_pubsub::<T>(node, name)?.subscriber_builder().create().map_err(|e| open_err::<T>(name, e))
+}
+
+/// Publishes one sample by value (zero-copy loan, write, send).
+pub fn publish<T: Debug + ZeroCopySend + Copy>(p: &Publisher<Svc, T, ()>, value: T) -> Result<(), IpcError> {
+    let s = p.loan_uninit().map_err(|e| IpcError::Transfer(format!("loan: {e:?}")))?;
+    s.write_payload(value).send().map_err(|e| IpcError::Transfer(format!("send: {e:?}")))?;
+    Ok(())
+}
+
+/// Drains a subscriber, keeping the newest sample. Returns whether one came.
+pub fn receive_newest<T: Debug + ZeroCopySend + Copy>(
+    s: &Subscriber<Svc, T, ()>,
+    newest: &mut T,
+) -> Result<bool, IpcError> {
+    let mut got = false;
+    while let Some(sample) = s.receive().map_err(|e| IpcError::Transfer(format!("receive: {e:?}")))? {
+        *newest = *sample;
+        got = true;
+    }
+    Ok(got)
+}
+
+fn listener(node: &Node<Svc>, name: &str) -> Result<Listener<Svc>, IpcError> {
+    open_event(node, name)?.listener_builder().create().map_err(|e| open_err::<u8>(name, e))
+}
+
+fn notifier(node: &Node<Svc>, name: &str) -> Result<Notifier<Svc>, IpcError> {
+    open_event(node, name)?.notifier_builder().create().map_err(|e| open_err::<u8>(name, e))
+}
+
+/// Waits on `l` for at most `timeout`; true if woken by an event.
+pub fn wait_event(l: &Listener<Svc>, timeout: Duration) -> Result<bool, IpcError> {
+    match l.timed_wait(|_| (), timeout) {
+        Ok(n) => Ok(n > 0),
+        // A signal (SIGTERM, SIGINT) cut the wait short: the caller's stop
+        // flag decides what happens next.
+        Err(ListenerWaitError::InterruptSignal) => Ok(false),
+        Err(e) => Err(IpcError::Transfer(format!("wait: {e:?}"))),
+    }
+}
+
+/// The controller's end of the link.
+pub struct ControllerPorts {
+    /// The node (kept alive with the ports).
+    pub node: Node<Svc>,
+    /// `robot/state`.
+    pub state: Subscriber<Svc, RobotStateMsg, ()>,
+    /// `robot/objects`.
+    pub objects: Subscriber<Svc, ObjectsMsg, ()>,
+    /// `robot/teleop`.
+    pub teleop: Subscriber<Svc, TeleopMsg, ()>,
+    /// `robot/joint_cmd`.
+    pub joint_cmd: Publisher<Svc, JointCmdMsg, ()>,
+    /// `robot/telemetry`.
+    pub telemetry: Publisher<Svc, TelemetryMsg, ()>,
+    /// Woken when the robot side publishes a state (event-wake mode).
+    pub state_ready: Listener<Svc>,
+    /// Notified after each command.
+    pub cmd_ready: Notifier<Svc>,
+}
+
+impl ControllerPorts {
+    /// Opens every port under `names`.
+    pub fn open(node_name: &str, names: &ServiceNames) -> Result<Self, IpcError> {
+        let node = node(node_name)?;
+        Ok(Self {
+            state: subscriber(&node, &names.state)?,
+            objects: subscriber(&node, &names.objects)?,
+            teleop: subscriber(&node, &names.teleop)?,
+            joint_cmd: publisher(&node, &names.joint_cmd)?,
+            telemetry: publisher(&node, &names.telemetry)?,
+            state_ready: listener(&node, &names.state_event)?,
+            cmd_ready: notifier(&node, &names.cmd_event)?,
+            node,
+        })
+    }
+}
+
+/// The robot's end of the link (simulator, hardware bridge, stand-in).
+pub struct RobotPorts {
+    /// The node (kept alive with the ports).
+    pub node: Node<Svc>,
+    /// `robot/state`.
+    pub state: Publisher<Svc, RobotStateMsg, ()>,
+    /// `robot/objects`.
+    pub objects: Publisher<Svc, ObjectsMsg, ()>,
+    /// `robot/joint_cmd`.
+    pub joint_cmd: Subscriber<Svc, JointCmdMsg, ()>,
+    /// Notified after each state.
+    pub state_ready: Notifier<Svc>,
+    /// Woken when the controller publishes a command.
+    pub cmd_ready: Listener<Svc>,
+}
+
+impl RobotPorts {
+    /// Opens every port under `names`.
+    pub fn open(node_name: &str, names: &ServiceNames) -> Result<Self, IpcError> {
+        let node = node(node_name)?;
+        Ok(Self {
+            state: publisher(&node, &names.state)?,
+            objects: publisher(&node, &names.objects)?,
+            joint_cmd: subscriber(&node, &names.joint_cmd)?,
+            state_ready: notifier(&node, &names.state_event)?,
+            cmd_ready: listener(&node, &names.cmd_event)?,
+            node,
+        })
+    }
+
+    /// Publishes a state and wakes an event-waiting controller.
+    pub fn publish_state(&self, s: RobotStateMsg) -> Result<(), IpcError> {
+        publish(&self.state, s)?;
+        self.state_ready.notify().map_err(|e| IpcError::Transfer(format!("notify: {e:?}")))?;
+        Ok(())
+    }
+}
+
+/// A teleop publisher (joystick bridge, tests).
+pub struct TeleopPort {
+    /// The node.
+    pub node: Node<Svc>,
+    /// `robot/teleop`.
+    pub teleop: Publisher<Svc, TeleopMsg, ()>,
+}
+
+impl TeleopPort {
+    /// Opens the teleop publisher under `names`.
+    pub fn open(node_name: &str, names: &ServiceNames) -> Result<Self, IpcError> {
+        let node = node(node_name)?;
+        Ok(Self { teleop: publisher(&node, &names.teleop)?, node })
+    }
+}
+
+/// Removes the iceoryx2 resources of dead nodes (a crashed peer). Costs
+/// ~0.3-0.8 ms: call it at start-up, never in the loop.
+pub fn cleanup_dead_nodes() {
+    let _ = Node::<Svc>::list(&iceoryx2::config::Config::default(), |state| {
+        if let NodeState::Dead(dead) = state {
+            let _ = dead.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+}

@@ -1,0 +1,231 @@
+//! The controller binary against real peer processes over iceoryx2.
+
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use scoop_toss::controller::Fault;
+use scoop_toss::controller::recorder;
+use scoop_toss::robot::{NUM_JOINTS, Q_MAX, Q_MIN};
+
+const CONTROLLER: &str = env!("CARGO_BIN_EXE_scoop-controller");
+const STANDIN: &str = env!("CARGO_BIN_EXE_scoop-standin");
+const MODEL: &str = env!("CARGO_BIN_EXE_scoop-model");
+
+fn models(dir: &Path) {
+    for role in ["meta", "approach", "scoop-toss"] {
+        let f = dir.join(format!("{}.f32.safetensors", role.replace('-', "_")));
+        let ok = Command::new(MODEL).arg("init").arg(&f).args(["--role", role, "--seed", "3"]).output().unwrap();
+        assert!(ok.status.success());
+    }
+}
+
+fn prefix(name: &str) -> String {
+    format!("scooptest/{}-{name}", std::process::id())
+}
+
+fn controller(dir: &Path, prefix: &str, extra: &[&str]) -> Child {
+    Command::new(CONTROLLER)
+        .args(["run", "--precision", "f32", "--print-every", "0", "--prefix", prefix, "--models"])
+        .arg(dir)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// A stand-in robot whose trace goes to a file (a pipe nobody reads would
+/// fill up and block it).
+fn standin(prefix: &str, ticks: u64, extra: &[&str]) -> (Child, tempfile::NamedTempFile) {
+    let trace = tempfile::NamedTempFile::new().unwrap();
+    let child = Command::new(STANDIN)
+        .args(["--prefix", prefix, "--ticks", &ticks.to_string(), "--trace"])
+        .args(extra)
+        .stdout(Stdio::from(trace.reopen().unwrap()))
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    (child, trace)
+}
+
+fn read_trace(trace: &tempfile::NamedTempFile) -> String {
+    std::fs::read_to_string(trace.path()).unwrap()
+}
+
+struct Cmd {
+    state_seq: u64,
+    mode: u8,
+    faults: u32,
+    q: [f32; NUM_JOINTS],
+}
+
+fn parse_trace(out: &str) -> (Vec<Cmd>, String) {
+    let mut cmds = Vec::new();
+    let mut summary = String::new();
+    for line in out.lines() {
+        if let Some(rest) = line.strip_prefix("cmd ") {
+            let v: Vec<&str> = rest.split_whitespace().collect();
+            let q: Vec<f32> = v[4..].iter().map(|s| s.parse().unwrap()).collect();
+            cmds.push(Cmd {
+                state_seq: v[0].parse().unwrap(),
+                mode: v[1].parse().unwrap(),
+                faults: v[3].parse().unwrap(),
+                q: q.try_into().unwrap(),
+            });
+        } else if line.starts_with("standin:") {
+            summary = line.to_string();
+        }
+    }
+    (cmds, summary)
+}
+
+fn field(summary: &str, name: &str) -> u64 {
+    let i = summary.find(name).unwrap_or_else(|| panic!("{name} in {summary}")) + name.len() + 1;
+    summary[i..].split(|c: char| !c.is_ascii_digit()).next().unwrap().parse().unwrap()
+}
+
+/// SIGTERM (a clean stop: the controller flushes its recording), then wait.
+fn terminate(child: Child) -> std::process::Output {
+    // SAFETY: plain kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    wait_with_timeout(child, 30)
+}
+
+fn wait_with_timeout(mut child: Child, secs: u64) -> std::process::Output {
+    for _ in 0..secs * 20 {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill();
+    panic!("process did not finish in {secs} s: {:?}", child.wait_with_output().unwrap());
+}
+
+#[test]
+fn controller_answers_every_state_within_limits_and_stands_up_into_auto() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("pair");
+    let ctl = controller(dir.path(), &p, &[]);
+    std::thread::sleep(Duration::from_millis(300));
+    let (robot, trace) = standin(&p, 300, &["--timeout-ms", "200"]);
+    wait_with_timeout(robot, 60);
+    let (cmds, summary) = parse_trace(&read_trace(&trace));
+    let ctl = terminate(ctl);
+    assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
+    assert_eq!(field(&summary, "answered"), 300, "{summary}");
+    for (i, c) in cmds.iter().enumerate() {
+        assert!(i == 0 || c.state_seq > cmds[i - 1].state_seq, "commands answer increasing states");
+        assert!((0..NUM_JOINTS).all(|j| c.q[j] >= Q_MIN[j] - 1e-5 && c.q[j] <= Q_MAX[j] + 1e-5));
+    }
+    let modes: Vec<u8> = cmds.iter().map(|c| c.mode).collect();
+    let first_auto = modes.iter().position(|&m| m == 3).expect("reached auto");
+    assert!(modes[..first_auto].iter().all(|&m| m == 1), "only stand-up before auto: {:?}", &modes[..first_auto]);
+    assert!(first_auto >= 99, "the stand-up took its 2 s: {first_auto}");
+}
+
+#[test]
+fn killed_robot_side_damps_within_three_ticks_and_re_pairs() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("kill-robot");
+    let rec = dir.path().join("run.rec");
+    let ctl = controller(dir.path(), &p, &["--record", rec.to_str().unwrap()]);
+    std::thread::sleep(Duration::from_millis(300));
+    // The first robot side runs until it is killed mid-stream.
+    let (mut first, _first_trace) = standin(&p, 0, &["--period-ms", "5"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    first.kill().unwrap();
+    let _ = first.wait();
+    std::thread::sleep(Duration::from_millis(600));
+    // A new robot side: re-pairs through stand-up.
+    let (second, _second_trace) = standin(&p, 400, &["--timeout-ms", "200"]);
+    assert!(wait_with_timeout(second, 60).status.success());
+    let ctl = terminate(ctl);
+    assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
+    let (_, records) = recorder::read(&rec).unwrap();
+    // Find the first tick whose state did not advance.
+    let gap = records.windows(2).position(|w| w[1].state.sequence == w[0].state.sequence).expect("a gap") + 1;
+    let damped = records[gap..].iter().position(|r| r.cmd.mode == 8).expect("went to damping");
+    assert!(damped <= 3, "damping {damped} ticks into the gap (stale after 3)");
+    assert_ne!(records[gap + damped].cmd.fault_flags & Fault::Stale.bit(), 0);
+    assert!(records[gap + damped..].iter().take(10).all(|r| r.cmd.kp == [0.0; NUM_JOINTS]));
+    // Re-paired: stand-up after the damping stretch, then auto again.
+    let after = &records[gap + damped..];
+    let stand = after.iter().position(|r| r.cmd.mode == 1).expect("stood up again");
+    assert!(after[stand..].iter().any(|r| r.cmd.mode == 3), "running auto again after the stand-up");
+}
+
+#[test]
+fn killed_controller_leaves_the_robot_side_running_and_a_new_one_pairs() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("kill-ctl");
+    let (mut robot, trace) = standin(&p, 0, &["--period-ms", "1", "--timeout-ms", "20"]);
+    let mut first = controller(dir.path(), &p, &[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    first.kill().unwrap(); // SIGKILL: no clean-up
+    let _ = first.wait();
+    std::thread::sleep(Duration::from_millis(500));
+    let second = wait_with_timeout(controller(dir.path(), &p, &["--max-ticks", "200"]), 60);
+    assert!(second.status.success(), "{}", String::from_utf8_lossy(&second.stderr));
+    robot.kill().unwrap();
+    let _ = robot.wait();
+    let (cmds, _) = parse_trace(&read_trace(&trace));
+    // The robot side saw answers before the kill and from the new controller
+    // (its states restart the stand-up: mode 1 appears twice).
+    let standups = cmds.windows(2).filter(|w| w[1].mode == 1 && w[0].mode != 1).count() + (cmds[0].mode == 1) as usize;
+    assert!(standups >= 2, "two controllers paired in turn ({} commands)", cmds.len());
+}
+
+#[test]
+fn nan_state_from_the_robot_damps_the_motors() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("nan");
+    let ctl = controller(dir.path(), &p, &[]);
+    std::thread::sleep(Duration::from_millis(300));
+    let (robot, trace) = standin(&p, 200, &["--timeout-ms", "200", "--nan-from", "150"]);
+    wait_with_timeout(robot, 60);
+    terminate(ctl);
+    let (cmds, _) = parse_trace(&read_trace(&trace));
+    let c = cmds.iter().find(|c| c.state_seq == 150).expect("answered state 150");
+    assert_eq!(c.mode, 8);
+    assert_ne!(c.faults & Fault::NonFiniteState.bit(), 0);
+    assert!(c.q.iter().all(|q| q.is_finite()));
+}
+
+#[test]
+fn a_peer_with_another_layout_is_refused_clearly() {
+    use iceoryx2::prelude::*;
+    #[derive(Debug, Clone, Copy, ZeroCopySend)]
+    #[type_name("scoop_toss::RobotStateMsg/v1")]
+    #[repr(C)]
+    struct OtherLayout {
+        sequence: u64,
+        q: [f32; 12],
+    }
+    let p = prefix("layout");
+    let node = scoop_toss::ipc::node("layout-test").unwrap();
+    let names = scoop_toss::messages::ServiceNames::new(&p);
+    let _svc = scoop_toss::ipc::open_pubsub::<OtherLayout>(&node, &names.state).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let out = wait_with_timeout(controller(dir.path(), &p, &["--max-ticks", "5"]), 30);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("robot/state") && err.contains("RobotStateMsg") && err.contains("layout"), "{err}");
+}
+
+#[test]
+fn bad_arguments_and_models_are_clear_errors() {
+    let out = Command::new(CONTROLLER).args(["run", "--rt-priority", "500"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(CONTROLLER).args(["run", "--models"]).arg(dir.path()).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(err.contains("meta.int8.safetensors"), "{err}");
+}
