@@ -113,6 +113,15 @@ enum Command {
         #[arg(long, default_value_t = 250)]
         print_every: u64,
     },
+    /// Print the telemetry of a running controller (latency, faults, mode).
+    Monitor {
+        /// Service name prefix of the controller to watch.
+        #[arg(long, default_value = "scoop")]
+        prefix: String,
+        /// Stop after this many telemetry samples (0: until Ctrl-C).
+        #[arg(long, default_value_t = 0)]
+        samples: u64,
+    },
     /// Re-run a flight recording through the same policy and report
     /// whether every command is bit-identical.
     Replay {
@@ -203,6 +212,10 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Monitor { prefix, samples } => {
+            monitor(&prefix, samples)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Replay { file, model } => {
             let (header, records) = recorder::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
             let (mut controller, ours) = load(&model)?;
@@ -241,4 +254,57 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             }
         }
     }
+}
+
+fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>> {
+    use scoop_toss::controller::Fault;
+    use scoop_toss::ipc::{node, open_pubsub, receive_newest};
+    use scoop_toss::messages::TelemetryMsg;
+    let node = node("scoop-monitor")?;
+    let names = ServiceNames::new(prefix);
+    let sub = open_pubsub::<TelemetryMsg>(&node, &names.telemetry)?
+        .subscriber_builder()
+        .create()
+        .map_err(|e| format!("telemetry subscriber: {e:?}"))?;
+    let mut t = TelemetryMsg {
+        sequence: 0,
+        ticks: 0,
+        latency_p50_ns: 0,
+        latency_p99_ns: 0,
+        latency_max_ns: 0,
+        deadline_misses: 0,
+        expert_switches: 0,
+        faults: [0; 6],
+        mode: 0,
+        expert: 255,
+        _pad: [0; 6],
+    };
+    let mut seen = 0u64;
+    let mut last = 0u64;
+    eprintln!("watching {}", names.telemetry);
+    while samples == 0 || seen < samples {
+        if receive_newest(&sub, &mut t)? && t.sequence != last {
+            last = t.sequence;
+            seen += 1;
+            let faults: Vec<String> = Fault::ALL
+                .iter()
+                .filter(|f| t.faults[**f as usize] > 0)
+                .map(|f| format!("{} {}", f.name(), t.faults[*f as usize]))
+                .collect();
+            println!(
+                "tick {:>8}  mode {}  expert {}  latency p50 {:>6.1} us  p99 {:>6.1} us  max {:>7.1} us  misses {}  switches {}  faults [{}]",
+                t.ticks,
+                t.mode,
+                t.expert,
+                t.latency_p50_ns as f64 / 1e3,
+                t.latency_p99_ns as f64 / 1e3,
+                t.latency_max_ns as f64 / 1e3,
+                t.deadline_misses,
+                t.expert_switches,
+                faults.join(", ")
+            );
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    Ok(())
 }

@@ -191,7 +191,8 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
     let mut objects = ObjectsMsg::EMPTY;
     let mut teleop = TeleopMsg::IDLE;
     let mut latency = LatencyHistogram::default();
-    let mut window = LatencyHistogram::default();
+    let mut window = LatencyHistogram::default(); // since the last status line
+    let mut tele_window = LatencyHistogram::default(); // since the last telemetry sample
     let mut deadline_misses = 0u64;
     let mut deadline = Deadline::start(Duration::from_secs_f32(CONTROL_DT));
     let period = Duration::from_secs_f32(CONTROL_DT);
@@ -252,6 +253,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
         if got_state || cfg.sync == Sync::FreeRun {
             latency.record(ns);
             window.record(ns);
+            tele_window.record(ns);
         }
         ticks += 1;
         if let Some(r) = recorder.as_mut() {
@@ -267,9 +269,9 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             let msg = TelemetryMsg {
                 sequence: telemetry_seq,
                 ticks,
-                latency_p50_ns: window.quantile(0.5),
-                latency_p99_ns: window.quantile(0.99),
-                latency_max_ns: window.max(),
+                latency_p50_ns: tele_window.quantile(0.5),
+                latency_p99_ns: tele_window.quantile(0.99),
+                latency_max_ns: tele_window.max(),
                 deadline_misses,
                 expert_switches: c.expert_switches,
                 faults: c.faults,
@@ -278,6 +280,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
                 _pad: [0; 6],
             };
             publish(&ports.telemetry, msg)?;
+            tele_window.clear();
         }
         if cfg.print_every > 0 && ticks.is_multiple_of(cfg.print_every) {
             // Printing allocates; it runs once every few seconds, off the
