@@ -229,3 +229,41 @@ fn bad_arguments_and_models_are_clear_errors() {
     assert_eq!(out.status.code(), Some(1));
     assert!(err.contains("meta.int8.safetensors"), "{err}");
 }
+
+#[test]
+fn free_run_ticks_on_fifty_hertz_deadlines_with_the_newest_state() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("free-run");
+    // The robot side publishes every 2 ms, much faster than the controller ticks.
+    let (robot, _trace) = standin(&p, 0, &["--period-ms", "2", "--timeout-ms", "1"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let t0 = std::time::Instant::now();
+    let out = Command::new(CONTROLLER)
+        .args([
+            "run",
+            "--precision",
+            "f32",
+            "--print-every",
+            "0",
+            "--sync",
+            "free-run",
+            "--max-ticks",
+            "50",
+            "--prefix",
+            &p,
+        ])
+        .arg("--models")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let wall = t0.elapsed();
+    let mut robot = robot;
+    robot.kill().unwrap();
+    let _ = robot.wait();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // Absolute deadlines cannot run early: 50 ticks take at least 49 periods.
+    assert!(wall >= Duration::from_millis(980), "{wall:?}");
+    let summary = String::from_utf8_lossy(&out.stdout);
+    assert!(summary.contains("ticks 50") && summary.contains("deadline misses"), "{summary}");
+}
