@@ -284,10 +284,11 @@ mod tests {
         run_until_standing(&mut sm);
         sm.step(FAULT);
         assert_eq!(sm.mode, Mode::Damping { clear_ticks: 0 });
-        // A run request during the cool-down is remembered but does not skip it.
+        // A run request during the cool-down is remembered but does not skip
+        // it (the request's tick is the first good tick).
         sm.step(Events { fault: 0, request: Some(ModeRequest::Run(RunMode::Forced(Expert::ScoopToss))) });
-        assert!(matches!(sm.mode, Mode::Damping { .. }));
-        for _ in 0..FAULT_CLEAR_TICKS - 1 {
+        assert_eq!(sm.mode, Mode::Damping { clear_ticks: 1 });
+        for _ in 0..FAULT_CLEAR_TICKS - 2 {
             assert_eq!(sm.step(NONE), Entered::Nothing);
         }
         assert_eq!(sm.step(NONE), Entered::StandUp);
