@@ -1,2 +1,32 @@
-//! Simulator crate (see issue: simulator).
-pub fn placeholder() {}
+//! The Scoop-and-Toss simulator: a Go1-class quadruped with a scoop on its
+//! front-right calf and a tray on its back, in rapier3d 0.36.
+//!
+//! Every robot number (joint order, default pose, gains, limits, rates, link
+//! lengths, scoop and tray geometry) and the observation builder come from
+//! the runtime crate `scoop_toss`; this crate adds only masses, collision
+//! primitives, materials and solver settings ([`model`]).
+//!
+//! - [`world::World`]: one world, 50 Hz policy step = 4 x 200 Hz physics
+//!   substeps with PD torques we compute (impulse joints; MEASURED.md).
+//! - [`vec_env::VecEnv`]: N worlds stepped in parallel, deterministic.
+//! - [`metrics`]: the paper's approach/scoop/toss/load criteria, falls.
+//! - [`render`]: records episodes and renders them to an animated GIF.
+//! - [`urdf`]: the URDF generated from the same numbers.
+
+#![warn(missing_docs)]
+
+pub mod build;
+pub mod config;
+pub mod metrics;
+pub mod model;
+pub mod objects;
+pub mod render;
+pub mod scripted;
+pub mod urdf;
+pub mod vec_env;
+pub mod world;
+
+pub use config::{EpisodeConfig, Placement, SceneConfig};
+pub use objects::ObjectKind;
+pub use vec_env::VecEnv;
+pub use world::{DoneReason, RobotSnapshot, Snapshot, StepInfo, World};

@@ -1,0 +1,116 @@
+//! Checkpoint files: the trainer's config, its whole [`TrainerState`] and
+//! the environment's state, serde-encoded with bincode 2 (f32 values are
+//! stored as their exact bits), written atomically.
+//!
+//! Layout: an 8-byte magic `SCOOPPPO`, then the bincode (standard config)
+//! encoding of the private `File` struct (version, config, state,
+//! environment state). The format version inside lets a newer build
+//! refuse an older file clearly instead of decoding garbage.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::PpoConfig;
+use crate::trainer::TrainerState;
+
+/// First bytes of every checkpoint.
+pub const MAGIC: &[u8; 8] = b"SCOOPPPO";
+/// Format version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// Why a checkpoint could not be written or read.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// File system error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// Not a checkpoint of this crate (wrong magic).
+    #[error("{0}: not a scoop-ppo checkpoint")]
+    NotACheckpoint(PathBuf),
+    /// A checkpoint of another format version.
+    #[error("{path}: checkpoint format version {found}, this build reads {VERSION}")]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// Its version.
+        found: u32,
+    },
+    /// Truncated or corrupt.
+    #[error("{path}: corrupt checkpoint: {reason}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// Decoder message.
+        reason: String,
+    },
+    /// Encoding failed (should not happen for plain data).
+    #[error("encoding the checkpoint failed: {0}")]
+    Encode(String),
+}
+
+/// What the file holds after the magic.
+#[derive(Serialize, Deserialize)]
+struct File {
+    version: u32,
+    config: PpoConfig,
+    state: TrainerState,
+    env_state: Option<Vec<u8>>,
+}
+
+/// Writes a checkpoint: to `path.tmp` in the same directory, flushed to
+/// disk, then renamed over `path`, so a crash leaves either the old file or
+/// the new one, never a torn one.
+pub(crate) fn save(
+    path: &Path,
+    config: &PpoConfig,
+    state: &TrainerState,
+    env_state: Option<&[u8]>,
+) -> Result<(), CheckpointError> {
+    let file = File {
+        version: VERSION,
+        config: config.clone(),
+        state: state.clone(),
+        env_state: env_state.map(<[u8]>::to_vec),
+    };
+    let body = bincode::serde::encode_to_vec(&file, bincode::config::standard())
+        .map_err(|e| CheckpointError::Encode(e.to_string()))?;
+    let io = |source| CheckpointError::Io { path: path.to_owned(), source };
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let mut f = std::fs::File::create(&tmp).map_err(io)?;
+    f.write_all(MAGIC).map_err(io)?;
+    f.write_all(&body).map_err(io)?;
+    f.sync_all().map_err(io)?;
+    drop(f);
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Reads a checkpoint written by [`save`].
+pub(crate) fn load(path: &Path) -> Result<(PpoConfig, TrainerState, Option<Vec<u8>>), CheckpointError> {
+    let bytes = std::fs::read(path).map_err(|source| CheckpointError::Io { path: path.to_owned(), source })?;
+    let body = bytes.strip_prefix(MAGIC.as_slice()).ok_or_else(|| CheckpointError::NotACheckpoint(path.to_owned()))?;
+    // The version is the first field: check it alone first, so a file of
+    // another version gets a clear error rather than a decode failure.
+    let (found, _): (u32, usize) = bincode::serde::decode_from_slice(body, bincode::config::standard())
+        .map_err(|e| CheckpointError::Corrupt { path: path.to_owned(), reason: e.to_string() })?;
+    if found != VERSION {
+        return Err(CheckpointError::Version { path: path.to_owned(), found });
+    }
+    let (file, used): (File, usize) = bincode::serde::decode_from_slice(body, bincode::config::standard())
+        .map_err(|e| CheckpointError::Corrupt { path: path.to_owned(), reason: e.to_string() })?;
+    if used != body.len() {
+        return Err(CheckpointError::Corrupt {
+            path: path.to_owned(),
+            reason: format!("{} trailing bytes", body.len() - used),
+        });
+    }
+    Ok((file.config, file.state, file.env_state))
+}

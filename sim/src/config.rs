@@ -1,0 +1,90 @@
+//! Scene and episode configuration.
+
+use crate::objects::ObjectKind;
+
+/// Where reset puts the objects.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Placement {
+    /// Uniformly in a disc of `radius` around a point 5 cm in front of the
+    /// scoop tip at the default pose (the scoop-and-toss curriculum of the
+    /// paper's appendix B: radius 0 at the start, growing to 1.5 m).
+    ScoopFront {
+        /// Disc radius, m.
+        radius: f32,
+    },
+    /// Uniformly in a disc of `radius` around the base, at least `min` away
+    /// (approach task: 5 m; meta-policy scene: 5 objects within 5 m).
+    AroundBase {
+        /// Disc radius, m.
+        radius: f32,
+        /// Minimum distance from the base, m.
+        min: f32,
+    },
+    /// Fixed world positions of the object centres (tests, scripted cases).
+    Fixed(Vec<[f32; 3]>),
+}
+
+/// Episode limits (paper, appendix B.2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeConfig {
+    /// Time limit for loading the object, s (curriculum: 1 s, +0.5 s per
+    /// level).
+    pub load_time_limit: f32,
+    /// Time the object must stay loaded to end the episode successfully, s.
+    pub retain: f32,
+    /// Hard timeout, s.
+    pub timeout: f32,
+    /// End the episode when the robot falls.
+    pub terminate_on_fall: bool,
+}
+
+impl Default for EpisodeConfig {
+    fn default() -> Self {
+        Self { load_time_limit: 20.0, retain: 5.0, timeout: 20.0, terminate_on_fall: true }
+    }
+}
+
+/// Everything that defines a world besides the seed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneConfig {
+    /// The objects in the scene (one for the expert tasks, five cubes for the
+    /// meta-policy).
+    pub objects: Vec<ObjectKind>,
+    /// Where reset places them.
+    pub placement: Placement,
+    /// Episode limits.
+    pub episode: EpisodeConfig,
+    /// Solver iterations per physics step.
+    pub solver_iterations: usize,
+    /// Armature-like inertia per leg link, kg m^2.
+    pub armature: f32,
+    /// Initial trunk height, m (MEASURED.md: start ~0.34 m, settles ~0.29).
+    pub start_height: f32,
+}
+
+impl Default for SceneConfig {
+    /// The scoop-and-toss training scene: one cube 5 cm in front of the scoop.
+    fn default() -> Self {
+        Self {
+            objects: vec![ObjectKind::Cube],
+            placement: Placement::ScoopFront { radius: 0.0 },
+            episode: EpisodeConfig::default(),
+            solver_iterations: crate::model::SOLVER_ITERATIONS,
+            armature: crate::model::LINK_ARMATURE,
+            start_height: 0.33,
+        }
+    }
+}
+
+impl SceneConfig {
+    /// The robot alone (benchmarks of the bare robot, stand tests).
+    pub fn robot_only() -> Self {
+        Self { objects: Vec::new(), ..Self::default() }
+    }
+
+    /// A scene with the given objects at fixed world positions.
+    pub fn fixed(objects: Vec<(ObjectKind, [f32; 3])>) -> Self {
+        let (kinds, pos) = objects.into_iter().unzip();
+        Self { objects: kinds, placement: Placement::Fixed(pos), ..Self::default() }
+    }
+}

@@ -1,0 +1,232 @@
+//! `scoop-sim`: command-line entry to the simulator.
+//!
+//! - `stand`: the robot at the default pose (zero action) for a while;
+//!   prints height, tilt and drift (the stand test's numbers).
+//! - `bench`: physics and policy steps/s for 1, 16 and 64 worlds.
+//! - `render`: records a scripted episode and writes an animated GIF.
+//! - `urdf`: writes the URDF generated from the model.
+
+use std::time::Instant;
+
+use clap::{Parser, Subcommand};
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use scoop_sim::render::{Recorder, RenderOptions};
+use scoop_sim::{ObjectKind, SceneConfig, VecEnv, World, scripted};
+use scoop_toss::robot::{DECIMATION, NUM_JOINTS};
+
+#[derive(Parser)]
+#[command(about = "Scoop-and-Toss simulator")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Stand at the default pose and report height, tilt, drift.
+    Stand {
+        /// Seconds to stand.
+        #[arg(long, default_value_t = 10.0)]
+        seconds: f32,
+        /// Solver iterations.
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Link armature, kg m^2.
+        #[arg(long)]
+        armature: Option<f32>,
+        /// Initial trunk height, m.
+        #[arg(long)]
+        start_height: Option<f32>,
+    },
+    /// Physics / policy steps per second.
+    Bench {
+        /// World counts to measure.
+        #[arg(long, value_delimiter = ',', default_value = "1,16,64")]
+        worlds: Vec<usize>,
+        /// Policy steps per world.
+        #[arg(long, default_value_t = 500)]
+        steps: usize,
+        /// Action noise (uniform +-); 0 = zero actions.
+        #[arg(long, default_value_t = 0.0)]
+        noise: f32,
+        /// Rayon threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Bench the robot alone (no objects).
+        #[arg(long)]
+        robot_only: bool,
+    },
+    /// Record a scripted scoop-and-toss swing and write an animated GIF.
+    Render {
+        /// Output GIF path.
+        #[arg(long, default_value = "episode.gif")]
+        out: String,
+        /// Object ("cube", "bucket", "mug", "foam_brick", "potted_meat_can").
+        #[arg(long, default_value = "cube")]
+        object: String,
+        /// Seconds to record.
+        #[arg(long, default_value_t = 3.0)]
+        seconds: f32,
+        /// Script: "load" (toss into the tray) or "swing" (plain upward swing).
+        #[arg(long, default_value = "load")]
+        script: String,
+    },
+    /// Solver iterations x link armature sweep: stand and toss numbers.
+    Sweep,
+    /// Write the URDF generated from the model.
+    Urdf {
+        /// Output path.
+        #[arg(long, default_value = "sim/assets/go1_scoop.urdf")]
+        out: String,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    match cli.cmd {
+        Cmd::Stand { seconds, iterations, armature, start_height } => {
+            let mut cfg = SceneConfig::robot_only();
+            if let Some(h) = start_height {
+                cfg.start_height = h;
+            }
+            if let Some(i) = iterations {
+                cfg.solver_iterations = i;
+            }
+            if let Some(a) = armature {
+                cfg.armature = a;
+            }
+            let mut w = World::new(cfg, 0);
+            let start = w.trunk_pose().translation;
+            let steps = (seconds / scoop_toss::robot::CONTROL_DT) as usize;
+            let t0 = Instant::now();
+            let (mut zmin, mut zmax, mut tilt_max) = (f32::MAX, f32::MIN, 0.0f32);
+            let mut hip_dq = 0.0f32;
+            let mut p1 = start;
+            for k in 0..steps {
+                if k == 50 {
+                    p1 = w.trunk_pose().translation;
+                }
+                let info = w.step(&[0.0; NUM_JOINTS]);
+                let p = w.trunk_pose().translation;
+                let g = info.state.projected_gravity();
+                if k >= 50 {
+                    zmin = zmin.min(p.z);
+                    zmax = zmax.max(p.z);
+                    tilt_max = tilt_max.max((-g[2]).clamp(-1.0, 1.0).acos().to_degrees());
+                    for j in [0, 3, 6, 9] {
+                        hip_dq = hip_dq.max(info.state.dq[j].abs());
+                    }
+                }
+            }
+            let dt = t0.elapsed().as_secs_f64();
+            let p = w.trunk_pose().translation;
+            let drift = ((p.x - start.x).powi(2) + (p.y - start.y).powi(2)).sqrt();
+            let drift1 = ((p.x - p1.x).powi(2) + (p.y - p1.y).powi(2)).sqrt();
+            println!("position after 1 s {p1:?}, final {p:?}; drift after the first second {:.1} mm", drift1 * 1e3);
+            println!(
+                "stand {seconds} s: trunk z {zmin:.4}..{zmax:.4} m (final {:.4}), max tilt {tilt_max:.2} deg, drift {:.1} mm, max |hip dq| after 1 s {hip_dq:.3} rad/s; {:.1} us per physics step",
+                p.z,
+                drift * 1e3,
+                dt * 1e6 / (steps * DECIMATION) as f64
+            );
+        }
+        Cmd::Bench { worlds, steps, noise, threads, robot_only } => {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build().expect("rayon pool");
+            pool.install(|| {
+                println!("rayon threads: {}", rayon::current_num_threads());
+                let mut w = World::new(SceneConfig::default(), 0);
+                let t0 = Instant::now();
+                for s in 0..200 {
+                    w.reset(s);
+                }
+                println!("reset (rebuild of the full scene): {:.1} us", t0.elapsed().as_secs_f64() * 1e6 / 200.0);
+                for n in worlds {
+                    let cfg = if robot_only { SceneConfig::robot_only() } else { SceneConfig::default() };
+                    let mut env = VecEnv::new(cfg, n, 1);
+                    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+                    let mut actions = vec![[0.0f32; NUM_JOINTS]; n];
+                    // Warm up (settle, allocate contact caches).
+                    for _ in 0..20 {
+                        env.step(&actions);
+                    }
+                    let t0 = Instant::now();
+                    for _ in 0..steps {
+                        if noise > 0.0 {
+                            for a in actions.iter_mut().flatten() {
+                                *a = rng.random_range(-noise..noise);
+                            }
+                        }
+                        env.step(&actions);
+                    }
+                    let dt = t0.elapsed().as_secs_f64();
+                    let policy = (n * steps) as f64 / dt;
+                    println!(
+                        "worlds {n:3}: {policy:9.0} policy steps/s, {:9.0} physics steps/s ({:.1} us per world physics step per core)",
+                        policy * DECIMATION as f64,
+                        1e6 / (policy * DECIMATION as f64) * rayon::current_num_threads().min(n) as f64
+                    );
+                }
+            });
+        }
+        Cmd::Render { out, object, seconds, script } => {
+            let kind = ObjectKind::from_name(&object).unwrap_or_else(|| panic!("unknown object {object}"));
+            let mut w = scripted::world_with_object_in_scoop(kind);
+            let mut rec = Recorder::new(&w);
+            let steps = (seconds / scoop_toss::robot::CONTROL_DT) as usize;
+            for k in 0..steps {
+                let a = if script == "swing" { scripted::toss_action(k) } else { scripted::load_toss_action(k) };
+                w.step(&a);
+                rec.record(&w);
+            }
+            rec.write_gif(&out, &RenderOptions::default()).expect("writing the GIF");
+            println!(
+                "wrote {out} ({} frames), toss height {:.3} m, metrics {:?}",
+                rec.len(),
+                w.metrics().toss_height,
+                w.metrics()
+            );
+        }
+        Cmd::Sweep => {
+            println!(
+                "iters armature | stand z(final) drift(mm) | toss height(m) fired | hip dq rms (other legs, toss) | us/physics step"
+            );
+            for iterations in [1, 2, 4, 8] {
+                for armature in [0.0, 0.001, 0.002, 0.005] {
+                    let cfg = SceneConfig { solver_iterations: iterations, armature, ..SceneConfig::robot_only() };
+                    let mut w = World::new(cfg, 0);
+                    let start = w.trunk_pose().translation;
+                    for _ in 0..500 {
+                        w.step(&[0.0; NUM_JOINTS]);
+                    }
+                    let p = w.trunk_pose().translation;
+                    let drift = ((p.x - start.x).powi(2) + (p.y - start.y).powi(2)).sqrt();
+                    let mut t = scripted::world_with_object_in_scoop_with(ObjectKind::Cube, iterations, armature);
+                    let (mut sq, mut n) = (0.0f64, 0usize);
+                    let t0 = Instant::now();
+                    for k in 0..75 {
+                        let info = t.step(&scripted::toss_action(k));
+                        for j in [0, 6, 9] {
+                            sq += (info.state.dq[j] as f64).powi(2);
+                            n += 1;
+                        }
+                    }
+                    let us = t0.elapsed().as_secs_f64() * 1e6 / (75 * DECIMATION) as f64;
+                    let m = t.metrics();
+                    println!(
+                        "{iterations:5} {armature:8.3} | {:.4} {:6.1} | {:.3} {} | {:.3} | {us:.1}",
+                        p.z,
+                        drift * 1e3,
+                        m.toss_height,
+                        m.toss.is_some(),
+                        (sq / n as f64).sqrt()
+                    );
+                }
+            }
+        }
+        Cmd::Urdf { out } => {
+            std::fs::write(&out, scoop_sim::urdf::to_urdf()).expect("writing the URDF");
+            println!("wrote {out}");
+        }
+    }
+}

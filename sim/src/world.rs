@@ -1,0 +1,640 @@
+//! One simulated world: reset, the 50 Hz policy step with 4 PD substeps at
+//! 200 Hz, the robot's sensors, the paper's metrics, snapshots.
+
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rapier3d::prelude::*;
+use scoop_toss::kinematics::{leg_poses, scoop_center_from_joints};
+use scoop_toss::observation::{Observation, RobotState, build_observation};
+use scoop_toss::robot::{
+    self, CONTROL_DT, DECIMATION, DEFAULT_POSE, KD, KP, Leg, NUM_JOINTS, PHYSICS_DT, Q_MAX, Q_MIN, scoop, tray,
+};
+
+use crate::build::{self, BuildSpec, Handles, Physics, joint_axis};
+use crate::config::{Placement, SceneConfig};
+use crate::metrics::{self, EpisodeMetrics};
+
+/// Standard gravity, m/s^2, along world -z.
+pub const GRAVITY: f32 = 9.81;
+
+/// Why an episode ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DoneReason {
+    /// The object was loaded and stayed in the tray for the retain time.
+    Loaded,
+    /// The object was not loaded within the (curriculum) load time limit.
+    LoadTimeLimit,
+    /// The robot fell.
+    Fell,
+    /// The hard timeout.
+    Timeout,
+}
+
+/// What one policy step produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepInfo {
+    /// The observation after the step (built by the contract's builder).
+    pub observation: Observation,
+    /// The proprioceptive state it was built from.
+    pub state: RobotState,
+    /// Index of the target object (nearest uncollected), if any.
+    pub target: Option<usize>,
+    /// Target object centre in the base frame, m (zero without objects).
+    pub target_in_base: [f32; 3],
+    /// Distance scoop centre (forward kinematics) to the target object, m.
+    pub scoop_distance: f32,
+    /// Height of the target object's centre above the ground, m.
+    pub object_height: f32,
+    /// Distance of the target object's centre from the tray floor centre, m
+    /// (the toss reward's d_obj).
+    pub object_tray_distance: f32,
+    /// Largest scoop-floor/object contact force over the substeps, N.
+    pub scoop_force: f32,
+    /// Approach criterion holds now.
+    pub approach: bool,
+    /// Scoop criterion held in a substep of this step.
+    pub scoop: bool,
+    /// Toss criterion holds now.
+    pub toss: bool,
+    /// The target object is inside the tray now.
+    pub loaded: bool,
+    /// The robot has fallen (criterion holds now).
+    pub fallen: bool,
+    /// Set when the episode ended with this step.
+    pub done: Option<DoneReason>,
+    /// Accumulated episode metrics.
+    pub metrics: EpisodeMetrics,
+    /// Joint torques applied in the last substep, N*m.
+    pub torques: [f32; NUM_JOINTS],
+    /// The action was refused (non-finite): the previous targets were held.
+    pub action_rejected: bool,
+}
+
+/// Per-episode bookkeeping that is not physics.
+#[derive(Clone, Debug, PartialEq)]
+struct Episode {
+    steps: u32,
+    targets: [f32; NUM_JOINTS],
+    action: [f32; NUM_JOINTS],
+    base_vel_prev: Vec3,
+    accel: [f32; 3],
+    torques: [f32; NUM_JOINTS],
+    metrics: EpisodeMetrics,
+    collected: Vec<bool>,
+    loaded_since: Option<f32>,
+    done: Option<DoneReason>,
+}
+
+/// Everything that defines a world's future: cloning it is a snapshot.
+#[derive(Clone)]
+struct Core {
+    physics: Physics,
+    handles: Handles,
+    episode: Episode,
+}
+
+/// A full snapshot of a world's dynamic state: body poses and velocities,
+/// joint state, object state, contact warm-start data and the episode's
+/// bookkeeping. Restoring it and stepping is bit-identical to stepping the
+/// world it was taken from.
+#[derive(Clone)]
+pub struct Snapshot(Core);
+
+/// Pose and velocity of one body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState {
+    /// World pose.
+    pub pose: Pose,
+    /// Linear velocity of the centre of mass, m/s.
+    pub linvel: Vec3,
+    /// Angular velocity, rad/s.
+    pub angvel: Vec3,
+}
+
+/// The robot's state alone, compact (~1 KB), for STI buffers: trunk and
+/// link poses and velocities. Restored into a freshly reset world, whose
+/// objects are sampled anew (paper, appendix D: only the robot state is
+/// stored).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotSnapshot {
+    /// Trunk, then the 12 links in joint order.
+    pub bodies: Vec<BodyState>,
+    /// The joint targets and previous action at the time.
+    pub targets: [f32; NUM_JOINTS],
+    /// The previous action at the time.
+    pub action: [f32; NUM_JOINTS],
+}
+
+/// One simulated world.
+pub struct World {
+    config: SceneConfig,
+    params: IntegrationParameters,
+    pipeline: PhysicsPipeline,
+    core: Core,
+}
+
+fn v3(a: [f32; 3]) -> Vec3 {
+    Vec3::from(a)
+}
+
+fn arr(v: Vec3) -> [f32; 3] {
+    v.to_array()
+}
+
+/// Wraps an angle into (-pi, pi].
+fn wrap_pi(a: f32) -> f32 {
+    let t = core::f32::consts::TAU;
+    let mut a = a % t;
+    if a > core::f32::consts::PI {
+        a -= t;
+    } else if a <= -core::f32::consts::PI {
+        a += t;
+    }
+    a
+}
+
+impl World {
+    /// A world for `config`, reset with `seed`.
+    pub fn new(config: SceneConfig, seed: u64) -> Self {
+        let (core, params) = Self::fresh(&config, seed);
+        Self { config, params, pipeline: PhysicsPipeline::new(), core }
+    }
+
+    /// The scene configuration.
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// Replaces the configuration (takes effect at the next reset), e.g. a
+    /// curriculum update of the placement radius or the load time limit.
+    pub fn set_config(&mut self, config: SceneConfig) {
+        self.config = config;
+    }
+
+    /// Starts a new episode: rebuilds the world from scratch (so an episode
+    /// depends on nothing but the configuration and `seed`), robot at the
+    /// default pose, objects placed by the configuration's placement.
+    pub fn reset(&mut self, seed: u64) -> StepInfo {
+        let (core, params) = Self::fresh(&self.config, seed);
+        self.core = core;
+        self.params = params;
+        self.pipeline = PhysicsPipeline::new();
+        self.info(false)
+    }
+
+    fn fresh(config: &SceneConfig, seed: u64) -> (Core, IntegrationParameters) {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let trunk = Pose::from_translation(Vec3::new(0.0, 0.0, config.start_height));
+        let objects = place_objects(config, &trunk, &mut rng);
+        let spec = BuildSpec { trunk, q: DEFAULT_POSE, objects, armature: config.armature };
+        let (physics, handles) = build::build(&spec);
+        let n = handles.objects.len();
+        let episode = Episode {
+            steps: 0,
+            targets: DEFAULT_POSE,
+            action: [0.0; NUM_JOINTS],
+            base_vel_prev: Vec3::ZERO,
+            accel: [0.0, 0.0, GRAVITY],
+            torques: [0.0; NUM_JOINTS],
+            metrics: EpisodeMetrics::default(),
+            collected: vec![false; n],
+            loaded_since: None,
+            done: None,
+        };
+        let mut core = Core { physics, handles, episode };
+        core.episode.metrics.toss_height = core.target().map(|i| core.object_pos(i)[2]).unwrap_or(0.0);
+        (core, build::integration_parameters(config.solver_iterations))
+    }
+
+    /// One policy step: `action` -> joint targets (contract mapping), then
+    /// [`DECIMATION`] physics substeps with PD torques, then sensors and
+    /// metrics. A non-finite action is refused and the previous targets are
+    /// held (what the onboard safety layer does).
+    pub fn step(&mut self, action: &[f32; NUM_JOINTS]) -> StepInfo {
+        let rejected = robot::action_to_targets(action, &mut self.core.episode.targets).is_err();
+        if !rejected {
+            self.core.episode.action = *action;
+        }
+        let mut scoop_force = 0.0f32;
+        let mut trunk_contact = false;
+        for _ in 0..DECIMATION {
+            self.substep();
+            let c = &mut self.core;
+            if let Some(t) = c.target() {
+                scoop_force = scoop_force.max(c.scoop_force(t));
+                let z = c.object_pos(t)[2];
+                c.episode.metrics.toss_height = c.episode.metrics.toss_height.max(z);
+            }
+            trunk_contact |= c.trunk_ground_contact();
+        }
+        // Accelerometer: finite difference of the base (trunk origin)
+        // velocity over the policy period, minus gravity, in the base frame.
+        // Differencing over the 20 ms period rather than one 5 ms substep is
+        // the low-pass an IMU driver applies; single-substep differences ring
+        // with contact impulses.
+        let c = &mut self.core;
+        let v = c.base_velocity();
+        let a = (v - c.episode.base_vel_prev) / CONTROL_DT + Vec3::new(0.0, 0.0, GRAVITY);
+        c.episode.accel = arr(c.trunk().rotation.inverse() * a);
+        c.episode.base_vel_prev = v;
+        c.episode.steps += 1;
+        let mut info = self.info(rejected);
+        self.update_metrics(&mut info, scoop_force, trunk_contact);
+        info
+    }
+
+    fn substep(&mut self) {
+        let c = &mut self.core;
+        let (q, dq) = c.joint_state();
+        let bodies = &mut c.physics.bodies;
+        // User torques persist until reset (MEASURED.md): clear them every
+        // substep before applying this substep's PD torques.
+        bodies[c.handles.trunk].reset_torques(true);
+        for j in 0..NUM_JOINTS {
+            bodies[c.handles.child[j]].reset_torques(true);
+        }
+        for j in 0..NUM_JOINTS {
+            let tau = robot::pd_torque(j, c.episode.targets[j], q[j], dq[j], KP, KD);
+            c.episode.torques[j] = tau;
+            let axis = bodies[c.handles.parent[j]].rotation() * joint_axis(j);
+            bodies[c.handles.child[j]].add_torque(axis * tau, true);
+            bodies[c.handles.parent[j]].add_torque(-axis * tau, true);
+        }
+        let p = &mut c.physics;
+        self.pipeline.step(
+            Vec3::new(0.0, 0.0, -GRAVITY),
+            &self.params,
+            &mut p.islands,
+            &mut p.broad_phase,
+            &mut p.narrow_phase,
+            &mut p.bodies,
+            &mut p.colliders,
+            &mut p.impulse_joints,
+            &mut p.multibody_joints,
+            &mut p.soft_bodies,
+            &mut p.ccd,
+            &(),
+            &(),
+        );
+    }
+
+    fn update_metrics(&mut self, info: &mut StepInfo, scoop_force: f32, trunk_contact: bool) {
+        let cfg = self.config.episode;
+        let c = &mut self.core;
+        let t = c.episode.steps as f32 * CONTROL_DT;
+        let m = &mut c.episode.metrics;
+        info.scoop_force = scoop_force;
+        info.scoop = metrics::scoop_contact(scoop_force);
+        info.fallen = metrics::fallen(
+            c.physics.bodies[c.handles.trunk].translation().z,
+            info.state.projected_gravity(),
+            trunk_contact,
+        );
+        let first = |slot: &mut Option<f32>, now: bool| {
+            if now && slot.is_none() {
+                *slot = Some(t);
+            }
+        };
+        first(&mut m.approach, info.approach);
+        first(&mut m.scoop, info.scoop);
+        first(&mut m.toss, info.toss);
+        first(&mut m.load, info.loaded);
+        m.fell |= info.fallen;
+        if let Some(i) = info.target {
+            if info.loaded {
+                let since = *c.episode.loaded_since.get_or_insert(t);
+                if t - since + 1e-4 >= cfg.retain {
+                    // Retained: collected. In a multi-object scene the next
+                    // nearest object becomes the target.
+                    c.episode.collected[i] = true;
+                    m.loaded_objects += 1;
+                    c.episode.loaded_since = None;
+                }
+            } else {
+                c.episode.loaded_since = None;
+            }
+        }
+        let all_collected = !c.episode.collected.is_empty() && c.episode.collected.iter().all(|&x| x);
+        let done = if all_collected {
+            Some(DoneReason::Loaded)
+        } else if cfg.terminate_on_fall && info.fallen {
+            Some(DoneReason::Fell)
+        } else if m.load.is_none() && info.target.is_some() && t + 1e-4 >= cfg.load_time_limit {
+            Some(DoneReason::LoadTimeLimit)
+        } else if t + 1e-4 >= cfg.timeout {
+            Some(DoneReason::Timeout)
+        } else {
+            None
+        };
+        c.episode.done = done;
+        info.done = done;
+        info.metrics = *m;
+    }
+
+    fn info(&self, rejected: bool) -> StepInfo {
+        let c = &self.core;
+        let state = c.robot_state();
+        let trunk = *c.trunk();
+        let target = c.target();
+        let (target_in_base, object_height, object_tray_distance, toss, loaded) = match target {
+            Some(i) => {
+                let p = v3(c.object_pos(i));
+                let b = trunk.inverse_transform_point(p);
+                let tray_c = trunk.transform_point(v3(tray::FLOOR_CENTER));
+                (arr(b), p.z, (p - tray_c).length(), metrics::toss_reached(p.z, tray_c.z), metrics::in_tray(arr(b)))
+            }
+            None => ([0.0; 3], 0.0, 0.0, false, false),
+        };
+        let observation = build_observation(&state, &c.episode.action, &target_in_base);
+        let scoop_distance = observation.0[scoop_toss::observation::SCOOP_DISTANCE];
+        StepInfo {
+            observation,
+            state,
+            target,
+            target_in_base,
+            scoop_distance,
+            object_height,
+            object_tray_distance,
+            scoop_force: 0.0,
+            approach: target.is_some() && scoop_distance < metrics::APPROACH_RADIUS,
+            scoop: false,
+            toss,
+            loaded,
+            fallen: false,
+            done: c.episode.done,
+            metrics: c.episode.metrics,
+            torques: c.episode.torques,
+            action_rejected: rejected,
+        }
+    }
+
+    /// The proprioceptive state as the robot's sensors report it.
+    pub fn robot_state(&self) -> RobotState {
+        self.core.robot_state()
+    }
+
+    /// Joint positions and velocities, contract order.
+    pub fn joint_state(&self) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]) {
+        self.core.joint_state()
+    }
+
+    /// World pose of the trunk.
+    pub fn trunk_pose(&self) -> Pose {
+        *self.core.trunk()
+    }
+
+    /// Scoop centre in the world from the contract's forward kinematics of
+    /// the measured joint angles and the trunk pose (what the controller
+    /// computes; used by the metrics and the observation).
+    pub fn scoop_center_fk(&self) -> [f32; 3] {
+        let (q, _) = self.core.joint_state();
+        let p = scoop_center_from_joints(&q);
+        arr(self.core.trunk().transform_point(Vec3::new(p.x, p.y, p.z)))
+    }
+
+    /// Scoop centre in the world from the scoop (FR calf) body's pose. It
+    /// differs from [`Self::scoop_center_fk`] only by the impulse joints'
+    /// anchor drift (~1 mm).
+    pub fn scoop_center_body(&self) -> [f32; 3] {
+        let b = &self.core.physics.bodies[self.core.handles.scoop_body()];
+        arr(b.position().transform_point(v3(scoop::CENTER)))
+    }
+
+    /// World position of object `i`'s centre.
+    pub fn object_position(&self, i: usize) -> [f32; 3] {
+        self.core.object_pos(i)
+    }
+
+    /// Sets object `i`'s pose and velocity (scripted cases, tests).
+    pub fn set_object(&mut self, i: usize, position: [f32; 3], linvel: [f32; 3]) {
+        let h = self.core.handles.objects[i].body;
+        let b = &mut self.core.physics.bodies[h];
+        b.set_position(Pose::from_translation(v3(position)), true);
+        b.set_linvel(v3(linvel), true);
+        b.set_angvel(Vec3::ZERO, true);
+    }
+
+    /// Index of the target object: the nearest uncollected one to the base.
+    pub fn target(&self) -> Option<usize> {
+        self.core.target()
+    }
+
+    /// Episode metrics so far.
+    pub fn metrics(&self) -> EpisodeMetrics {
+        self.core.episode.metrics
+    }
+
+    /// Policy steps taken in this episode.
+    pub fn steps(&self) -> u32 {
+        self.core.episode.steps
+    }
+
+    /// The physics state (read-only; renderers, tests).
+    pub fn physics(&self) -> &Physics {
+        &self.core.physics
+    }
+
+    /// The handles of the world's parts.
+    pub fn handles(&self) -> &Handles {
+        &self.core.handles
+    }
+
+    /// The integration parameters in use.
+    pub fn integration_parameters(&self) -> &IntegrationParameters {
+        &self.params
+    }
+
+    /// Full snapshot (see [`Snapshot`]).
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot(self.core.clone())
+    }
+
+    /// Restores a full snapshot taken from a world of the same configuration.
+    pub fn restore(&mut self, snapshot: &Snapshot) {
+        self.core = snapshot.0.clone();
+        // The pipeline holds only workspace data; a fresh one keeps the
+        // restored world independent of what this world did before.
+        self.pipeline = PhysicsPipeline::new();
+    }
+
+    /// Compact robot-only snapshot (see [`RobotSnapshot`]).
+    pub fn robot_snapshot(&self) -> RobotSnapshot {
+        let c = &self.core;
+        let mut bodies = Vec::with_capacity(NUM_JOINTS + 1);
+        for h in core::iter::once(c.handles.trunk).chain(c.handles.child) {
+            let b = &c.physics.bodies[h];
+            bodies.push(BodyState { pose: *b.position(), linvel: b.linvel(), angvel: b.angvel() });
+        }
+        RobotSnapshot { bodies, targets: c.episode.targets, action: c.episode.action }
+    }
+
+    /// Resets with `seed` (objects placed anew, relative to the restored
+    /// robot for scoop-relative placements) and puts the robot into the
+    /// snapshot's state.
+    pub fn reset_to(&mut self, robot: &RobotSnapshot, seed: u64) -> StepInfo {
+        self.reset(seed);
+        let c = &mut self.core;
+        let old_trunk = *c.trunk();
+        for (h, s) in core::iter::once(c.handles.trunk).chain(c.handles.child).zip(&robot.bodies) {
+            let b = &mut c.physics.bodies[h];
+            b.set_position(s.pose, true);
+            b.set_linvel(s.linvel, true);
+            b.set_angvel(s.angvel, true);
+        }
+        // Objects were placed around the default-pose robot at the origin:
+        // carry them along with the trunk's planar displacement and yaw.
+        let new_trunk = *c.trunk();
+        let yaw = |p: &Pose| {
+            let f = p.rotation * Vec3::X;
+            f.y.atan2(f.x)
+        };
+        let d = Rotation::from_rotation_z(yaw(&new_trunk) - yaw(&old_trunk));
+        for o in &c.handles.objects {
+            let b = &mut c.physics.bodies[o.body];
+            let p = b.translation();
+            let rel = p - old_trunk.translation;
+            let mut np = new_trunk.translation + d * Vec3::new(rel.x, rel.y, 0.0);
+            np.z = p.z;
+            b.set_position(Pose::from_parts(np, d * b.rotation()), true);
+        }
+        c.episode.targets = robot.targets;
+        c.episode.action = robot.action;
+        c.episode.base_vel_prev = c.base_velocity();
+        let mut info = self.info(false);
+        info.done = None;
+        info
+    }
+}
+
+impl Core {
+    fn trunk(&self) -> &Pose {
+        self.physics.bodies[self.handles.trunk].position()
+    }
+
+    fn object_pos(&self, i: usize) -> [f32; 3] {
+        arr(self.physics.bodies[self.handles.objects[i].body].translation())
+    }
+
+    fn target(&self) -> Option<usize> {
+        let base = self.trunk().translation;
+        (0..self.handles.objects.len()).filter(|&i| !self.episode.collected[i]).min_by(|&a, &b| {
+            let da = (v3(self.object_pos(a)) - base).length_squared();
+            let db = (v3(self.object_pos(b)) - base).length_squared();
+            da.total_cmp(&db)
+        })
+    }
+
+    /// Velocity of the trunk origin (where the IMU is taken to sit).
+    fn base_velocity(&self) -> Vec3 {
+        let b = &self.physics.bodies[self.handles.trunk];
+        b.velocity_at_point(b.translation())
+    }
+
+    fn joint_state(&self) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]) {
+        let mut q = [0.0; NUM_JOINTS];
+        let mut dq = [0.0; NUM_JOINTS];
+        for j in 0..NUM_JOINTS {
+            let p = &self.physics.bodies[self.handles.parent[j]];
+            let c = &self.physics.bodies[self.handles.child[j]];
+            let axis = joint_axis(j);
+            let rel = p.rotation().inverse() * *c.rotation();
+            let raw = 2.0 * Vec3::new(rel.x, rel.y, rel.z).dot(axis).atan2(rel.w);
+            // Unwrap around the middle of the joint range: the thigh range
+            // (-0.69..4.5 rad) is wider than pi on one side.
+            let mid = 0.5 * (Q_MIN[j] + Q_MAX[j]);
+            q[j] = mid + wrap_pi(raw - mid);
+            dq[j] = (c.angvel() - p.angvel()).dot(p.rotation() * axis);
+        }
+        (q, dq)
+    }
+
+    fn robot_state(&self) -> RobotState {
+        let t = *self.trunk();
+        let r = t.rotation;
+        let (q, dq) = self.joint_state();
+        let w = self.physics.bodies[self.handles.trunk].angvel();
+        RobotState { orientation: [r.w, r.x, r.y, r.z], gyro: arr(r.inverse() * w), accel: self.episode.accel, q, dq }
+    }
+
+    /// Contact force between the scoop floor and object `i`, N.
+    fn scoop_force(&self, i: usize) -> f32 {
+        self.physics
+            .narrow_phase
+            .contact_pair(self.handles.scoop_floor(), self.handles.objects[i].collider)
+            .map(|p| p.total_impulse_magnitude() / PHYSICS_DT)
+            .unwrap_or(0.0)
+    }
+
+    /// The trunk box touches the ground: a contact with a non-zero impulse
+    /// (predicted contacts up to 2 cm away carry none).
+    fn trunk_ground_contact(&self) -> bool {
+        self.physics
+            .narrow_phase
+            .contact_pair(self.handles.ground, self.handles.trunk_collider)
+            .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
+    }
+}
+
+/// Scoop tip (far end of the floor) in the base frame at the default pose.
+pub fn default_scoop_tip_in_base() -> [f32; 3] {
+    let j = Leg::FrontRight.first_joint();
+    let calf = leg_poses(Leg::FrontRight, [DEFAULT_POSE[j], DEFAULT_POSE[j + 1], DEFAULT_POSE[j + 2]]).calf;
+    let d = scoop::FLOOR_DIR;
+    let m = scoop::MOUNT;
+    let s = scoop::SIDE_WIDTH;
+    let p = calf * nalgebra::Point3::new(m[0] + d[0] * s, m[1] + d[1] * s, m[2] + d[2] * s);
+    [p.x, p.y, p.z]
+}
+
+fn place_objects(
+    config: &SceneConfig,
+    trunk: &Pose,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Vec<(crate::objects::ObjectKind, Pose)> {
+    let mut out: Vec<(crate::objects::ObjectKind, Pose)> = Vec::with_capacity(config.objects.len());
+    for (i, &kind) in config.objects.iter().enumerate() {
+        let z = kind.rest_height() + 0.001;
+        let pos = match &config.placement {
+            Placement::Fixed(p) => v3(p[i]),
+            Placement::ScoopFront { radius } => {
+                let tip = trunk.transform_point(v3(default_scoop_tip_in_base()));
+                let centre = tip + trunk.rotation * Vec3::new(0.05, 0.0, 0.0);
+                sample_disc(rng, centre, *radius, 0.0, trunk, &out, z)
+            }
+            Placement::AroundBase { radius, min } => sample_disc(rng, trunk.translation, *radius, *min, trunk, &out, z),
+        };
+        out.push((kind, Pose::from_translation(pos)));
+    }
+    out
+}
+
+/// Uniform sample in a disc, rejecting points under the robot (its footprint
+/// box) or within 8 cm of an object already placed; gives up after 64 tries
+/// and takes the last sample (never loops forever).
+fn sample_disc(
+    rng: &mut Xoshiro256PlusPlus,
+    centre: Vec3,
+    radius: f32,
+    min: f32,
+    trunk: &Pose,
+    placed: &[(crate::objects::ObjectKind, Pose)],
+    z: f32,
+) -> Vec3 {
+    let mut p = Vec3::new(centre.x, centre.y, z);
+    for _ in 0..64 {
+        let u: f32 = rng.random_range(0.0..1.0);
+        let a: f32 = rng.random_range(0.0..core::f32::consts::TAU);
+        let r = (min * min + (radius * radius - min * min).max(0.0) * u).sqrt();
+        p = Vec3::new(centre.x + r * a.cos(), centre.y + r * a.sin(), z);
+        let b = trunk.inverse_transform_point(p);
+        let under_robot = b.x.abs() < 0.3 && b.y.abs() < 0.2;
+        let crowded = placed.iter().any(|(_, q)| (q.translation - p).length() < 0.08);
+        if !under_robot && !crowded {
+            break;
+        }
+        if radius == 0.0 {
+            break;
+        }
+    }
+    p
+}

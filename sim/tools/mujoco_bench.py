@@ -1,0 +1,69 @@
+"""Steps sim/assets/go1_scoop.urdf in MuJoCo at dt 0.005 (the same robot the
+rapier3d simulator builds) to compare physics steps/s.
+
+    python3 -m venv /tmp/mj && /tmp/mj/bin/pip install mujoco
+    /tmp/mj/bin/python sim/tools/mujoco_bench.py
+
+Position actuators kp 20 / kv 0.5 with the contract's torque limits,
+elliptic cones with impratio 100 (plain defaults let the feet slide out,
+MEASURED.md), a 4 cm 96 g cube on the floor in front of the scoop.
+"""
+import sys
+import time
+
+import mujoco
+import numpy as np
+
+JOINTS = ["FL_hip", "FL_thigh", "FL_calf", "FR_hip", "FR_thigh", "FR_calf",
+          "RL_hip", "RL_thigh", "RL_calf", "RR_hip", "RR_thigh", "RR_calf"]
+DEFAULT = np.array([0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5])
+LIMIT = [23.7, 23.7, 35.55] * 4
+
+
+def build(path):
+    spec = mujoco.MjSpec.from_file(path)
+    spec.option.timestep = 0.005
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = 100
+    trunk = spec.body("trunk")
+    trunk.pos = [0, 0, 0.33]
+    trunk.add_freejoint()
+    spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1], friction=[1.0, 0.005, 0.0001])
+    cube = spec.worldbody.add_body(name="cube", pos=[0.45, -0.13, 0.021])
+    cube.add_freejoint()
+    cube.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.096)
+    for j, name in enumerate(JOINTS):
+        a = spec.add_actuator(name=name, target=name + "_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        a.set_to_position(kp=20.0, kv=0.5)
+        a.forcelimited = True
+        a.forcerange = [-LIMIT[j], LIMIT[j]]
+    model = spec.compile()
+    return model
+
+
+def main():
+    path = sys.argv[1] if len(sys.argv) > 1 else "sim/assets/go1_scoop.urdf"
+    model = build(path)
+    data = mujoco.MjData(model)
+    qadr = [model.jnt_qposadr[model.joint(n + "_joint").id] for n in JOINTS]
+    data.qpos[qadr] = DEFAULT
+    mujoco.mj_forward(model, data)
+    trunk = model.body("trunk").id
+    rng = np.random.default_rng(0)
+    for label, sigma in [("zero actions (standing)", 0.0), ("random targets sigma 0.3 rad", 0.3)]:
+        mujoco.mj_resetData(model, data)
+        data.qpos[qadr] = DEFAULT
+        steps = 8000
+        t0 = time.perf_counter()
+        for k in range(steps):
+            if k % 4 == 0:
+                data.ctrl[:] = DEFAULT + (rng.normal(0, sigma, 12) if sigma > 0 else 0)
+            mujoco.mj_step(model, data)
+        dt = time.perf_counter() - t0
+        print(f"mujoco {mujoco.__version__}, {label}: {steps / dt:.0f} physics steps/s "
+              f"({steps / 4 / dt:.0f} policy steps/s), trunk z after {steps * 0.005:.0f} s: "
+              f"{data.xpos[trunk][2]:.3f} m")
+
+
+if __name__ == "__main__":
+    main()
