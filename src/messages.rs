@@ -69,6 +69,11 @@ pub mod status {
     pub const ESTOP: u32 = 1 << 1;
     /// The sender is the simulator.
     pub const SIMULATED: u32 = 1 << 2;
+    /// Never sent by a peer: the controller's lockstep loop sets it on its
+    /// copy of the last state when the link has been silent for more than
+    /// [`crate::controller::STALE_TICKS`] periods, so the tick (and a
+    /// recording of it) sees the staleness without a clock.
+    pub const STALE_LINK: u32 = 1 << 31;
 }
 
 impl RobotStateMsg {

@@ -4,7 +4,6 @@
 //! 50 Hz loop (lockstep with a simulator, or free-run on a robot) with the
 //! safety state machine; `replay` re-runs a flight recording.
 
-use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -13,8 +12,7 @@ use scoop_toss::controller::realtime::{self, LoopConfig, RealTime, Sync, Wake};
 use scoop_toss::controller::recorder::{self, Header, bytes_of};
 use scoop_toss::controller::{Controller, ControllerConfig, RunMode, TickInput};
 use scoop_toss::messages::{LAYOUT_VERSION, ServiceNames};
-use scoop_toss::model::{Model, Role};
-use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision};
+use scoop_toss::policy::{Expert, Precision};
 
 /// The Scoop-and-Toss onboard controller.
 #[derive(Parser)]
@@ -147,16 +145,6 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         PrecisionArg::F32 => Precision::F32,
         PrecisionArg::Int8 => Precision::Int8,
     };
-    let mut models = BTreeMap::new();
-    let mut loaded = Vec::new();
-    for role in [Role::Meta, Role::Approach, Role::ScoopToss] {
-        let path = args.models.join(precision.file_name(role));
-        let m = Model::load(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        eprintln!("loaded {} ({}): {}", path.display(), m.content_hash()?, m.meta.provenance);
-        models.insert(role.name().to_string(), m.content_hash()?);
-        loaded.push(m);
-    }
-    let policy = HierarchicalPolicy::new(&loaded[0], &loaded[1], &loaded[2])?;
     let mode = match args.mode {
         ModeArg::Auto => RunMode::Auto,
         ModeArg::Teleop => RunMode::Teleop,
@@ -165,6 +153,10 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         ModeArg::ScoopToss => RunMode::Forced(Expert::ScoopToss),
     };
     let config = ControllerConfig { mode, auto_start: !args.no_auto_start };
+    let (controller, models, lines) = scoop_toss::controller::load(&args.models, precision, config)?;
+    for l in lines {
+        eprintln!("{l}");
+    }
     let header = Header {
         layout_version: LAYOUT_VERSION,
         record_size: recorder::RECORD_SIZE,
@@ -172,7 +164,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         auto_start: config.auto_start,
         models,
     };
-    Ok((Controller::new(policy, config), header))
+    Ok((controller, header))
 }
 
 fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {

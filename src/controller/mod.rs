@@ -111,6 +111,39 @@ impl Default for ControllerConfig {
     }
 }
 
+/// Loads `meta`, `approach` and `scoop_toss` model files of one precision
+/// from `dir` and builds a controller. Returns the content hashes by role
+/// (for recordings) and one line per model saying what was loaded.
+pub fn load(
+    dir: &std::path::Path,
+    precision: crate::policy::Precision,
+    config: ControllerConfig,
+) -> Result<(Controller, std::collections::BTreeMap<String, String>, Vec<String>), crate::model::ModelError> {
+    use crate::model::{Model, ModelError, Role};
+    let mut hashes = std::collections::BTreeMap::new();
+    let mut lines = Vec::new();
+    let mut loaded = Vec::new();
+    for role in [Role::Meta, Role::Approach, Role::ScoopToss] {
+        let path = dir.join(precision.file_name(role));
+        let m = Model::load(&path).map_err(|e| match e {
+            ModelError::Io { path, source } => ModelError::Io {
+                source: std::io::Error::new(
+                    source.kind(),
+                    format!("{source} (train and export the models first: see models/README.md)"),
+                ),
+                path,
+            },
+            other => ModelError::Incompatible(format!("{}: {other}", path.display())),
+        })?;
+        let hash = m.content_hash()?;
+        lines.push(format!("loaded {} ({hash}): {}", path.display(), m.meta.provenance));
+        hashes.insert(role.name().to_string(), hash);
+        loaded.push(m);
+    }
+    let policy = HierarchicalPolicy::new(&loaded[0], &loaded[1], &loaded[2])?;
+    Ok((Controller::new(policy, config), hashes, lines))
+}
+
 /// Counters the controller keeps (no allocation; read by telemetry).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Counters {
@@ -364,6 +397,9 @@ pub fn check_state(s: &RobotStateMsg) -> u32 {
     }
     if s.status & status::ESTOP != 0 {
         f |= Fault::Estop.bit();
+    }
+    if s.status & status::STALE_LINK != 0 {
+        f |= Fault::Stale.bit();
     }
     f
 }

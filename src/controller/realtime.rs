@@ -9,9 +9,9 @@ use std::time::{Duration, Instant};
 
 use super::recorder::{Header, Record, Recorder};
 use super::telemetry::LatencyHistogram;
-use super::{Controller, Fault, TickInput};
+use super::{Controller, Fault, STALE_TICKS, TickInput};
 use crate::ipc::{ControllerPorts, IpcError, publish, receive_newest, wait_event};
-use crate::messages::{ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg};
+use crate::messages::{ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg, status};
 use crate::robot::CONTROL_DT;
 
 /// How the loop is clocked.
@@ -198,6 +198,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
     let period = Duration::from_secs_f32(CONTROL_DT);
     let mut telemetry_seq = 0u64;
     let mut ticks = 0u64;
+    let mut silent_periods = 0u32;
     let mut last_print = Instant::now();
 
     while !stop.load(Ordering::Relaxed) && cfg.max_ticks.is_none_or(|m| ticks < m) {
@@ -234,15 +235,25 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        // Until the first state ever arrives there is nothing to control
-        // (and nothing to call stale).
-        if !got_state && state.sequence == 0 && cfg.sync == Sync::Lockstep {
-            continue;
+        // Lockstep ticks once per state, so a run is deterministic whatever
+        // the timing. A silent link ticks only after more than STALE_TICKS
+        // periods, with the last state marked stale (damping at once).
+        let mut input_state = state;
+        if cfg.sync == Sync::Lockstep {
+            if got_state {
+                silent_periods = 0;
+            } else {
+                silent_periods += 1;
+                if state.sequence == 0 || silent_periods <= STALE_TICKS {
+                    continue;
+                }
+                input_state.status |= status::STALE_LINK;
+            }
         }
         let t_in = Instant::now();
         receive_newest(&ports.objects, &mut objects)?;
         receive_newest(&ports.teleop, &mut teleop)?;
-        let cmd = controller.tick(&TickInput { state: &state, objects: &objects, teleop: &teleop });
+        let cmd = controller.tick(&TickInput { state: &input_state, objects: &objects, teleop: &teleop });
         publish(&ports.joint_cmd, cmd)?;
         // The notify is a system call (~5-10 us); a busy-polling peer does
         // not need it.
@@ -257,7 +268,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
         }
         ticks += 1;
         if let Some(r) = recorder.as_mut() {
-            let rec = Record { tick: ticks, state, objects, teleop, cmd };
+            let rec = Record { tick: ticks, state: input_state, objects, teleop, cmd };
             r.record(&rec).map_err(|e| IpcError::Transfer(format!("recording: {e}")))?;
         }
         if cfg.sync == Sync::FreeRun {
