@@ -111,6 +111,9 @@ impl Default for ControllerConfig {
     }
 }
 
+/// A controller built from model files, with what was loaded.
+pub type Loaded = (Controller, std::collections::BTreeMap<String, String>, Vec<String>);
+
 /// Loads `meta`, `approach` and `scoop_toss` model files of one precision
 /// from `dir` and builds a controller. Returns the content hashes by role
 /// (for recordings) and one line per model saying what was loaded.
@@ -118,7 +121,7 @@ pub fn load(
     dir: &std::path::Path,
     precision: crate::policy::Precision,
     config: ControllerConfig,
-) -> Result<(Controller, std::collections::BTreeMap<String, String>, Vec<String>), crate::model::ModelError> {
+) -> Result<Loaded, crate::model::ModelError> {
     use crate::model::{Model, ModelError, Role};
     let mut hashes = std::collections::BTreeMap::new();
     let mut lines = Vec::new();
