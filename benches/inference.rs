@@ -148,6 +148,12 @@ struct Row {
 }
 
 fn main() {
+    #[cfg(feature = "peers")]
+    // SAFETY: first thing in main, before any other thread exists (it sets
+    // an environment variable).
+    unsafe {
+        peers::candle_single_thread();
+    }
     let isa = Isa::detect();
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -253,7 +259,6 @@ fn main() {
 
 #[cfg(feature = "peers")]
 fn peer_rows(obs: &Observation) -> Vec<Row> {
-    peers::candle_single_thread();
     let meta = DenseMlp::random(&[49, 256, 128, 64, 2], 1);
     let expert = DenseMlp::random(&[49, 256, 128, 64, 12], 2);
     let mut input = [0.0f32; 49];
