@@ -5,6 +5,8 @@
 //! - `bench`: physics and policy steps/s for 1, 16 and 64 worlds.
 //! - `render`: records a scripted episode and writes an animated GIF.
 //! - `urdf`: writes the URDF generated from the model.
+//! - `train approach`, `export approach`, `eval approach`: the PPO trainer,
+//!   model export and evaluation ([`scoop_sim::train`], [`scoop_sim::eval`]).
 
 use std::time::Instant;
 
@@ -74,12 +76,112 @@ enum Cmd {
     },
     /// Solver iterations x link armature sweep: stand and toss numbers.
     Sweep,
+    /// The main job: a controller process paired with the simulator over
+    /// iceoryx2, collecting cubes scattered within 5 m (the paper's
+    /// multi-object experiment: 100 s per episode).
+    Collect {
+        /// Directory with meta/approach/scoop_toss.{f32,int8}.safetensors.
+        #[arg(long, default_value = "models")]
+        models: String,
+        /// Model precision the controller runs.
+        #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
+        precision: PrecisionArg,
+        /// Cubes per episode.
+        #[arg(long, default_value_t = 10)]
+        objects: usize,
+        /// Episodes.
+        #[arg(long, default_value_t = 3)]
+        episodes: u32,
+        /// Seed of the first episode.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Service name prefix (default: unique per run).
+        #[arg(long)]
+        prefix: Option<String>,
+    },
+    /// The simulator as the robot side of the iceoryx2 link (pair it with
+    /// `scoop-controller run`).
+    Serve {
+        /// Service name prefix.
+        #[arg(long, default_value = "scoop")]
+        prefix: String,
+        /// Cubes per episode (the multi-object scene).
+        #[arg(long, default_value_t = 10)]
+        objects: usize,
+        /// Episodes.
+        #[arg(long, default_value_t = 1)]
+        episodes: u32,
+        /// Seed of the first episode.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Step every 20 ms of wall time instead of waiting for each command.
+        #[arg(long)]
+        realtime: bool,
+        /// Give up after this many seconds without a controller.
+        #[arg(long, default_value_t = 60.0)]
+        give_up_after: f32,
+    },
+    /// Run the controller loop (the same code as `scoop-controller run`,
+    /// lockstep, event wake-up); `collect` starts it as its own process.
+    Controller {
+        /// Directory with the model files.
+        #[arg(long, default_value = "models")]
+        models: String,
+        /// Model precision.
+        #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
+        precision: PrecisionArg,
+        /// Service name prefix.
+        #[arg(long, default_value = "scoop")]
+        prefix: String,
+    },
     /// Write the URDF generated from the model.
     Urdf {
         /// Output path.
         #[arg(long, default_value = "sim/assets/go1_scoop.urdf")]
         out: String,
     },
+    /// Train an expert with PPO (resumable; Ctrl-C checkpoints and exits).
+    Train(scoop_sim::train::TrainCli),
+    /// Export a task's latest checkpoint into models/ (f32, int8, card).
+    Export(scoop_sim::train::ExportCli),
+    /// Evaluate an expert (f32 and int8 through the runtime's kernels).
+    Eval(scoop_sim::eval::EvalCli),
+}
+
+/// Model precision on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PrecisionArg {
+    F32,
+    Int8,
+}
+
+impl From<PrecisionArg> for scoop_toss::policy::Precision {
+    fn from(p: PrecisionArg) -> Self {
+        match p {
+            PrecisionArg::F32 => scoop_toss::policy::Precision::F32,
+            PrecisionArg::Int8 => scoop_toss::policy::Precision::Int8,
+        }
+    }
+}
+
+fn print_episode(r: &scoop_sim::serve::EpisodeReport) {
+    let per = if r.loaded > 0 { format!("{:.1} s", r.seconds / r.loaded as f32) } else { "-".into() };
+    println!(
+        "episode {}: loaded {}/{} objects in {:.1} s (time per object {per}){}, fingerprint {:016x}",
+        r.episode,
+        r.loaded,
+        r.objects,
+        r.seconds,
+        if r.fell { ", fell" } else { "" },
+        r.fingerprint
+    );
+}
+
+fn exit_on_error(what: &str, r: Result<(), String>) {
+    if let Err(e) = r {
+        eprintln!("scoop-sim {what}: {e}");
+        std::process::exit(1);
+    }
 }
 
 fn main() {
@@ -224,9 +326,102 @@ fn main() {
                 }
             }
         }
+        Cmd::Collect { models, precision, objects, episodes, seed, prefix } => {
+            let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
+            let precision_name = match precision {
+                PrecisionArg::F32 => "f32",
+                PrecisionArg::Int8 => "int8",
+            };
+            // Refuse early, with the reason, if the models are not there.
+            let cfg = scoop_toss::controller::ControllerConfig::default();
+            if let Err(e) = scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {
+                eprintln!("scoop-sim collect: {e}");
+                std::process::exit(1);
+            }
+            let exe = std::env::current_exe().expect("own executable path");
+            let mut controller = std::process::Command::new(exe)
+                .args(["controller", "--models", &models, "--precision", precision_name, "--prefix", &prefix])
+                .spawn()
+                .expect("start the controller process");
+            println!("controller process {} paired with the simulator on {prefix}/robot/*", controller.id());
+            let serve = scoop_sim::serve::ServeConfig {
+                prefix: prefix.clone(),
+                scene: scoop_sim::serve::collect_scene(objects),
+                seed,
+                episodes,
+                clock: scoop_sim::serve::Clock::Lockstep,
+                give_up_after: std::time::Duration::from_secs(30),
+                verbose: false,
+            };
+            let result = scoop_sim::serve::serve(&serve, print_episode);
+            // SIGTERM: the controller leaves its loop and exits cleanly.
+            // SAFETY: kill(2) on our own child process.
+            unsafe { libc::kill(controller.id() as i32, libc::SIGTERM) };
+            let _ = controller.wait();
+            match result {
+                Ok(reports) => {
+                    let n = reports.len().max(1) as f32;
+                    let loaded: u32 = reports.iter().map(|r| r.loaded).sum();
+                    let secs: f32 = reports.iter().map(|r| r.seconds).sum();
+                    println!(
+                        "mean loaded objects {:.2} per episode, time per object {}",
+                        loaded as f32 / n,
+                        if loaded > 0 { format!("{:.1} s", secs / loaded as f32) } else { "-".into() }
+                    );
+                }
+                Err(e) => {
+                    eprintln!("scoop-sim collect: {e}");
+                    std::process::exit(1);
+                }
+            }
+        }
+        Cmd::Serve { prefix, objects, episodes, seed, realtime, give_up_after } => {
+            let serve = scoop_sim::serve::ServeConfig {
+                prefix,
+                scene: scoop_sim::serve::collect_scene(objects),
+                seed,
+                episodes,
+                clock: if realtime { scoop_sim::serve::Clock::RealTime } else { scoop_sim::serve::Clock::Lockstep },
+                give_up_after: std::time::Duration::from_secs_f32(give_up_after),
+                verbose: true,
+            };
+            if let Err(e) = scoop_sim::serve::serve(&serve, print_episode) {
+                eprintln!("scoop-sim serve: {e}");
+                std::process::exit(1);
+            }
+        }
+        Cmd::Controller { models, precision, prefix } => {
+            use scoop_toss::controller::realtime::{LoopConfig, Sync, Wake};
+            let cfg = scoop_toss::controller::ControllerConfig::default();
+            let (mut controller, _, _) =
+                match scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {
+                    Ok(c) => c,
+                    Err(e) => {
+                        eprintln!("scoop-sim controller: {e}");
+                        std::process::exit(1);
+                    }
+                };
+            let lc = LoopConfig {
+                names: scoop_toss::messages::ServiceNames::new(&prefix),
+                node_name: "scoop-sim-controller".into(),
+                sync: Sync::Lockstep,
+                wake: Wake::Event,
+                record: None,
+                max_ticks: None,
+                telemetry_every: 10,
+                print_every: 0,
+            };
+            if let Err(e) = scoop_toss::controller::realtime::run(&mut controller, &lc) {
+                eprintln!("scoop-sim controller: {e}");
+                std::process::exit(1);
+            }
+        }
         Cmd::Urdf { out } => {
             std::fs::write(&out, scoop_sim::urdf::to_urdf()).expect("writing the URDF");
             println!("wrote {out}");
         }
+        Cmd::Train(a) => exit_on_error("train", scoop_sim::train::run_train(&a)),
+        Cmd::Export(a) => exit_on_error("export", scoop_sim::train::run_export(&a)),
+        Cmd::Eval(a) => exit_on_error("eval", scoop_sim::eval::run_eval(&a)),
     }
 }

@@ -90,6 +90,34 @@ impl VecEnv {
             .collect()
     }
 
+    /// How many resets each world has had (its episode number): with the
+    /// seed this is all a freshly reset world depends on, so it is what a
+    /// trainer checkpoint stores.
+    pub fn episode_counts(&self) -> &[u64] {
+        &self.episodes
+    }
+
+    /// Resets every world in parallel into episode `counts[i]` (the
+    /// counters are set to them): `reset_all_to(&counts)` after a save of
+    /// [`VecEnv::episode_counts`] recreates the same worlds bit for bit.
+    ///
+    /// # Panics
+    /// If `counts.len()` differs from the number of worlds.
+    pub fn reset_all_to(&mut self, counts: &[u64]) -> Vec<StepInfo> {
+        assert_eq!(counts.len(), self.worlds.len(), "one episode count per world");
+        self.episodes.copy_from_slice(counts);
+        let seed = self.seed;
+        self.worlds.par_iter_mut().zip(counts.par_iter()).enumerate().map(|(i, (w, &ep))| w.reset(episode_seed(seed, i, ep))).collect()
+    }
+
+    /// Applies `config` to every world (takes effect at each world's next
+    /// reset): curriculum updates.
+    pub fn set_config(&mut self, config: &crate::config::SceneConfig) {
+        for w in &mut self.worlds {
+            w.set_config(config.clone());
+        }
+    }
+
     /// Resets world `i` to a new episode.
     pub fn reset(&mut self, i: usize) -> StepInfo {
         self.episodes[i] += 1;

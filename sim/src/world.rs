@@ -75,6 +75,10 @@ pub struct StepInfo {
 struct Episode {
     steps: u32,
     targets: [f32; NUM_JOINTS],
+    /// PD gains per joint: the contract's for policy steps, the controller's
+    /// for [`World::step_targets`] (stand-up, damping).
+    kp: [f32; NUM_JOINTS],
+    kd: [f32; NUM_JOINTS],
     action: [f32; NUM_JOINTS],
     base_vel_prev: Vec3,
     accel: [f32; 3],
@@ -192,6 +196,8 @@ impl World {
         let episode = Episode {
             steps: 0,
             targets: DEFAULT_POSE,
+            kp: [KP; NUM_JOINTS],
+            kd: [KD; NUM_JOINTS],
             action: [0.0; NUM_JOINTS],
             base_vel_prev: Vec3::ZERO,
             accel: [0.0, 0.0, GRAVITY],
@@ -215,6 +221,37 @@ impl World {
         if !rejected {
             self.core.episode.action = *action;
         }
+        self.core.episode.kp = [KP; NUM_JOINTS];
+        self.core.episode.kd = [KD; NUM_JOINTS];
+        self.advance(rejected)
+    }
+
+    /// One policy step driven by a joint command (what the controller sends
+    /// over iceoryx2): position targets and PD gains per joint. Targets are
+    /// clamped into the joint limits and gains to [0, 4x the contract's];
+    /// a non-finite value holds the previous target (or zero gain).
+    pub fn step_targets(
+        &mut self,
+        q_target: &[f32; NUM_JOINTS],
+        kp: &[f32; NUM_JOINTS],
+        kd: &[f32; NUM_JOINTS],
+    ) -> StepInfo {
+        let e = &mut self.core.episode;
+        let mut rejected = false;
+        for j in 0..NUM_JOINTS {
+            if q_target[j].is_finite() {
+                e.targets[j] = robot::clamp_to_limits(j, q_target[j]);
+            } else {
+                rejected = true;
+            }
+            e.kp[j] = if kp[j].is_finite() { kp[j].clamp(0.0, 4.0 * KP) } else { 0.0 };
+            e.kd[j] = if kd[j].is_finite() { kd[j].clamp(0.0, 4.0 * KD.max(1.0)) } else { 0.0 };
+        }
+        self.advance(rejected)
+    }
+
+    /// The physics substeps, sensors and metrics of one policy step.
+    fn advance(&mut self, rejected: bool) -> StepInfo {
         let mut scoop_force = 0.0f32;
         let mut trunk_contact = false;
         for _ in 0..DECIMATION {
@@ -254,7 +291,7 @@ impl World {
             bodies[c.handles.child[j]].reset_torques(true);
         }
         for j in 0..NUM_JOINTS {
-            let tau = robot::pd_torque(j, c.episode.targets[j], q[j], dq[j], KP, KD);
+            let tau = robot::pd_torque(j, c.episode.targets[j], q[j], dq[j], c.episode.kp[j], c.episode.kd[j]);
             c.episode.torques[j] = tau;
             let axis = bodies[c.handles.parent[j]].rotation() * joint_axis(j);
             bodies[c.handles.child[j]].add_torque(axis * tau, true);
@@ -376,6 +413,23 @@ impl World {
     /// Joint positions and velocities, contract order.
     pub fn joint_state(&self) -> ([f32; NUM_JOINTS], [f32; NUM_JOINTS]) {
         self.core.joint_state()
+    }
+
+    /// Number of objects in the scene.
+    pub fn num_objects(&self) -> usize {
+        self.core.handles.objects.len()
+    }
+
+    /// Whether object `i` counts as collected (loaded and retained).
+    pub fn object_collected(&self, i: usize) -> bool {
+        self.core.episode.collected.get(i).copied().unwrap_or(false)
+    }
+
+    /// Object `i`'s centre in the base frame, m (what perception reports).
+    pub fn object_in_base(&self, i: usize) -> [f32; 3] {
+        let t = self.core.trunk();
+        let p = Vec3::from(self.object_position(i));
+        arr(t.rotation.inverse() * (p - t.translation))
     }
 
     /// World pose of the trunk.

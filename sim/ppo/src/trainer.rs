@@ -293,6 +293,19 @@ impl<E: VecEnv> Trainer<E> {
         }
     }
 
+    /// Ends every running episode and starts new ones
+    /// ([`VecEnv::reset_all`]), between iterations. The last rollout's
+    /// returns were already bootstrapped with the values of the states the
+    /// episodes were in, so for learning this is a time-out of every world.
+    /// For environments that can save their state only at episode starts:
+    /// call it before [`Trainer::save`], in the run that continues as well
+    /// as the one that stops, and a resumed run is bit-identical.
+    pub fn restart_episodes(&mut self) {
+        self.env.reset_all(&mut self.state.obs);
+        self.state.episode_return.fill(0.0);
+        self.state.episode_length.fill(0);
+    }
+
     /// Writes a checkpoint (config, full state, environment state)
     /// atomically.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<(), TrainerError> {

@@ -1,0 +1,283 @@
+//! A [`Task`] on the vectorized simulator as a `scoop_ppo::VecEnv`.
+//!
+//! - Observations: the contract's observation ([`World`] builds it with
+//!   `scoop_toss::observation::build_observation`) scaled and clipped by
+//!   [`ObservationScales::default`], exactly what
+//!   `scoop_toss::policy::PolicyNetwork` applies on the robot, so an
+//!   exported actor runs unchanged (tested).
+//! - Actions: the policy samples, clipped to the contract's
+//!   [`ACTION_CLIP`], then the contract's mapping to joint targets.
+//! - Episodes end on the task's success (terminal), on the world's done
+//!   (a fall when the scene terminates on falls: terminal; the time limit:
+//!   a time-out, its last observation reported for the bootstrap); the
+//!   world is then reset and the new episode's first observation returned.
+//! - State for checkpoints: every world's episode counter and the task's
+//!   curriculum. A world right after a reset depends on nothing else, so
+//!   the state can be saved only when every world has just been reset
+//!   ([`scoop_ppo::Trainer::restart_episodes`] before the save; otherwise
+//!   [`scoop_ppo::VecEnv::save_state`] returns `None`).
+
+use rayon::prelude::*;
+use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
+use scoop_toss::robot::{ACTION_CLIP, CONTROL_DT, NUM_JOINTS};
+
+use crate::tasks::{Outcome, StepContext, Task};
+use crate::vec_env::VecEnv;
+use crate::world::{DoneReason, StepInfo, World};
+
+/// Counts of the episodes that ended since the last [`TaskEnv::take_stats`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpisodeCounts {
+    /// Episodes that ended.
+    pub episodes: u64,
+    /// Of them, successes.
+    pub successes: u64,
+    /// Of them, episodes in which the robot fell.
+    pub falls: u64,
+    /// Of them, time-outs.
+    pub time_outs: u64,
+    /// Sum of the successful episodes' durations, s.
+    pub success_time_s: f64,
+}
+
+impl EpisodeCounts {
+    /// Success rate, if any episode ended.
+    pub fn success_rate(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.successes as f32 / self.episodes as f32)
+    }
+
+    /// Fall rate, if any episode ended.
+    pub fn fall_rate(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.falls as f32 / self.episodes as f32)
+    }
+
+    /// Mean time to success, s.
+    pub fn mean_success_time(&self) -> Option<f32> {
+        (self.successes > 0).then(|| (self.success_time_s / self.successes as f64) as f32)
+    }
+}
+
+/// A task on `N` simulated worlds.
+pub struct TaskEnv<T: Task> {
+    task: T,
+    vec: VecEnv,
+    scales: ObservationScales,
+    applied: Vec<[f32; NUM_JOINTS]>,
+    prev_action: Vec<[f32; NUM_JOINTS]>,
+    prev_dq: Vec<[f32; NUM_JOINTS]>,
+    fresh: bool,
+    counts: EpisodeCounts,
+}
+
+/// First bytes of a saved state.
+const STATE_MAGIC: &[u8; 8] = b"TASKENV1";
+
+impl<T: Task> TaskEnv<T> {
+    /// `num_envs` worlds of `task`'s scene, seeds derived from `seed`.
+    pub fn new(task: T, num_envs: usize, seed: u64) -> Self {
+        let mut vec = VecEnv::new(task.scene(), num_envs, seed);
+        vec.auto_reset = false;
+        Self {
+            task,
+            vec,
+            scales: ObservationScales::default(),
+            applied: vec![[0.0; NUM_JOINTS]; num_envs],
+            prev_action: vec![[0.0; NUM_JOINTS]; num_envs],
+            prev_dq: vec![[0.0; NUM_JOINTS]; num_envs],
+            fresh: false,
+            counts: EpisodeCounts::default(),
+        }
+    }
+
+    /// The task.
+    pub fn task(&self) -> &T {
+        &self.task
+    }
+
+    /// The worlds.
+    pub fn vec_env(&self) -> &VecEnv {
+        &self.vec
+    }
+
+    /// The worlds, mutable (tests, scripted cases).
+    pub fn vec_env_mut(&mut self) -> &mut VecEnv {
+        &mut self.vec
+    }
+
+    /// The observation scales applied (those the exported model must carry).
+    pub fn scales(&self) -> &ObservationScales {
+        &self.scales
+    }
+
+    /// Curriculum update between iterations; applies a changed scene to
+    /// every world (from its next reset).
+    pub fn update_curriculum(&mut self, success_rate: Option<f32>) -> bool {
+        let changed = self.task.update_curriculum(success_rate);
+        if changed {
+            self.vec.set_config(&self.task.scene());
+        }
+        changed
+    }
+
+    /// The episode counts since the last call, and resets them.
+    pub fn take_stats(&mut self) -> EpisodeCounts {
+        core::mem::take(&mut self.counts)
+    }
+
+    /// Writes the network input of `obs` into `out` (`OBS_DIM` values).
+    pub fn scale_into(&self, obs: &Observation, out: &mut [f32]) {
+        let mut x = [0.0; OBS_DIM];
+        self.scales.apply(obs, &mut x);
+        out.copy_from_slice(&x);
+    }
+
+    fn start(&mut self, i: usize, info: &StepInfo, obs: &mut [f32]) {
+        self.prev_action[i] = [0.0; NUM_JOINTS];
+        self.prev_dq[i] = info.state.dq;
+        self.scale_into(&info.observation, &mut obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+    }
+}
+
+impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
+    fn num_envs(&self) -> usize {
+        self.vec.len()
+    }
+
+    fn obs_dim(&self) -> usize {
+        OBS_DIM
+    }
+
+    fn act_dim(&self) -> usize {
+        NUM_JOINTS
+    }
+
+    fn provides_terminal_obs(&self) -> bool {
+        true
+    }
+
+    fn reset_all(&mut self, obs: &mut [f32]) {
+        let counts: Vec<u64> = self.vec.episode_counts().iter().map(|c| c + 1).collect();
+        let infos = self.vec.reset_all_to(&counts);
+        for (i, info) in infos.iter().enumerate() {
+            self.start(i, info, obs);
+        }
+        self.fresh = true;
+    }
+
+    fn step(&mut self, actions: &[f32], out: &mut scoop_ppo::StepOut) {
+        let n = self.vec.len();
+        assert_eq!(actions.len(), n * NUM_JOINTS, "actions are [N][12]");
+        for (a, row) in self.applied.iter_mut().zip(actions.chunks_exact(NUM_JOINTS)) {
+            for (x, &y) in a.iter_mut().zip(row) {
+                *x = y.clamp(-ACTION_CLIP, ACTION_CLIP);
+            }
+        }
+        let infos = self.vec.step(&self.applied);
+        let worlds: &[World] = self.vec.worlds();
+        let task = &self.task;
+        let (applied, prev_action, prev_dq) = (&self.applied, &self.prev_action, &self.prev_dq);
+        let outcomes: Vec<Outcome> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                task.evaluate(&StepContext {
+                    info: &infos[i],
+                    world: &worlds[i],
+                    action: &applied[i],
+                    prev_action: &prev_action[i],
+                    prev_dq: &prev_dq[i],
+                })
+            })
+            .collect();
+        self.fresh = false;
+        for i in 0..n {
+            let (info, o) = (&infos[i], outcomes[i]);
+            out.rewards[i] = o.reward;
+            let time_out = !o.success && matches!(info.done, Some(DoneReason::Timeout | DoneReason::LoadTimeLimit));
+            let done = o.success || info.done.is_some();
+            out.dones[i] = done;
+            out.time_outs[i] = time_out;
+            if !done {
+                self.prev_action[i] = self.applied[i];
+                self.prev_dq[i] = info.state.dq;
+                self.scale_into(&info.observation, &mut out.obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+                continue;
+            }
+            if time_out {
+                self.scale_into(&info.observation, &mut out.terminal_obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
+            }
+            let t = self.vec.worlds()[i].steps() as f32 * CONTROL_DT;
+            let fell = info.metrics.fell;
+            self.counts.episodes += 1;
+            self.counts.successes += o.success as u64;
+            self.counts.falls += fell as u64;
+            self.counts.time_outs += time_out as u64;
+            if o.success {
+                self.counts.success_time_s += t as f64;
+            }
+            out.episodes.push(scoop_ppo::EpisodeEnd {
+                env: i,
+                success: Some(o.success),
+                metrics: vec![("fell", fell as u8 as f32), ("time_s", t), ("scoop_distance", info.scoop_distance)],
+            });
+            let fresh = self.vec.reset(i);
+            self.start(i, &fresh, &mut out.obs);
+        }
+    }
+
+    fn save_state(&self) -> Option<Vec<u8>> {
+        if !self.fresh {
+            return None;
+        }
+        let counts = self.vec.episode_counts();
+        let cur = self.task.curriculum_state();
+        let mut b = Vec::with_capacity(16 + 8 * counts.len() + 4 * cur.len());
+        b.extend_from_slice(STATE_MAGIC);
+        b.extend_from_slice(&(counts.len() as u32).to_le_bytes());
+        for c in counts {
+            b.extend_from_slice(&c.to_le_bytes());
+        }
+        b.extend_from_slice(&(cur.len() as u32).to_le_bytes());
+        for x in cur {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+        Some(b)
+    }
+
+    fn load_state(&mut self, state: &[u8]) -> Result<(), String> {
+        let mut r = state.strip_prefix(STATE_MAGIC.as_slice()).ok_or("not a task environment state")?;
+        let mut take = |k: usize| -> Result<&[u8], String> {
+            if r.len() < k {
+                return Err("truncated task environment state".into());
+            }
+            let (a, rest) = r.split_at(k);
+            r = rest;
+            Ok(a)
+        };
+        let u32_at = |b: &[u8]| u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize;
+        let n = u32_at(take(4)?);
+        if n != self.vec.len() {
+            return Err(format!("state of {n} worlds, the environment has {}", self.vec.len()));
+        }
+        let mut counts = Vec::with_capacity(n);
+        for _ in 0..n {
+            counts.push(u64::from_le_bytes(take(8)?.try_into().expect("8 bytes")));
+        }
+        let m = u32_at(take(4)?);
+        let mut cur = Vec::with_capacity(m);
+        for _ in 0..m {
+            cur.push(f32::from_le_bytes(take(4)?.try_into().expect("4 bytes")));
+        }
+        if !r.is_empty() {
+            return Err("trailing bytes in task environment state".into());
+        }
+        self.task.set_curriculum_state(&cur)?;
+        self.vec.set_config(&self.task.scene());
+        let infos = self.vec.reset_all_to(&counts);
+        let mut scratch = vec![0.0; n * OBS_DIM];
+        for (i, info) in infos.iter().enumerate() {
+            self.start(i, info, &mut scratch);
+        }
+        self.fresh = true;
+        Ok(())
+    }
+}

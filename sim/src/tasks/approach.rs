@@ -1,0 +1,459 @@
+//! The approach task (paper, section 3.2 "Approach Policy", appendix C):
+//! walk the scoop to a target object placed uniformly within 5 m of the
+//! base. THE reward of `pi_approach` is [`reward_terms`]; everything else in
+//! this file is its scene, its success rule and its options.
+//!
+//! ```text
+//! r = w3 * min(<v, d_obj>, v_des) + w4 * exp(-w5 * |yaw_obj - yaw|) + r_reg
+//! r_reg = w6 |joint acc|^2 + w7 |a_{t-1} - a_t|^2 + w8 |tau|^2
+//! ```
+//!
+//! - `v`: base (trunk centre-of-mass) linear velocity, horizontal plane,
+//!   world frame;
+//! - `d_obj`: horizontal unit vector from the scoop centre (forward
+//!   kinematics of the measured joints, as the controller computes it) to the
+//!   object centre; `yaw_obj` its yaw; `yaw` the base heading (yaw of the
+//!   trunk's x axis); their difference wrapped to [-pi, pi];
+//! - joint acceleration: finite difference of the joint velocities over the
+//!   policy period (0.02 s); `tau`: the PD torques of the step's last
+//!   physics substep; `a`: the applied (clipped) actions.
+//!
+//! Weights: w3 3.5, w4 1.0, w5 1.0, v_des 0.3 m/s, w6 -1e-2, w7 -3e-3,
+//! w8 -1e-5 ([`ApproachWeights::PAPER`]).
+//!
+//! Episode: success (terminal) when the scoop centre is within 10 cm of the
+//! object ([`crate::metrics::APPROACH_RADIUS`]); 20 s time limit (a time-out:
+//! the trainer bootstraps it).
+//!
+//! Options ([`ApproachOptions`]; all off or at the paper's value by
+//! default, every one recorded in the model's provenance and card):
+//! termination on falls and a fall penalty, a scale on r_reg, multiplying
+//! the reward by the policy period (legged_gym's convention), a curriculum
+//! on the target radius, fewer solver iterations.
+
+use core::f32::consts::PI;
+
+use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
+
+use super::{Outcome, StepContext, Task};
+use crate::config::{EpisodeConfig, Placement, SceneConfig};
+use crate::objects::ObjectKind;
+
+/// The reward weights of `pi_approach`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ApproachWeights {
+    /// Velocity-toward-object weight.
+    pub w3: f32,
+    /// Heading-alignment weight.
+    pub w4: f32,
+    /// Heading-alignment sharpness, 1/rad.
+    pub w5: f32,
+    /// Desired speed, m/s.
+    pub v_des: f32,
+    /// Joint acceleration penalty weight.
+    pub w6: f32,
+    /// Action rate penalty weight.
+    pub w7: f32,
+    /// Torque penalty weight.
+    pub w8: f32,
+}
+
+impl ApproachWeights {
+    /// The paper's values (section 3.2, appendix C).
+    pub const PAPER: Self = Self { w3: 3.5, w4: 1.0, w5: 1.0, v_des: 0.3, w6: -1e-2, w7: -3e-3, w8: -1e-5 };
+}
+
+impl Default for ApproachWeights {
+    fn default() -> Self {
+        Self::PAPER
+    }
+}
+
+/// What the reward is computed from (all horizontal quantities in the world
+/// frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RewardInputs {
+    /// Base linear velocity, x and y, m/s.
+    pub base_velocity: [f32; 2],
+    /// Base heading (yaw), rad.
+    pub base_yaw: f32,
+    /// Scoop centre, x and y, m.
+    pub scoop: [f32; 2],
+    /// Target object centre, x and y, m.
+    pub object: [f32; 2],
+    /// Joint velocities after the step, rad/s.
+    pub dq: [f32; NUM_JOINTS],
+    /// Joint velocities before the step, rad/s.
+    pub prev_dq: [f32; NUM_JOINTS],
+    /// Action of this step.
+    pub action: [f32; NUM_JOINTS],
+    /// Action of the previous step.
+    pub prev_action: [f32; NUM_JOINTS],
+    /// Joint torques, N*m.
+    pub torques: [f32; NUM_JOINTS],
+}
+
+/// The reward's terms, each already weighted.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RewardTerms {
+    /// `w3 * min(<v, d_obj>, v_des)`.
+    pub velocity: f32,
+    /// `w4 * exp(-w5 * |yaw_obj - yaw|)`.
+    pub heading: f32,
+    /// `w6 * |joint acc|^2`.
+    pub joint_acc: f32,
+    /// `w7 * |a_{t-1} - a_t|^2`.
+    pub action_rate: f32,
+    /// `w8 * |tau|^2`.
+    pub torque: f32,
+}
+
+impl RewardTerms {
+    /// r_reg.
+    pub fn regularization(&self) -> f32 {
+        self.joint_acc + self.action_rate + self.torque
+    }
+
+    /// The paper's reward: all terms summed.
+    pub fn total(&self) -> f32 {
+        self.velocity + self.heading + self.regularization()
+    }
+}
+
+/// Wraps an angle to [-pi, pi].
+pub fn wrap_angle(a: f32) -> f32 {
+    let w = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if w < -PI { w + 2.0 * PI } else { w }
+}
+
+/// The approach reward's terms (the paper's formula, nothing added).
+pub fn reward_terms(w: &ApproachWeights, x: &RewardInputs) -> RewardTerms {
+    let d = [x.object[0] - x.scoop[0], x.object[1] - x.scoop[1]];
+    let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    // On top of the object the direction is undefined: no velocity credit,
+    // heading counted as aligned (the episode ends there anyway).
+    let (dir, yaw_obj) = if len > 1e-6 { ([d[0] / len, d[1] / len], d[1].atan2(d[0])) } else { ([0.0, 0.0], x.base_yaw) };
+    let v_toward = x.base_velocity[0] * dir[0] + x.base_velocity[1] * dir[1];
+    let dyaw = wrap_angle(yaw_obj - x.base_yaw).abs();
+    let sq = |f: &dyn Fn(usize) -> f32| (0..NUM_JOINTS).map(|j| f(j).powi(2)).sum::<f32>();
+    RewardTerms {
+        velocity: w.w3 * v_toward.min(w.v_des),
+        heading: w.w4 * (-w.w5 * dyaw).exp(),
+        joint_acc: w.w6 * sq(&|j| (x.dq[j] - x.prev_dq[j]) / CONTROL_DT),
+        action_rate: w.w7 * sq(&|j| x.prev_action[j] - x.action[j]),
+        torque: w.w8 * sq(&|j| x.torques[j]),
+    }
+}
+
+/// Curriculum on the target radius: start close, widen when the agent
+/// succeeds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiusCurriculum {
+    /// Initial radius, m.
+    pub start: f32,
+    /// Increment, m.
+    pub step: f32,
+    /// Success rate of an iteration's episodes at or above which the radius
+    /// grows.
+    pub threshold: f32,
+}
+
+/// The task's options. `Default` is the paper's task exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ApproachOptions {
+    /// Reward weights.
+    pub weights: ApproachWeights,
+    /// Targets uniformly (by area) within this radius of the base, m
+    /// (paper: 5).
+    pub radius: f32,
+    /// End the episode when the robot falls (paper: no; the sim's fall
+    /// criterion, [`crate::metrics::fallen`]).
+    pub terminate_on_fall: bool,
+    /// Added to the reward of the step the robot falls in (paper: 0).
+    pub fall_penalty: f32,
+    /// Factor on r_reg (paper: 1).
+    pub reg_scale: f32,
+    /// Multiply the whole reward by the policy period 0.02 s, as legged_gym
+    /// (the paper's code base) does with its reward scales (paper: not said;
+    /// off here means per-step rewards as printed).
+    pub dt_scale: bool,
+    /// Target-radius curriculum (paper: none).
+    pub curriculum: Option<RadiusCurriculum>,
+    /// Solver iterations (paper: n/a; default the sim's).
+    pub solver_iterations: usize,
+}
+
+impl Default for ApproachOptions {
+    fn default() -> Self {
+        Self {
+            weights: ApproachWeights::PAPER,
+            radius: 5.0,
+            terminate_on_fall: false,
+            fall_penalty: 0.0,
+            reg_scale: 1.0,
+            dt_scale: false,
+            curriculum: None,
+            solver_iterations: crate::model::SOLVER_ITERATIONS,
+        }
+    }
+}
+
+/// Time limit, s.
+pub const TIME_LIMIT: f32 = 20.0;
+
+/// The approach task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Approach {
+    /// Options.
+    pub options: ApproachOptions,
+    /// Current target radius (the curriculum's state), m.
+    pub current_radius: f32,
+}
+
+impl Approach {
+    /// The task with `options`.
+    pub fn new(options: ApproachOptions) -> Self {
+        let current_radius = options.curriculum.map_or(options.radius, |c| c.start.min(options.radius));
+        Self { options, current_radius }
+    }
+
+    /// The scene with targets within `radius` (evaluation uses the full 5 m).
+    pub fn scene_with_radius(&self, radius: f32) -> SceneConfig {
+        SceneConfig {
+            objects: vec![ObjectKind::Cube],
+            placement: Placement::AroundBase { radius, min: 0.0 },
+            episode: EpisodeConfig {
+                load_time_limit: f32::INFINITY,
+                retain: 5.0,
+                timeout: TIME_LIMIT,
+                terminate_on_fall: self.options.terminate_on_fall,
+            },
+            solver_iterations: self.options.solver_iterations,
+            ..SceneConfig::default()
+        }
+    }
+
+    /// Reward inputs of a step.
+    pub fn inputs(ctx: &StepContext<'_>) -> RewardInputs {
+        let w = ctx.world;
+        let trunk = w.trunk_pose();
+        let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
+        let v = w.physics().bodies[w.handles().trunk].linvel();
+        let scoop = w.scoop_center_fk();
+        let object = ctx.info.target.map_or(scoop, |i| w.object_position(i));
+        RewardInputs {
+            base_velocity: [v.x, v.y],
+            base_yaw: fwd.y.atan2(fwd.x),
+            scoop: [scoop[0], scoop[1]],
+            object: [object[0], object[1]],
+            dq: ctx.info.state.dq,
+            prev_dq: *ctx.prev_dq,
+            action: *ctx.action,
+            prev_action: *ctx.prev_action,
+            torques: ctx.info.torques,
+        }
+    }
+
+    /// The full shaped reward of a step: the paper's terms with the
+    /// options applied.
+    pub fn shaped_reward(&self, terms: &RewardTerms, fell: bool) -> f32 {
+        let o = &self.options;
+        let mut r = terms.velocity + terms.heading + o.reg_scale * terms.regularization();
+        if fell {
+            r += o.fall_penalty;
+        }
+        if o.dt_scale {
+            r *= CONTROL_DT;
+        }
+        r
+    }
+}
+
+impl Task for Approach {
+    fn name(&self) -> &'static str {
+        "approach"
+    }
+
+    fn scene(&self) -> SceneConfig {
+        self.scene_with_radius(self.current_radius)
+    }
+
+    fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome {
+        let terms = reward_terms(&self.options.weights, &Self::inputs(ctx));
+        // A fall is penalized on the step it ends the episode (or on every
+        // fallen step when falls do not terminate).
+        let reward = self.shaped_reward(&terms, ctx.info.fallen);
+        Outcome { reward, success: ctx.info.approach }
+    }
+
+    fn update_curriculum(&mut self, success_rate: Option<f32>) -> bool {
+        let Some(c) = self.options.curriculum else { return false };
+        match success_rate {
+            Some(s) if s >= c.threshold && self.current_radius < self.options.radius => {
+                self.current_radius = (self.current_radius + c.step).min(self.options.radius);
+                true
+            }
+            _ => false,
+        }
+    }
+
+    fn curriculum_state(&self) -> Vec<f32> {
+        vec![self.current_radius]
+    }
+
+    fn set_curriculum_state(&mut self, state: &[f32]) -> Result<(), String> {
+        match state {
+            [r] if r.is_finite() && *r >= 0.0 => {
+                self.current_radius = *r;
+                Ok(())
+            }
+            _ => Err(format!("approach curriculum state {state:?}: expected one radius")),
+        }
+    }
+
+    fn describe(&self) -> String {
+        let o = &self.options;
+        let cur = match o.curriculum {
+            Some(c) => format!("radius curriculum start {} m step {} m at success >= {}", c.start, c.step, c.threshold),
+            None => "no curriculum".into(),
+        };
+        format!(
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}",
+            o.radius, o.weights, o.terminate_on_fall, o.fall_penalty, o.reg_scale, o.dt_scale, o.solver_iterations
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn still() -> RewardInputs {
+        RewardInputs {
+            base_velocity: [0.0; 2],
+            base_yaw: 0.0,
+            scoop: [0.0; 2],
+            object: [2.0, 0.0],
+            dq: [0.0; NUM_JOINTS],
+            prev_dq: [0.0; NUM_JOINTS],
+            action: [0.0; NUM_JOINTS],
+            prev_action: [0.0; NUM_JOINTS],
+            torques: [0.0; NUM_JOINTS],
+        }
+    }
+
+    const W: ApproachWeights = ApproachWeights::PAPER;
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() < 1e-5 * (1.0 + b.abs())
+    }
+
+    #[test]
+    fn standing_still_facing_the_object_earns_the_heading_term_only() {
+        let t = reward_terms(&W, &still());
+        assert_eq!(t.velocity, 0.0);
+        assert!(close(t.heading, 1.0));
+        assert_eq!(t.regularization(), 0.0);
+        assert!(close(t.total(), 1.0));
+    }
+
+    #[test]
+    fn velocity_term_is_capped_at_v_des() {
+        // Toward the object at 0.2 m/s: 3.5 * 0.2.
+        let t = reward_terms(&W, &RewardInputs { base_velocity: [0.2, 0.0], ..still() });
+        assert!(close(t.velocity, 0.7), "{}", t.velocity);
+        // At 1 m/s: capped at 3.5 * 0.3.
+        let t = reward_terms(&W, &RewardInputs { base_velocity: [1.0, 0.0], ..still() });
+        assert!(close(t.velocity, 1.05));
+        // Away at 0.5 m/s: negative, uncapped below.
+        let t = reward_terms(&W, &RewardInputs { base_velocity: [-0.5, 0.0], ..still() });
+        assert!(close(t.velocity, -1.75));
+        // Sideways: no credit.
+        let t = reward_terms(&W, &RewardInputs { base_velocity: [0.0, 0.8], ..still() });
+        assert!(t.velocity.abs() < 1e-6);
+    }
+
+    #[test]
+    fn direction_is_from_the_scoop_not_the_base() {
+        // Scoop 1 m ahead of the object along x: the object is behind it.
+        let x = RewardInputs { scoop: [3.0, 0.0], base_velocity: [0.2, 0.0], ..still() };
+        let t = reward_terms(&W, &x);
+        assert!(close(t.velocity, -0.7));
+        assert!(close(t.heading, (-PI).exp()));
+    }
+
+    #[test]
+    fn heading_term_wraps_the_angle() {
+        // Object at yaw +170 deg, base at -170 deg: 20 deg apart, not 340.
+        let a = 170f32.to_radians();
+        let x = RewardInputs { object: [a.cos(), a.sin()], base_yaw: -a, ..still() };
+        let t = reward_terms(&W, &x);
+        assert!(close(t.heading, (-(20f32.to_radians())).exp()), "{}", t.heading);
+        // 90 deg off.
+        let x = RewardInputs { object: [0.0, 1.0], ..still() };
+        assert!(close(reward_terms(&W, &x).heading, (-PI / 2.0).exp()));
+        assert!(close(wrap_angle(3.0 * PI), PI) || close(wrap_angle(3.0 * PI), -PI));
+        assert!(close(wrap_angle(-0.5), -0.5));
+        assert!(close(wrap_angle(2.0 * PI + 0.25), 0.25));
+    }
+
+    #[test]
+    fn regularization_terms() {
+        let mut x = still();
+        // One joint accelerates by 1 rad/s in 0.02 s: 50 rad/s^2.
+        x.dq[4] = 1.0;
+        x.action[0] = 0.5;
+        x.prev_action[0] = -0.5;
+        x.torques[2] = 10.0;
+        x.torques[3] = -10.0;
+        let t = reward_terms(&W, &x);
+        assert!(close(t.joint_acc, -1e-2 * 2500.0), "{}", t.joint_acc);
+        assert!(close(t.action_rate, -3e-3 * 1.0));
+        assert!(close(t.torque, -1e-5 * 200.0));
+        assert!(close(t.regularization(), -25.0 - 3e-3 - 2e-3));
+    }
+
+    #[test]
+    fn options_shape_the_reward() {
+        let t = RewardTerms { velocity: 1.0, heading: 0.5, joint_acc: -2.0, action_rate: -0.5, torque: 0.0 };
+        let paper = Approach::new(ApproachOptions::default());
+        assert!(close(paper.shaped_reward(&t, false), t.total()));
+        assert!(close(paper.shaped_reward(&t, true), t.total()), "the paper has no fall penalty");
+        let o = ApproachOptions { reg_scale: 0.1, fall_penalty: -10.0, dt_scale: true, ..Default::default() };
+        let shaped = Approach::new(o);
+        assert!(close(shaped.shaped_reward(&t, false), (1.5 - 0.25) * 0.02));
+        assert!(close(shaped.shaped_reward(&t, true), (1.5 - 0.25 - 10.0) * 0.02));
+    }
+
+    #[test]
+    fn curriculum_widens_on_success_and_saves() {
+        let o = ApproachOptions {
+            curriculum: Some(RadiusCurriculum { start: 1.0, step: 0.5, threshold: 0.8 }),
+            ..Default::default()
+        };
+        let mut a = Approach::new(o);
+        assert_eq!(a.current_radius, 1.0);
+        assert!(!a.update_curriculum(Some(0.5)));
+        assert!(!a.update_curriculum(None));
+        assert!(a.update_curriculum(Some(0.9)));
+        assert_eq!(a.current_radius, 1.5);
+        for _ in 0..20 {
+            a.update_curriculum(Some(1.0));
+        }
+        assert_eq!(a.current_radius, 5.0);
+        let mut b = Approach::new(o);
+        b.set_curriculum_state(&a.curriculum_state()).unwrap();
+        assert_eq!(a, b);
+        assert!(b.set_curriculum_state(&[]).is_err());
+        assert!(matches!(a.scene().placement, Placement::AroundBase { radius, .. } if radius == 5.0));
+    }
+
+    #[test]
+    fn paper_scene() {
+        let s = Approach::new(ApproachOptions::default()).scene();
+        assert_eq!(s.placement, Placement::AroundBase { radius: 5.0, min: 0.0 });
+        assert_eq!(s.episode.timeout, 20.0);
+        assert!(!s.episode.terminate_on_fall);
+        assert_eq!(s.objects, vec![ObjectKind::Cube]);
+    }
+}

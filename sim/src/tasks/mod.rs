@@ -1,0 +1,59 @@
+//! Training tasks: what a world's step is worth (reward), when an episode
+//! succeeds, and which scene it runs in. Each task's reward lives in ONE
+//! file ([`approach`]); [`crate::rl::TaskEnv`] turns a task plus the
+//! vectorized simulator into a `scoop_ppo::VecEnv`.
+
+use scoop_toss::robot::NUM_JOINTS;
+
+use crate::config::SceneConfig;
+use crate::world::{StepInfo, World};
+
+pub mod approach;
+
+/// Everything a task may look at after one policy step of one world.
+pub struct StepContext<'a> {
+    /// What the step produced (observation, torques, metrics, done).
+    pub info: &'a StepInfo,
+    /// The world after the step (poses, velocities).
+    pub world: &'a World,
+    /// The action applied this step (clipped to the contract's clip).
+    pub action: &'a [f32; NUM_JOINTS],
+    /// The action applied the step before (zero at an episode's start).
+    pub prev_action: &'a [f32; NUM_JOINTS],
+    /// Joint velocities before this step, rad/s.
+    pub prev_dq: &'a [f32; NUM_JOINTS],
+}
+
+/// A task's verdict on one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Outcome {
+    /// The reward of the step.
+    pub reward: f32,
+    /// The task was achieved: the episode ends here as a success.
+    pub success: bool,
+}
+
+/// A training task.
+pub trait Task: Sync {
+    /// Short name (`approach`), used for file names.
+    fn name(&self) -> &'static str;
+    /// The scene every world runs (depends on the curriculum state).
+    fn scene(&self) -> SceneConfig;
+    /// Reward and success of one step.
+    fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome;
+    /// Curriculum update between iterations from the success rate of the
+    /// episodes that ended in it; returns whether the scene changed.
+    fn update_curriculum(&mut self, _success_rate: Option<f32>) -> bool {
+        false
+    }
+    /// Curriculum state, saved in checkpoints.
+    fn curriculum_state(&self) -> Vec<f32> {
+        Vec::new()
+    }
+    /// Restores [`Task::curriculum_state`].
+    fn set_curriculum_state(&mut self, _state: &[f32]) -> Result<(), String> {
+        Ok(())
+    }
+    /// One line describing the options in force (provenance, model card).
+    fn describe(&self) -> String;
+}

@@ -1,0 +1,652 @@
+//! `scoop-sim train|export approach`: PPO ([`scoop_ppo`]) on the approach
+//! task, with a progress bar, a CSV log, SVG learning curves, resumable
+//! checkpoints (Ctrl-C saves one), and the export of the actor into the
+//! runtime's model files plus the model card.
+//!
+//! Files (the checkpoint directory is committed so the next work session
+//! resumes; only the latest checkpoint is kept):
+//!
+//! | path | what |
+//! |---|---|
+//! | `<dir>/checkpoint.bin` | trainer state + environment state (scoop-ppo checkpoint, ~1.5 MB) |
+//! | `<dir>/run.json` | the run's settings (task options, PPO settings); `--resume` uses them |
+//! | `<dir>/progress.csv` | one row per iteration |
+//! | `<models>/approach.{f32,int8}.safetensors` | the exported actor |
+//! | `<models>/approach_learning_curve.svg`, `approach_reward.svg` | plots |
+//! | `<models>/README.md` | the model card (the approach section) |
+//!
+//! Exact resume: a checkpoint is written right after every world has been
+//! restarted ([`scoop_ppo::Trainer::restart_episodes`]; the running episodes
+//! are cut as time-outs, bootstrapped), because a world at an episode start
+//! is fully described by its episode counter. Every `--checkpoint-every`
+//! iterations a run does this whether or not it stops, so a run resumed from
+//! a periodic checkpoint continues bit for bit like the uninterrupted run
+//! (tested). A Ctrl-C checkpoint adds one such cut at the iteration it
+//! stops at.
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use scoop_ppo::{IterationStats, PpoConfig, Trainer};
+use scoop_toss::model::quantize::quantize_model;
+use scoop_toss::model::{Model, ModelMeta, Role};
+use serde::{Deserialize, Serialize};
+
+use crate::rl::{EpisodeCounts, TaskEnv};
+use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
+use crate::tasks::Task;
+
+/// The run's settings: everything that defines it, saved as `run.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
+pub struct RunSettings {
+    /// Parallel worlds.
+    #[arg(long, default_value_t = 512)]
+    pub num_envs: usize,
+    /// Rollout length per world per iteration.
+    #[arg(long, default_value_t = 24)]
+    pub steps_per_env: usize,
+    /// Seed (worlds and trainer).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Initial learning rate (KL-adaptive).
+    #[arg(long, default_value_t = 1e-3)]
+    pub learning_rate: f32,
+    /// PPO epochs per iteration.
+    #[arg(long, default_value_t = 5)]
+    pub epochs: usize,
+    /// Mini-batches per epoch.
+    #[arg(long, default_value_t = 4)]
+    pub mini_batches: usize,
+    /// Entropy bonus weight.
+    #[arg(long, default_value_t = 0.01)]
+    pub entropy_coef: f32,
+    /// Initial action std.
+    #[arg(long, default_value_t = 1.0)]
+    pub init_noise_std: f32,
+    /// Option: end episodes when the robot falls (paper: no).
+    #[arg(long)]
+    pub terminate_on_fall: bool,
+    /// Option: reward added on a fall step (paper: 0).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub fall_penalty: f32,
+    /// Option: factor on r_reg (paper: 1).
+    #[arg(long, default_value_t = 1.0)]
+    pub reg_scale: f32,
+    /// Option: multiply rewards by the policy period 0.02 s (legged_gym).
+    #[arg(long)]
+    pub dt_scale: bool,
+    /// Option: target-radius curriculum starting at this radius, m.
+    #[arg(long)]
+    pub curriculum_start: Option<f32>,
+    /// Curriculum increment, m.
+    #[arg(long, default_value_t = 0.5)]
+    pub curriculum_step: f32,
+    /// Curriculum: success rate that widens the radius.
+    #[arg(long, default_value_t = 0.8)]
+    pub curriculum_threshold: f32,
+    /// Option: solver iterations (sim default 4).
+    #[arg(long, default_value_t = crate::model::SOLVER_ITERATIONS)]
+    pub solver_iterations: usize,
+    /// Option: warm start the actor from this f32 model file.
+    #[arg(long)]
+    pub warm_start: Option<PathBuf>,
+}
+
+impl RunSettings {
+    /// The task options these settings define.
+    pub fn approach_options(&self) -> ApproachOptions {
+        ApproachOptions {
+            terminate_on_fall: self.terminate_on_fall,
+            fall_penalty: self.fall_penalty,
+            reg_scale: self.reg_scale,
+            dt_scale: self.dt_scale,
+            curriculum: self.curriculum_start.map(|start| RadiusCurriculum {
+                start,
+                step: self.curriculum_step,
+                threshold: self.curriculum_threshold,
+            }),
+            solver_iterations: self.solver_iterations,
+            ..ApproachOptions::default()
+        }
+    }
+
+    /// The PPO config.
+    pub fn ppo(&self, update_threads: usize) -> PpoConfig {
+        PpoConfig {
+            seed: self.seed,
+            num_steps_per_env: self.steps_per_env,
+            learning_rate: self.learning_rate,
+            num_learning_epochs: self.epochs,
+            num_mini_batches: self.mini_batches,
+            entropy_coef: self.entropy_coef,
+            init_noise_std: self.init_noise_std,
+            num_threads: update_threads,
+            ..PpoConfig::default()
+        }
+    }
+
+    /// The environment.
+    pub fn env(&self) -> TaskEnv<Approach> {
+        TaskEnv::new(Approach::new(self.approach_options()), self.num_envs, self.seed)
+    }
+}
+
+/// Where a run keeps its files.
+#[derive(Clone, Debug)]
+pub struct RunPaths {
+    /// Checkpoint directory.
+    pub dir: PathBuf,
+    /// Directory of the exported models and the card.
+    pub models: PathBuf,
+}
+
+impl RunPaths {
+    /// The checkpoint file.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.bin")
+    }
+    /// The settings file.
+    pub fn settings(&self) -> PathBuf {
+        self.dir.join("run.json")
+    }
+    /// The CSV log.
+    pub fn csv(&self) -> PathBuf {
+        self.dir.join("progress.csv")
+    }
+}
+
+/// How to drive a training run (not part of what defines it).
+#[derive(Clone, Debug)]
+pub struct Drive {
+    /// Train until this many iterations in total.
+    pub iterations: u64,
+    /// Checkpoint (and export) every this many iterations.
+    pub checkpoint_every: u64,
+    /// Threads of the matmuls in the update.
+    pub update_threads: usize,
+    /// Show the progress bar.
+    pub progress: bool,
+    /// Print a log line every this many iterations (0: never).
+    pub log_every: u64,
+    /// Resume from the checkpoint in the directory.
+    pub resume: bool,
+}
+
+/// CSV columns.
+pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm";
+
+fn opt(v: Option<f32>) -> String {
+    v.map_or(String::new(), |x| format!("{x}"))
+}
+
+fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius: f32) -> String {
+    let timeouts = (c.episodes > 0).then(|| c.time_outs as f32 / c.episodes as f32);
+    format!(
+        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{radius},{},{},{},{},{},{},{}",
+        s.iteration,
+        s.steps_per_s,
+        s.collect_s,
+        s.update_s,
+        s.mean_reward,
+        opt(s.mean_episode_return),
+        opt(s.mean_episode_length),
+        c.episodes,
+        opt(c.success_rate()),
+        opt(c.fall_rate()),
+        opt(timeouts),
+        opt(c.mean_success_time()),
+        s.value_loss,
+        s.surrogate_loss,
+        s.entropy,
+        s.kl,
+        s.learning_rate,
+        s.action_std,
+        s.grad_norm
+    )
+}
+
+/// The CSV's rows as (header -> column index, rows of fields).
+pub fn read_csv(path: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .map(|s| s.lines().skip(1).filter(|l| !l.is_empty()).map(|l| l.split(',').map(str::to_owned).collect()).collect())
+        .unwrap_or_default()
+}
+
+fn col(name: &str) -> usize {
+    CSV_HEADER.split(',').position(|c| c == name).expect("known column")
+}
+
+/// Keeps the CSV rows up to `iteration` (a resumed run rewrites the rows
+/// after its checkpoint) and returns the last kept row's wall time.
+fn truncate_csv(path: &Path, iteration: u64) -> std::io::Result<f64> {
+    let rows = read_csv(path);
+    let keep: Vec<&Vec<String>> =
+        rows.iter().filter(|r| r[0].parse::<u64>().is_ok_and(|i| i <= iteration)).collect();
+    let mut out = String::from(CSV_HEADER);
+    out.push('\n');
+    for r in &keep {
+        out.push_str(&r.join(","));
+        out.push('\n');
+    }
+    std::fs::write(path, out)?;
+    Ok(keep.last().and_then(|r| r[col("wall_s")].parse().ok()).unwrap_or(0.0))
+}
+
+/// Summary of a run for provenance and the card.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    /// Iterations done.
+    pub iterations: u64,
+    /// Environment steps.
+    pub env_steps: u64,
+    /// Training wall time, s (over all sessions).
+    pub wall_s: f64,
+    /// Success rate of the last iterations' training episodes.
+    pub recent_success: Option<f32>,
+    /// Mean training steps/s over the last iterations.
+    pub recent_steps_per_s: Option<f32>,
+}
+
+/// Summary from the CSV (last 20 rows for the recent numbers).
+pub fn summarize(csv: &Path) -> RunSummary {
+    let rows = read_csv(csv);
+    let last = rows.last();
+    let get = |r: &Vec<String>, c: &str| r.get(col(c)).and_then(|v| v.parse::<f64>().ok());
+    let tail = &rows[rows.len().saturating_sub(20)..];
+    let mean = |c: &str| {
+        let v: Vec<f64> = tail.iter().filter_map(|r| get(r, c)).collect();
+        (!v.is_empty()).then(|| (v.iter().sum::<f64>() / v.len() as f64) as f32)
+    };
+    RunSummary {
+        iterations: last.and_then(|r| get(r, "iteration")).unwrap_or(0.0) as u64,
+        env_steps: last.and_then(|r| get(r, "env_steps")).unwrap_or(0.0) as u64,
+        wall_s: last.and_then(|r| get(r, "wall_s")).unwrap_or(0.0),
+        recent_success: mean("success_rate"),
+        recent_steps_per_s: mean("steps_per_s"),
+    }
+}
+
+/// Writes the learning-curve SVGs from the CSV into `models`.
+pub fn write_plots(csv: &Path, models: &Path) -> std::io::Result<()> {
+    let rows = read_csv(csv);
+    let series = |c: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| Some((r[col("env_steps")].parse::<f64>().ok()? / 1e6, r.get(col(c))?.parse::<f64>().ok()?)))
+            .collect()
+    };
+    let svg = crate::plot::line_chart(
+        "approach: training episodes",
+        "environment steps (millions)",
+        "fraction of episodes",
+        &[("success", series("success_rate")), ("fall", series("fall_rate")), ("time-out", series("timeout_rate"))],
+    );
+    std::fs::write(models.join("approach_learning_curve.svg"), svg)?;
+    let svg = crate::plot::line_chart(
+        "approach: mean reward per step",
+        "environment steps (millions)",
+        "reward",
+        &[("mean reward", series("mean_reward"))],
+    );
+    std::fs::write(models.join("approach_reward.svg"), svg)
+}
+
+/// The provenance string of an exported model.
+pub fn provenance(settings: &RunSettings, task: &Approach, s: &RunSummary) -> String {
+    format!(
+        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}",
+        task.describe(),
+        s.iterations,
+        s.env_steps,
+        s.wall_s,
+        settings.seed,
+        settings.num_envs,
+        settings.steps_per_env,
+        settings.learning_rate,
+        settings.epochs,
+        settings.mini_batches,
+        settings.entropy_coef,
+        settings.init_noise_std,
+        settings.warm_start.as_ref().map_or(String::new(), |p| format!(", warm start {}", p.display()))
+    )
+}
+
+/// Writes `approach.f32.safetensors` and `approach.int8.safetensors`.
+pub fn export_models<E: scoop_ppo::VecEnv>(
+    trainer: &Trainer<E>,
+    scales: &scoop_toss::observation::ObservationScales,
+    provenance: &str,
+    models: &Path,
+) -> Result<(PathBuf, PathBuf), String> {
+    let mut meta = ModelMeta::contract(Role::Approach, provenance);
+    meta.obs = scales.clone();
+    let model = trainer.export_model(meta);
+    let f = models.join("approach.f32.safetensors");
+    let q = models.join("approach.int8.safetensors");
+    model.save(&f).map_err(|e| e.to_string())?;
+    quantize_model(&model).and_then(|m| m.save(&q)).map_err(|e| e.to_string())?;
+    Ok((f, q))
+}
+
+const CARD_BEGIN: &str = "<!-- approach:begin -->";
+const CARD_END: &str = "<!-- approach:end -->";
+
+/// Writes (or updates) the approach section of `models/README.md`.
+pub fn write_card(models: &Path, settings: &RunSettings, task: &Approach, s: &RunSummary) -> std::io::Result<()> {
+    let eval = std::fs::read_to_string(models.join("approach_eval.md")).unwrap_or_else(|_| {
+        "Not evaluated yet: `cargo run -p scoop-sim --release -- eval approach`.\n".into()
+    });
+    let o = task.options;
+    let hours = s.wall_s / 3600.0;
+    let section = format!(
+        r#"{CARD_BEGIN}
+## approach (`approach.f32.safetensors`, `approach.int8.safetensors`)
+
+**What**: `pi_approach` of the paper (section 3.2): walks the scoop to the
+target object. MLP 49 -> 256 -> 128 -> 64 -> 12, ELU; input = the contract
+observation scaled by `ObservationScales::default()` (stored in the file);
+output = 12 joint actions (target = default pose + 0.25 * action). The
+int8 file is the same network quantized per output channel.
+
+**How trained**: `scoop-sim train approach` (scoop-ppo: PPO with rsl_rl
+semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
+200 Hz physics, 50 Hz policy) on this project's 2-core VM.
+
+| | |
+|---|---|
+| iterations | {iters} |
+| environment steps | {steps} ({msteps:.1} M) |
+| training wall time | {wall:.0} s ({hours:.2} h) |
+| throughput (last 20 iterations) | {sps} env steps/s |
+| training success rate (last 20 iterations) | {succ} |
+| seed | {seed} |
+| envs x steps per env | {ne} x {spe} |
+| PPO | lr {lr} adaptive (KL 0.01), {ep} epochs x {mb} mini-batches, entropy {ent}, init std {std} |
+
+Task: targets uniformly (by area) within {radius} m of the base; reward
+`3.5 min(<v, d_obj>, 0.3) + exp(-|yaw_obj - yaw|) + r_reg`, r_reg weights
+-1e-2 (joint acc), -3e-3 (action rate), -1e-5 (torque); success when the
+scoop centre is within 10 cm of the object; 20 s limit (bootstrapped).
+
+Options in force (the paper's value in brackets):
+
+| option | value | why |
+|---|---|---|
+| terminate on fall | {tof} [no] | a fallen robot cannot get up within the budget; ends hopeless episodes |
+| fall penalty | {fp} [0] | makes falling worse than any step of penalties (with termination, falling would otherwise escape r_reg) |
+| r_reg scale | {rs} [1] | the paper's joint-acceleration weight on finite-difference accelerations dwarfs the task terms in this sim (see the rl notes) |
+| reward x 0.02 s | {dts} [not stated] | legged_gym's convention; keeps values O(1) so the critic's gradient does not dominate the shared gradient clip |
+| target-radius curriculum | {cur} [none] | short walks first |
+| solver iterations | {si} [n/a; sim default 4] | |
+| warm start | {ws} [none] | |
+
+Learning curves (training episodes; CSV: `checkpoints/approach/progress.csv`):
+
+![success](approach_learning_curve.svg) ![reward](approach_reward.svg)
+
+### Evaluation
+
+{eval}
+Provenance string in the files: `{prov}`
+{CARD_END}
+"#,
+        iters = s.iterations,
+        steps = s.env_steps,
+        msteps = s.env_steps as f64 / 1e6,
+        wall = s.wall_s,
+        sps = s.recent_steps_per_s.map_or("-".into(), |v| format!("{v:.0}")),
+        succ = s.recent_success.map_or("-".into(), |v| format!("{:.1}%", 100.0 * v)),
+        seed = settings.seed,
+        ne = settings.num_envs,
+        spe = settings.steps_per_env,
+        lr = settings.learning_rate,
+        ep = settings.epochs,
+        mb = settings.mini_batches,
+        ent = settings.entropy_coef,
+        std = settings.init_noise_std,
+        radius = o.radius,
+        tof = o.terminate_on_fall,
+        fp = o.fall_penalty,
+        rs = o.reg_scale,
+        dts = o.dt_scale,
+        cur = o.curriculum.map_or("off".into(), |c| format!(
+            "from {} m, +{} m when an iteration's success >= {}",
+            c.start, c.step, c.threshold
+        )),
+        si = o.solver_iterations,
+        ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
+        prov = provenance(settings, task, s),
+    );
+    let path = models.join("README.md");
+    let old = std::fs::read_to_string(&path).unwrap_or_else(|_| {
+        "# Models\n\nTrained networks shipped with the runtime, one section per model.\n\n".into()
+    });
+    let new = match (old.find(CARD_BEGIN), old.find(CARD_END)) {
+        (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], section.trim_end(), &old[b + CARD_END.len()..]),
+        _ => format!("{}\n{}", old.trim_end(), section),
+    };
+    std::fs::write(path, new)
+}
+
+/// Loads `run.json`.
+pub fn load_settings(paths: &RunPaths) -> Result<RunSettings, String> {
+    let p = paths.settings();
+    let s = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+    serde_json::from_str(&s).map_err(|e| format!("{}: {e}", p.display()))
+}
+
+/// Saves a checkpoint at an iteration boundary (restarting every world
+/// first, see the module docs), then exports, plots and updates the card.
+fn checkpoint(trainer: &mut Trainer<TaskEnv<Approach>>, settings: &RunSettings, paths: &RunPaths) -> Result<(), String> {
+    trainer.restart_episodes();
+    trainer.save(paths.checkpoint()).map_err(|e| e.to_string())?;
+    let summary = summarize(&paths.csv());
+    std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
+    let prov = provenance(settings, trainer.env().task(), &summary);
+    export_models(trainer, trainer.env().scales(), &prov, &paths.models)?;
+    write_plots(&paths.csv(), &paths.models).map_err(|e| e.to_string())?;
+    write_card(&paths.models, settings, trainer.env().task(), &summary).map_err(|e| e.to_string())
+}
+
+/// Builds a trainer: fresh (saving `run.json`) or resumed from the
+/// directory's checkpoint with its `run.json`.
+pub fn open_trainer(
+    settings: &RunSettings,
+    paths: &RunPaths,
+    resume: bool,
+    update_threads: usize,
+) -> Result<(Trainer<TaskEnv<Approach>>, RunSettings), String> {
+    std::fs::create_dir_all(&paths.dir).map_err(|e| format!("{}: {e}", paths.dir.display()))?;
+    if resume {
+        let saved = load_settings(paths)?;
+        let mut t = Trainer::load(paths.checkpoint(), saved.env()).map_err(|e| e.to_string())?;
+        t.set_num_threads(update_threads);
+        Ok((t, saved))
+    } else {
+        let mut t = Trainer::new(settings.env(), settings.ppo(update_threads)).map_err(|e| e.to_string())?;
+        if let Some(p) = &settings.warm_start {
+            let m = Model::load(p).map_err(|e| e.to_string())?;
+            t.warm_start_from_model(&m).map_err(|e| e.to_string())?;
+        }
+        let json = serde_json::to_string_pretty(settings).expect("plain data");
+        std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
+        std::fs::write(paths.csv(), format!("{CSV_HEADER}\n")).map_err(|e| e.to_string())?;
+        Ok((t, settings.clone()))
+    }
+}
+
+/// The training loop. Returns the trainer at the end (tests).
+pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<Trainer<TaskEnv<Approach>>, String> {
+    if !drive.resume && paths.checkpoint().exists() {
+        return Err(format!(
+            "{} exists: pass --resume to continue it, or remove the directory to start over",
+            paths.checkpoint().display()
+        ));
+    }
+    let (mut trainer, settings) = open_trainer(settings, paths, drive.resume, drive.update_threads)?;
+    let base_wall = truncate_csv(&paths.csv(), trainer.iteration()).map_err(|e| e.to_string())?;
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
+    }
+    let bar = if drive.progress {
+        indicatif::ProgressBar::new(drive.iterations)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} it {elapsed_precise} eta {eta} | {msg}")
+            .expect("template"),
+    );
+    bar.set_position(trainer.iteration());
+    println!(
+        "{} approach from iteration {}: {} envs x {} steps, seed {}; {}",
+        if drive.resume { "resuming" } else { "training" },
+        trainer.iteration(),
+        settings.num_envs,
+        settings.steps_per_env,
+        settings.seed,
+        trainer.env().task().describe()
+    );
+    let t0 = Instant::now();
+    let mut csv = std::fs::OpenOptions::new().append(true).open(paths.csv()).map_err(|e| e.to_string())?;
+    while trainer.iteration() < drive.iterations {
+        let stats = trainer.iterate();
+        let counts = trainer.env_mut().take_stats();
+        let radius = trainer.env().task().current_radius;
+        let wall = base_wall + t0.elapsed().as_secs_f64();
+        let steps = trainer.state().total_steps;
+        writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, radius)).map_err(|e| e.to_string())?;
+        trainer.env_mut().update_curriculum(counts.success_rate());
+        let msg = format!(
+            "{:.0} steps/s, reward {:.3}, success {}, falls {}, radius {radius:.1}",
+            stats.steps_per_s,
+            stats.mean_reward,
+            counts.success_rate().map_or("-".into(), |s| format!("{:.1}%", 100.0 * s)),
+            counts.fall_rate().map_or("-".into(), |s| format!("{:.1}%", 100.0 * s)),
+        );
+        bar.set_position(trainer.iteration());
+        bar.set_message(msg.clone());
+        if drive.log_every > 0 && trainer.iteration() % drive.log_every == 0 {
+            bar.suspend(|| println!("it {} | {} env steps | {wall:.0} s | {msg}", trainer.iteration(), steps));
+        }
+        let stopping = stop.load(Ordering::Relaxed);
+        if stopping || trainer.iteration() % drive.checkpoint_every == 0 || trainer.iteration() == drive.iterations {
+            csv.flush().map_err(|e| e.to_string())?;
+            checkpoint(&mut trainer, &settings, paths)?;
+            bar.suspend(|| println!("checkpoint at iteration {} -> {}", trainer.iteration(), paths.dir.display()));
+        }
+        if stopping {
+            bar.abandon_with_message("stopped by signal; checkpoint saved");
+            return Ok(trainer);
+        }
+    }
+    bar.finish();
+    Ok(trainer)
+}
+
+/// `scoop-sim export approach`: the checkpoint's actor into the model files
+/// and the card (no training).
+pub fn export_from_checkpoint(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
+    let settings = load_settings(paths)?;
+    let trainer = Trainer::load(paths.checkpoint(), settings.env()).map_err(|e| e.to_string())?;
+    let summary = summarize(&paths.csv());
+    std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
+    let prov = provenance(&settings, trainer.env().task(), &summary);
+    let out = export_models(&trainer, trainer.env().scales(), &prov, &paths.models)?;
+    write_plots(&paths.csv(), &paths.models).map_err(|e| e.to_string())?;
+    write_card(&paths.models, &settings, trainer.env().task(), &summary).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// Tasks with a trainer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TaskName {
+    /// pi_approach.
+    Approach,
+}
+
+/// `scoop-sim train <task>`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct TrainCli {
+    /// The task.
+    #[arg(value_enum)]
+    pub task: TaskName,
+    /// The run's settings (ignored with --resume: the directory's run.json
+    /// holds them).
+    #[command(flatten)]
+    pub settings: RunSettings,
+    /// Train until this many iterations in total.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub iterations: u64,
+    /// Rayon threads (worlds in parallel, and the update's matmuls).
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Matmul threads in the PPO update.
+    #[arg(long, default_value_t = 2)]
+    pub update_threads: usize,
+    /// Checkpoint, export and plot every this many iterations.
+    #[arg(long, default_value_t = 50)]
+    pub checkpoint_every: u64,
+    /// Print a log line every this many iterations.
+    #[arg(long, default_value_t = 10)]
+    pub log_every: u64,
+    /// No progress bar (logs).
+    #[arg(long)]
+    pub no_progress: bool,
+    /// Continue from the directory's checkpoint.
+    #[arg(long)]
+    pub resume: bool,
+    /// Checkpoint directory.
+    #[arg(long, default_value = "models/checkpoints/approach")]
+    pub dir: PathBuf,
+    /// Where the models, plots and card go.
+    #[arg(long, default_value = "models")]
+    pub models: PathBuf,
+}
+
+/// `scoop-sim export <task>`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct ExportCli {
+    /// The task.
+    #[arg(value_enum)]
+    pub task: TaskName,
+    /// Checkpoint directory.
+    #[arg(long, default_value = "models/checkpoints/approach")]
+    pub dir: PathBuf,
+    /// Where the models, plots and card go.
+    #[arg(long, default_value = "models")]
+    pub models: PathBuf,
+}
+
+/// Sets the global rayon pool's size (once per process).
+pub fn init_threads(threads: usize) {
+    // A second call (tests) keeps the first pool.
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(threads).build_global();
+}
+
+/// Runs `scoop-sim train`.
+pub fn run_train(cli: &TrainCli) -> Result<(), String> {
+    init_threads(cli.threads);
+    let paths = RunPaths { dir: cli.dir.clone(), models: cli.models.clone() };
+    let drive = Drive {
+        iterations: cli.iterations,
+        checkpoint_every: cli.checkpoint_every.max(1),
+        update_threads: cli.update_threads,
+        progress: !cli.no_progress,
+        log_every: cli.log_every,
+        resume: cli.resume,
+    };
+    let t = train(&cli.settings, &paths, &drive)?;
+    println!("stopped at iteration {} ({} env steps)", t.iteration(), t.state().total_steps);
+    Ok(())
+}
+
+/// Runs `scoop-sim export`.
+pub fn run_export(cli: &ExportCli) -> Result<(), String> {
+    let (f, q) = export_from_checkpoint(&RunPaths { dir: cli.dir.clone(), models: cli.models.clone() })?;
+    println!("wrote {} and {}", f.display(), q.display());
+    Ok(())
+}

@@ -1,0 +1,179 @@
+//! The approach task on the simulator as a PPO environment: shapes,
+//! scaling, auto-reset, exact checkpoint resume, export -> runtime load.
+
+use scoop_ppo::{StepOut, Trainer, VecEnv as _};
+use scoop_sim::rl::TaskEnv;
+use scoop_sim::tasks::approach::{Approach, ApproachOptions};
+use scoop_sim::train::{Drive, RunPaths, RunSettings, export_models, read_csv, train};
+use scoop_toss::model::{Model, Role};
+use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
+use scoop_toss::policy::PolicyNetwork;
+use scoop_toss::robot::NUM_JOINTS;
+
+fn env(n: usize) -> TaskEnv<Approach> {
+    TaskEnv::new(Approach::new(ApproachOptions::default()), n, 3)
+}
+
+#[test]
+fn shapes_scaling_and_auto_reset() {
+    let mut e = env(3);
+    assert_eq!((e.num_envs(), e.obs_dim(), e.act_dim()), (3, OBS_DIM, NUM_JOINTS));
+    assert!(e.provides_terminal_obs());
+    let mut obs = vec![0.0; 3 * OBS_DIM];
+    e.reset_all(&mut obs);
+    // The observation is the contract one, scaled as the runtime does.
+    let w = &e.vec_env().worlds()[1];
+    let t = w.target().unwrap();
+    let trunk = w.trunk_pose();
+    let b = trunk.inverse_transform_point(rapier3d::prelude::Vec3::from(w.object_position(t)));
+    let raw = scoop_toss::observation::build_observation(&w.robot_state(), &[0.0; NUM_JOINTS], &b.to_array());
+    let mut want = [0.0; OBS_DIM];
+    ObservationScales::default().apply(&raw, &mut want);
+    for (a, b) in obs[OBS_DIM..2 * OBS_DIM].iter().zip(&want) {
+        assert!((a - b).abs() < 1e-5, "{a} vs {b}");
+    }
+    eprintln!("scoop centre at reset: {:?}", w.scoop_center_fk());
+
+    // World 0: object put at the scoop -> success, reset. World 2: a
+    // 0.06 s time limit -> time-out with its terminal observation.
+    let scoop = e.vec_env().worlds()[0].scoop_center_fk();
+    e.vec_env_mut().world_mut(0).set_object(0, scoop, [0.0; 3]);
+    let mut cfg = e.vec_env().worlds()[2].config().clone();
+    cfg.episode.timeout = 0.06;
+    e.vec_env_mut().world_mut(2).set_config(cfg);
+    let before = e.vec_env().episode_counts().to_vec();
+    let mut out = StepOut::new(3, OBS_DIM, true);
+    let zero = vec![0.0; 3 * NUM_JOINTS];
+    e.step(&zero, &mut out);
+    assert!(out.dones[0] && !out.time_outs[0], "success ends the episode as terminal");
+    assert_eq!(out.episodes.len(), 1);
+    assert_eq!(out.episodes[0].success, Some(true));
+    assert_eq!(e.vec_env().episode_counts()[0], before[0] + 1);
+    assert_eq!(e.vec_env().worlds()[0].steps(), 0, "reset");
+    assert!(out.rewards.iter().all(|r| r.is_finite()));
+    out.episodes.clear();
+    e.step(&zero, &mut out);
+    assert!(!out.dones[2]);
+    e.step(&zero, &mut out);
+    assert!(out.dones[2] && out.time_outs[2], "the time limit is a time-out");
+    assert!(out.terminal_obs[2 * OBS_DIM..3 * OBS_DIM].iter().any(|&x| x != 0.0));
+    assert_eq!(e.take_stats().episodes, 2);
+}
+
+#[test]
+fn state_saves_only_at_episode_starts_and_restores_the_worlds() {
+    let mut a = env(2);
+    let mut obs_a = vec![0.0; 2 * OBS_DIM];
+    a.reset_all(&mut obs_a);
+    let s = a.save_state().expect("fresh worlds save");
+    let mut out = StepOut::new(2, OBS_DIM, true);
+    a.step(&vec![0.1; 2 * NUM_JOINTS], &mut out);
+    assert!(a.save_state().is_none(), "mid-episode state cannot be saved");
+    let mut b = env(2);
+    b.load_state(&s).unwrap();
+    let mut out_b = StepOut::new(2, OBS_DIM, true);
+    b.step(&vec![0.1; 2 * NUM_JOINTS], &mut out_b);
+    assert_eq!(out.obs, out_b.obs);
+    assert_eq!(out.rewards, out_b.rewards);
+    assert!(b.load_state(&s[..s.len() - 1]).is_err());
+    assert!(env(3).load_state(&s).is_err());
+}
+
+fn tiny() -> RunSettings {
+    RunSettings {
+        num_envs: 4,
+        steps_per_env: 8,
+        seed: 5,
+        learning_rate: 1e-3,
+        epochs: 1,
+        mini_batches: 2,
+        entropy_coef: 0.01,
+        init_noise_std: 1.0,
+        terminate_on_fall: true,
+        fall_penalty: -1.0,
+        reg_scale: 0.1,
+        dt_scale: true,
+        curriculum_start: Some(1.0),
+        curriculum_step: 0.5,
+        curriculum_threshold: 0.8,
+        solver_iterations: 4,
+        warm_start: None,
+    }
+}
+
+fn drive(iterations: u64, resume: bool) -> Drive {
+    Drive { iterations, checkpoint_every: 1, update_threads: 1, progress: false, log_every: 0, resume }
+}
+
+/// The CSV without its timing columns.
+fn csv_learning(path: &std::path::Path) -> Vec<Vec<String>> {
+    let timing = ["wall_s", "steps_per_s", "collect_s", "update_s"];
+    let names: Vec<&str> = scoop_sim::train::CSV_HEADER.split(',').collect();
+    read_csv(path)
+        .into_iter()
+        .map(|r| r.into_iter().zip(&names).filter(|(_, n)| !timing.contains(n)).map(|(v, _)| v).collect())
+        .collect()
+}
+
+#[test]
+fn tiny_training_checkpoints_and_resumes_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let paths = |name: &str| RunPaths { dir: tmp.path().join(name).join("ckpt"), models: tmp.path().join(name) };
+    let (pa, pb) = (paths("a"), paths("b"));
+    // a: 2 iterations in one go (checkpoint after each).
+    let a = train(&tiny(), &pa, &drive(2, false)).unwrap();
+    // b: 1 iteration, stop, resume for the second.
+    train(&tiny(), &pb, &drive(1, false)).unwrap();
+    assert!(train(&tiny(), &pb, &drive(2, false)).is_err(), "refuses to overwrite a run without --resume");
+    let b = train(&tiny(), &pb, &drive(2, true)).unwrap();
+    assert_eq!(a.iteration(), 2);
+    assert_eq!(a.state(), b.state(), "resumed run diverged");
+    assert_eq!(csv_learning(&pa.csv()), csv_learning(&pb.csv()));
+    assert_eq!(read_csv(&pa.csv()).len(), 2);
+    for f in ["approach.f32.safetensors", "approach.int8.safetensors", "README.md", "approach_learning_curve.svg"] {
+        assert!(pa.models.join(f).exists(), "{f} missing");
+    }
+    let card = std::fs::read_to_string(pa.models.join("README.md")).unwrap();
+    assert!(card.contains("| iterations | 2 |"), "{card}");
+    // Export from the checkpoint alone gives the same weights.
+    let before = std::fs::read(pa.models.join("approach.f32.safetensors")).unwrap();
+    scoop_sim::train::export_from_checkpoint(&pa).unwrap();
+    let m0 = Model::from_bytes(&before).unwrap();
+    let m1 = Model::load(pa.models.join("approach.f32.safetensors")).unwrap();
+    assert_eq!(m0.weights, m1.weights);
+}
+
+#[test]
+fn exported_actor_on_raw_observations_equals_the_trainer_on_scaled_ones() {
+    let mut t = Trainer::new(env(2), tiny().ppo(1)).unwrap();
+    t.iterate();
+    let tmp = tempfile::tempdir().unwrap();
+    let scales = t.env().scales().clone();
+    let (f, q) = export_models(&t, &scales, "test", tmp.path()).unwrap();
+    let mut net = PolicyNetwork::new(&Model::load(&f).unwrap(), Role::Approach).unwrap();
+    let mut net8 = PolicyNetwork::new(&Model::load(&q).unwrap(), Role::Approach).unwrap();
+    // Raw observations from the worlds.
+    let raws: Vec<Observation> = t
+        .env()
+        .vec_env()
+        .worlds()
+        .iter()
+        .map(|w| {
+            let b = w.trunk_pose().inverse_transform_point(rapier3d::prelude::Vec3::from(w.object_position(0)));
+            scoop_toss::observation::build_observation(&w.robot_state(), &[0.3; NUM_JOINTS], &b.to_array())
+        })
+        .collect();
+    for raw in &raws {
+        let mut scaled = vec![0.0; OBS_DIM];
+        t.env().scale_into(raw, &mut scaled);
+        let want = t.act_mean(&scaled, 1);
+        let mut got = [0.0; NUM_JOINTS];
+        net.run(raw, &mut got);
+        let mut got8 = [0.0; NUM_JOINTS];
+        net8.run(raw, &mut got8);
+        for j in 0..NUM_JOINTS {
+            assert!((got[j] - want[j]).abs() < 1e-4 * (1.0 + want[j].abs()), "{j}: {} vs {}", got[j], want[j]);
+            assert!((got8[j] - want[j]).abs() < 0.1 * (1.0 + want[j].abs()), "int8 {j}: {} vs {}", got8[j], want[j]);
+        }
+    }
+}
