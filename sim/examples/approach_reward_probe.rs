@@ -50,5 +50,8 @@ fn main() {
         }
     }
     let m: Vec<String> = sums.iter().map(|s| format!("{:.4}", s / count as f64)).collect();
-    println!("action std {std}: mean per step velocity {}, heading {}, joint_acc {}, action_rate {}, torque {} ({count} steps, {falls} ended)", m[0], m[1], m[2], m[3], m[4]);
+    println!(
+        "action std {std}: mean per step velocity {}, heading {}, joint_acc {}, action_rate {}, torque {} ({count} steps, {falls} ended)",
+        m[0], m[1], m[2], m[3], m[4]
+    );
 }

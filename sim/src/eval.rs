@@ -143,7 +143,11 @@ impl Aggregate {
             successes: sel.iter().filter(|r| r.success).count(),
             falls: sel.iter().filter(|r| r.fell).count(),
             mean_time: (!times.is_empty()).then(|| times.iter().sum::<f32>() / times.len() as f32),
-            mean_speed: if sel.is_empty() { 0.0 } else { sel.iter().map(|r| r.mean_speed).sum::<f32>() / sel.len() as f32 },
+            mean_speed: if sel.is_empty() {
+                0.0
+            } else {
+                sel.iter().map(|r| r.mean_speed).sum::<f32>() / sel.len() as f32
+            },
         }
     }
 
@@ -173,7 +177,7 @@ pub fn table(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
         s.push_str(&format!("| {name} | {} | {} | {} |\n", a.n, a.cells(), b.cells()));
     };
     row("all", &|_| true);
-    for (k, name) in ["front (|a| <= 45)", "side (45..135)", "rear (>= 135)"].iter().enumerate() {
+    for (k, name) in ["front (within 45 deg)", "side (45..135 deg)", "rear (135..180 deg)"].iter().enumerate() {
         row(name, &|r| sector3(r.angle_deg) == k);
     }
     for (k, name) in SECTOR8.iter().enumerate() {
@@ -265,13 +269,22 @@ pub struct EvalCli {
     pub dir: std::path::PathBuf,
 }
 
+/// The "N iterations, M env steps" part of a provenance string.
+fn trained_for(provenance: &str) -> String {
+    provenance
+        .split(';')
+        .find(|p| p.contains("iterations,") && p.contains("env steps"))
+        .map_or_else(|| "unknown".into(), |p| p.trim().to_string())
+}
+
 /// Runs `scoop-sim eval`: prints the table, writes `approach_eval.md`,
 /// `approach_eval_sectors.svg` and updates the card.
 pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     crate::train::init_threads(cli.threads);
-    let int8 = cli.int8.clone().unwrap_or_else(|| {
-        std::path::PathBuf::from(cli.model.to_string_lossy().replace("f32", "int8"))
-    });
+    let int8 = cli
+        .int8
+        .clone()
+        .unwrap_or_else(|| std::path::PathBuf::from(cli.model.to_string_lossy().replace("f32", "int8")));
     let load = |p: &std::path::Path| Model::load(p).map_err(|e| format!("{}: {e}", p.display()));
     let (mf, mq) = (load(&cli.model)?, load(&int8)?);
     let t0 = std::time::Instant::now();
@@ -279,15 +292,26 @@ pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     let rq = evaluate(&mq, cli.episodes, cli.radius, cli.seed)?;
     let tab = table(&rf, &rq);
     println!("{tab}");
-    println!("({} targets within {} m, seed {}, {:.1} s)", cli.episodes, cli.radius, cli.seed, t0.elapsed().as_secs_f32());
+    println!(
+        "({} targets within {} m, seed {}, {:.1} s)",
+        cli.episodes,
+        cli.radius,
+        cli.seed,
+        t0.elapsed().as_secs_f32()
+    );
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     let md = format!(
         "`scoop-sim eval approach`: {} targets uniformly within {} m (seed {}), success = scoop centre within 10 cm \
          within 20 s without a fall (an episode ends at a fall), policies run through \
          `scoop_toss::policy::PolicyNetwork` (the runtime's kernels). Time = mean time to reach over the successes; \
          speed = mean horizontal base speed; sectors = direction of the target from the heading at the start \
-         (positive = left).\n\n{tab}\n![sectors](approach_eval_sectors.svg)\n",
-        cli.episodes, cli.radius, cli.seed
+         (positive = left).\n\nEvaluated model: `{}` (content hash {}), trained: {}.\n\n{tab}\n![sectors](approach_eval_sectors.svg)\n",
+        cli.episodes,
+        cli.radius,
+        cli.seed,
+        cli.model.display(),
+        mf.content_hash().unwrap_or_default(),
+        trained_for(&mf.meta.provenance),
     );
     std::fs::write(cli.out.join("approach_eval.md"), md).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq)).map_err(|e| e.to_string())?;

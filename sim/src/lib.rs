@@ -12,22 +12,25 @@
 //! - [`metrics`]: the paper's approach/scoop/toss/load criteria, falls.
 //! - [`render`]: records episodes and renders them to an animated GIF.
 //! - [`urdf`]: the URDF generated from the same numbers.
+//! - [`tasks`], [`rl`]: the training tasks (the approach reward in
+//!   [`tasks::approach`]) as `scoop_ppo` environments; [`train`]: the PPO
+//!   runs, checkpoints, export and model card; [`eval`]: expert evaluation.
 
 #![warn(missing_docs)]
 
 pub mod build;
 pub mod config;
+pub mod eval;
 pub mod metrics;
 pub mod model;
-pub mod eval;
 pub mod objects;
 pub mod plot;
 pub mod render;
 pub mod rl;
 pub mod scripted;
+pub mod serve;
 pub mod tasks;
 pub mod train;
-pub mod serve;
 pub mod urdf;
 pub mod vec_env;
 pub mod world;

@@ -60,14 +60,21 @@ fn ticks(svg: &mut String, x: (f64, f64), y: (f64, f64), xticks: bool) {
         if xticks {
             let xv = x.0 + f * (x.1 - x.0);
             let px = L + f * (W - L - R);
-            let _ = writeln!(svg, r#"<text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"#, H - B + 16.0, fmt_num(xv));
+            let _ =
+                writeln!(svg, r#"<text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"#, H - B + 16.0, fmt_num(xv));
         }
     }
 }
 
 fn fmt_num(v: f64) -> String {
     let a = v.abs();
-    if a != 0.0 && !(1e-2..1e5).contains(&a) { format!("{v:.2e}") } else if a >= 100.0 { format!("{v:.0}") } else { format!("{v:.2}") }
+    if a != 0.0 && !(1e-2..1e5).contains(&a) {
+        format!("{v:.2e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.2}")
+    }
 }
 
 /// A line chart of `series` (name, points) written as SVG text.
@@ -80,7 +87,13 @@ pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    let (x0, x1) = if x0 > x1 { (0.0, 1.0) } else if x0 == x1 { (x0 - 0.5, x1 + 0.5) } else { (x0, x1) };
+    let (x0, x1) = if x0 > x1 {
+        (0.0, 1.0)
+    } else if x0 == x1 {
+        (x0 - 0.5, x1 + 0.5)
+    } else {
+        (x0, x1)
+    };
     let (y0, y1) = if y0 > y1 { (0.0, 1.0) } else { nice_range(y0, y1) };
     let mut svg = String::new();
     header(&mut svg, title, xlabel, ylabel);
@@ -120,7 +133,13 @@ pub fn bar_chart(title: &str, ylabel: &str, categories: &[String], series: &[(&s
     let bw = 0.8 * gw / series.len().max(1) as f64;
     for (g, cat) in categories.iter().enumerate() {
         let gx = L + g as f64 * gw;
-        let _ = writeln!(svg, r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#, gx + gw / 2.0, H - B + 16.0, esc(cat));
+        let _ = writeln!(
+            svg,
+            r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#,
+            gx + gw / 2.0,
+            H - B + 16.0,
+            esc(cat)
+        );
         for (k, (_, v)) in series.iter().enumerate() {
             let val = v.get(g).copied().unwrap_or(0.0).clamp(0.0, ymax);
             let h = val / ymax * (H - T - B);

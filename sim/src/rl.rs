@@ -111,8 +111,8 @@ impl<T: Task> TaskEnv<T> {
 
     /// Curriculum update between iterations; applies a changed scene to
     /// every world (from its next reset).
-    pub fn update_curriculum(&mut self, success_rate: Option<f32>) -> bool {
-        let changed = self.task.update_curriculum(success_rate);
+    pub fn update_curriculum(&mut self, counts: &EpisodeCounts) -> bool {
+        let changed = self.task.update_curriculum(counts.episodes, counts.successes);
         if changed {
             self.vec.set_config(&self.task.scene());
         }

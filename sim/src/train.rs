@@ -36,8 +36,8 @@ use scoop_toss::model::{Model, ModelMeta, Role};
 use serde::{Deserialize, Serialize};
 
 use crate::rl::{EpisodeCounts, TaskEnv};
-use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
 use crate::tasks::Task;
+use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
 
 /// The run's settings: everything that defines it, saved as `run.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
@@ -72,6 +72,10 @@ pub struct RunSettings {
     /// Option: reward added on a fall step (paper: 0).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub fall_penalty: f32,
+    /// Option: reward added on the successful step (paper: 0).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub success_bonus: f32,
     /// Option: factor on r_reg (paper: 1).
     #[arg(long, default_value_t = 1.0)]
     pub reg_scale: f32,
@@ -87,6 +91,9 @@ pub struct RunSettings {
     /// Curriculum: success rate that widens the radius.
     #[arg(long, default_value_t = 0.8)]
     pub curriculum_threshold: f32,
+    /// Curriculum: episodes pooled before each decision.
+    #[arg(long, default_value_t = 500)]
+    pub curriculum_episodes: u64,
     /// Option: solver iterations (sim default 4).
     #[arg(long, default_value_t = crate::model::SOLVER_ITERATIONS)]
     pub solver_iterations: usize,
@@ -101,12 +108,14 @@ impl RunSettings {
         ApproachOptions {
             terminate_on_fall: self.terminate_on_fall,
             fall_penalty: self.fall_penalty,
+            success_bonus: self.success_bonus,
             reg_scale: self.reg_scale,
             dt_scale: self.dt_scale,
             curriculum: self.curriculum_start.map(|start| RadiusCurriculum {
                 start,
                 step: self.curriculum_step,
                 threshold: self.curriculum_threshold,
+                min_episodes: self.curriculum_episodes,
             }),
             solver_iterations: self.solver_iterations,
             ..ApproachOptions::default()
@@ -211,7 +220,9 @@ fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius:
 /// The CSV's rows as (header -> column index, rows of fields).
 pub fn read_csv(path: &Path) -> Vec<Vec<String>> {
     std::fs::read_to_string(path)
-        .map(|s| s.lines().skip(1).filter(|l| !l.is_empty()).map(|l| l.split(',').map(str::to_owned).collect()).collect())
+        .map(|s| {
+            s.lines().skip(1).filter(|l| !l.is_empty()).map(|l| l.split(',').map(str::to_owned).collect()).collect()
+        })
         .unwrap_or_default()
 }
 
@@ -223,8 +234,7 @@ fn col(name: &str) -> usize {
 /// after its checkpoint) and returns the last kept row's wall time.
 fn truncate_csv(path: &Path, iteration: u64) -> std::io::Result<f64> {
     let rows = read_csv(path);
-    let keep: Vec<&Vec<String>> =
-        rows.iter().filter(|r| r[0].parse::<u64>().is_ok_and(|i| i <= iteration)).collect();
+    let keep: Vec<&Vec<String>> = rows.iter().filter(|r| r[0].parse::<u64>().is_ok_and(|i| i <= iteration)).collect();
     let mut out = String::from(CSV_HEADER);
     out.push('\n');
     for r in &keep {
@@ -335,9 +345,8 @@ const CARD_END: &str = "<!-- approach:end -->";
 
 /// Writes (or updates) the approach section of `models/README.md`.
 pub fn write_card(models: &Path, settings: &RunSettings, task: &Approach, s: &RunSummary) -> std::io::Result<()> {
-    let eval = std::fs::read_to_string(models.join("approach_eval.md")).unwrap_or_else(|_| {
-        "Not evaluated yet: `cargo run -p scoop-sim --release -- eval approach`.\n".into()
-    });
+    let eval = std::fs::read_to_string(models.join("approach_eval.md"))
+        .unwrap_or_else(|_| "Not evaluated yet: `cargo run -p scoop-sim --release -- eval approach`.\n".into());
     let o = task.options;
     let hours = s.wall_s / 3600.0;
     let section = format!(
@@ -370,16 +379,19 @@ Task: targets uniformly (by area) within {radius} m of the base; reward
 -1e-2 (joint acc), -3e-3 (action rate), -1e-5 (torque); success when the
 scoop centre is within 10 cm of the object; 20 s limit (bootstrapped).
 
-Options in force (the paper's value in brackets):
+Options in force (the paper's value in brackets). They were chosen from
+the reward probe below and not A/B-tested (one run fits the budget); the
+effect column says what each is for.
 
-| option | value | why |
+| option | value | why / effect |
 |---|---|---|
-| terminate on fall | {tof} [no] | a fallen robot cannot get up within the budget; ends hopeless episodes |
-| fall penalty | {fp} [0] | makes falling worse than any step of penalties (with termination, falling would otherwise escape r_reg) |
-| r_reg scale | {rs} [1] | the paper's joint-acceleration weight on finite-difference accelerations dwarfs the task terms in this sim (see the rl notes) |
-| reward x 0.02 s | {dts} [not stated] | legged_gym's convention; keeps values O(1) so the critic's gradient does not dominate the shared gradient clip |
-| target-radius curriculum | {cur} [none] | short walks first |
-| solver iterations | {si} [n/a; sim default 4] | |
+| terminate on fall | {tof} [no] | a fallen robot does not get up; ends hopeless episodes instead of spending up to 20 s of samples on them |
+| fall penalty | {fp} [0] | with termination and a negative r_reg, ending the episode by falling would otherwise be a way out of the penalties |
+| success bonus | {sb} [0] | measured in the first run (no bonus, 500 iterations): the reward per step rose from -0.012 to 0.028 while the success rate at 1 m fell from 0.64 to 0.06 and time-outs rose to 0.83: the success termination forfeits the positive per-step rewards, consistent with the agent staying near the object rather than finishing. The bonus exceeds the value of staying (about 0.04 per step / (1 - 0.99)) |
+| r_reg scale | {rs} [1] | measured (`examples/approach_reward_probe.rs`, per step, before any scaling): the paper's joint-acceleration term on 0.02 s finite differences is -7.6 standing still, -377 under N(0, 0.3) actions, -9194 under N(0, 1) (the rsl_rl initial std), against at most +2.05 from the two task terms; unscaled, the only thing worth learning would be to stay still. Scaled, a walking gait costs a fraction of what it earns |
+| reward x 0.02 s | {dts} [not stated] | legged_gym's convention (reward scales times dt); keeps values O(1) so the critic's gradient does not dominate the global gradient-norm clip shared with the actor |
+| target-radius curriculum | {cur} [none] | short walks first: early successes to learn from; the evaluation always uses the full 5 m |
+| solver iterations | {si} [n/a; sim default 4] | 4 is the sim's default (fewer creep or fall, MEASURED.md) |
 | warm start | {ws} [none] | |
 
 Learning curves (training episodes; CSV: `checkpoints/approach/progress.csv`):
@@ -409,20 +421,20 @@ Provenance string in the files: `{prov}`
         radius = o.radius,
         tof = o.terminate_on_fall,
         fp = o.fall_penalty,
+        sb = o.success_bonus,
         rs = o.reg_scale,
         dts = o.dt_scale,
         cur = o.curriculum.map_or("off".into(), |c| format!(
-            "from {} m, +{} m when an iteration's success >= {}",
-            c.start, c.step, c.threshold
+            "from {} m, +{} m when the success rate over >= {} episodes is >= {}",
+            c.start, c.step, c.min_episodes, c.threshold
         )),
         si = o.solver_iterations,
         ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
         prov = provenance(settings, task, s),
     );
     let path = models.join("README.md");
-    let old = std::fs::read_to_string(&path).unwrap_or_else(|_| {
-        "# Models\n\nTrained networks shipped with the runtime, one section per model.\n\n".into()
-    });
+    let old = std::fs::read_to_string(&path)
+        .unwrap_or_else(|_| "# Models\n\nTrained networks shipped with the runtime, one section per model.\n\n".into());
     let new = match (old.find(CARD_BEGIN), old.find(CARD_END)) {
         (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], section.trim_end(), &old[b + CARD_END.len()..]),
         _ => format!("{}\n{}", old.trim_end(), section),
@@ -439,7 +451,11 @@ pub fn load_settings(paths: &RunPaths) -> Result<RunSettings, String> {
 
 /// Saves a checkpoint at an iteration boundary (restarting every world
 /// first, see the module docs), then exports, plots and updates the card.
-fn checkpoint(trainer: &mut Trainer<TaskEnv<Approach>>, settings: &RunSettings, paths: &RunPaths) -> Result<(), String> {
+fn checkpoint(
+    trainer: &mut Trainer<TaskEnv<Approach>>,
+    settings: &RunSettings,
+    paths: &RunPaths,
+) -> Result<(), String> {
     trainer.restart_episodes();
     trainer.save(paths.checkpoint()).map_err(|e| e.to_string())?;
     let summary = summarize(&paths.csv());
@@ -491,11 +507,8 @@ pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
     }
-    let bar = if drive.progress {
-        indicatif::ProgressBar::new(drive.iterations)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar =
+        if drive.progress { indicatif::ProgressBar::new(drive.iterations) } else { indicatif::ProgressBar::hidden() };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} it {elapsed_precise} eta {eta} | {msg}")
             .expect("template"),
@@ -519,7 +532,7 @@ pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<
         let wall = base_wall + t0.elapsed().as_secs_f64();
         let steps = trainer.state().total_steps;
         writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, radius)).map_err(|e| e.to_string())?;
-        trainer.env_mut().update_curriculum(counts.success_rate());
+        trainer.env_mut().update_curriculum(&counts);
         let msg = format!(
             "{:.0} steps/s, reward {:.3}, success {}, falls {}, radius {radius:.1}",
             stats.steps_per_s,

@@ -107,7 +107,12 @@ impl VecEnv {
         assert_eq!(counts.len(), self.worlds.len(), "one episode count per world");
         self.episodes.copy_from_slice(counts);
         let seed = self.seed;
-        self.worlds.par_iter_mut().zip(counts.par_iter()).enumerate().map(|(i, (w, &ep))| w.reset(episode_seed(seed, i, ep))).collect()
+        self.worlds
+            .par_iter_mut()
+            .zip(counts.par_iter())
+            .enumerate()
+            .map(|(i, (w, &ep))| w.reset(episode_seed(seed, i, ep)))
+            .collect()
     }
 
     /// Applies `config` to every world (takes effect at each world's next

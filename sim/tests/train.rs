@@ -67,12 +67,12 @@ fn state_saves_only_at_episode_starts_and_restores_the_worlds() {
     a.reset_all(&mut obs_a);
     let s = a.save_state().expect("fresh worlds save");
     let mut out = StepOut::new(2, OBS_DIM, true);
-    a.step(&vec![0.1; 2 * NUM_JOINTS], &mut out);
+    a.step(&[0.1; 2 * NUM_JOINTS], &mut out);
     assert!(a.save_state().is_none(), "mid-episode state cannot be saved");
     let mut b = env(2);
     b.load_state(&s).unwrap();
     let mut out_b = StepOut::new(2, OBS_DIM, true);
-    b.step(&vec![0.1; 2 * NUM_JOINTS], &mut out_b);
+    b.step(&[0.1; 2 * NUM_JOINTS], &mut out_b);
     assert_eq!(out.obs, out_b.obs);
     assert_eq!(out.rewards, out_b.rewards);
     assert!(b.load_state(&s[..s.len() - 1]).is_err());
@@ -91,11 +91,13 @@ fn tiny() -> RunSettings {
         init_noise_std: 1.0,
         terminate_on_fall: true,
         fall_penalty: -1.0,
+        success_bonus: 10.0,
         reg_scale: 0.1,
         dt_scale: true,
         curriculum_start: Some(1.0),
         curriculum_step: 0.5,
         curriculum_threshold: 0.8,
+        curriculum_episodes: 2,
         solver_iterations: 4,
         warm_start: None,
     }

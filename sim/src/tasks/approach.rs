@@ -132,7 +132,8 @@ pub fn reward_terms(w: &ApproachWeights, x: &RewardInputs) -> RewardTerms {
     let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
     // On top of the object the direction is undefined: no velocity credit,
     // heading counted as aligned (the episode ends there anyway).
-    let (dir, yaw_obj) = if len > 1e-6 { ([d[0] / len, d[1] / len], d[1].atan2(d[0])) } else { ([0.0, 0.0], x.base_yaw) };
+    let (dir, yaw_obj) =
+        if len > 1e-6 { ([d[0] / len, d[1] / len], d[1].atan2(d[0])) } else { ([0.0, 0.0], x.base_yaw) };
     let v_toward = x.base_velocity[0] * dir[0] + x.base_velocity[1] * dir[1];
     let dyaw = wrap_angle(yaw_obj - x.base_yaw).abs();
     let sq = |f: &dyn Fn(usize) -> f32| (0..NUM_JOINTS).map(|j| f(j).powi(2)).sum::<f32>();
@@ -153,9 +154,10 @@ pub struct RadiusCurriculum {
     pub start: f32,
     /// Increment, m.
     pub step: f32,
-    /// Success rate of an iteration's episodes at or above which the radius
-    /// grows.
+    /// Success rate at or above which the radius grows.
     pub threshold: f32,
+    /// Episodes pooled (over iterations) before each decision.
+    pub min_episodes: u64,
 }
 
 /// The task's options. `Default` is the paper's task exactly.
@@ -171,6 +173,12 @@ pub struct ApproachOptions {
     pub terminate_on_fall: bool,
     /// Added to the reward of the step the robot falls in (paper: 0).
     pub fall_penalty: f32,
+    /// Added to the reward of the successful step (paper: 0). Without it the
+    /// success termination forfeits the positive per-step rewards that
+    /// staying near the object earns, so a return-maximizing agent learns
+    /// stay short of the 10 cm (the first run: the success rate fell while
+    /// the reward rose and time-outs grew).
+    pub success_bonus: f32,
     /// Factor on r_reg (paper: 1).
     pub reg_scale: f32,
     /// Multiply the whole reward by the policy period 0.02 s, as legged_gym
@@ -190,6 +198,7 @@ impl Default for ApproachOptions {
             radius: 5.0,
             terminate_on_fall: false,
             fall_penalty: 0.0,
+            success_bonus: 0.0,
             reg_scale: 1.0,
             dt_scale: false,
             curriculum: None,
@@ -208,13 +217,15 @@ pub struct Approach {
     pub options: ApproachOptions,
     /// Current target radius (the curriculum's state), m.
     pub current_radius: f32,
+    /// Episodes and successes pooled toward the next curriculum decision.
+    pub pooled: (u64, u64),
 }
 
 impl Approach {
     /// The task with `options`.
     pub fn new(options: ApproachOptions) -> Self {
         let current_radius = options.curriculum.map_or(options.radius, |c| c.start.min(options.radius));
-        Self { options, current_radius }
+        Self { options, current_radius, pooled: (0, 0) }
     }
 
     /// The scene with targets within `radius` (evaluation uses the full 5 m).
@@ -256,11 +267,14 @@ impl Approach {
 
     /// The full shaped reward of a step: the paper's terms with the
     /// options applied.
-    pub fn shaped_reward(&self, terms: &RewardTerms, fell: bool) -> f32 {
+    pub fn shaped_reward(&self, terms: &RewardTerms, fell: bool, success: bool) -> f32 {
         let o = &self.options;
         let mut r = terms.velocity + terms.heading + o.reg_scale * terms.regularization();
         if fell {
             r += o.fall_penalty;
+        }
+        if success {
+            r += o.success_bonus;
         }
         if o.dt_scale {
             r *= CONTROL_DT;
@@ -282,44 +296,63 @@ impl Task for Approach {
         let terms = reward_terms(&self.options.weights, &Self::inputs(ctx));
         // A fall is penalized on the step it ends the episode (or on every
         // fallen step when falls do not terminate).
-        let reward = self.shaped_reward(&terms, ctx.info.fallen);
-        Outcome { reward, success: ctx.info.approach }
+        let success = ctx.info.approach;
+        let reward = self.shaped_reward(&terms, ctx.info.fallen, success);
+        Outcome { reward, success }
     }
 
-    fn update_curriculum(&mut self, success_rate: Option<f32>) -> bool {
+    fn update_curriculum(&mut self, episodes: u64, successes: u64) -> bool {
         let Some(c) = self.options.curriculum else { return false };
-        match success_rate {
-            Some(s) if s >= c.threshold && self.current_radius < self.options.radius => {
-                self.current_radius = (self.current_radius + c.step).min(self.options.radius);
-                true
-            }
-            _ => false,
+        self.pooled.0 += episodes;
+        self.pooled.1 += successes;
+        if self.pooled.0 < c.min_episodes.max(1) {
+            return false;
+        }
+        let rate = self.pooled.1 as f32 / self.pooled.0 as f32;
+        self.pooled = (0, 0);
+        if rate >= c.threshold && self.current_radius < self.options.radius {
+            self.current_radius = (self.current_radius + c.step).min(self.options.radius);
+            true
+        } else {
+            false
         }
     }
 
     fn curriculum_state(&self) -> Vec<f32> {
-        vec![self.current_radius]
+        // Counts stay exact in f32 up to 2^24 episodes per decision.
+        vec![self.current_radius, self.pooled.0 as f32, self.pooled.1 as f32]
     }
 
     fn set_curriculum_state(&mut self, state: &[f32]) -> Result<(), String> {
         match state {
-            [r] if r.is_finite() && *r >= 0.0 => {
+            [r, e, s] if r.is_finite() && *r >= 0.0 && *e >= 0.0 && *s >= 0.0 => {
                 self.current_radius = *r;
+                self.pooled = (*e as u64, *s as u64);
                 Ok(())
             }
-            _ => Err(format!("approach curriculum state {state:?}: expected one radius")),
+            _ => Err(format!("approach curriculum state {state:?}: expected radius, episodes, successes")),
         }
     }
 
     fn describe(&self) -> String {
         let o = &self.options;
         let cur = match o.curriculum {
-            Some(c) => format!("radius curriculum start {} m step {} m at success >= {}", c.start, c.step, c.threshold),
+            Some(c) => format!(
+                "radius curriculum start {} m step {} m at success >= {} over >= {} episodes",
+                c.start, c.step, c.threshold, c.min_episodes
+            ),
             None => "no curriculum".into(),
         };
         format!(
-            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}",
-            o.radius, o.weights, o.terminate_on_fall, o.fall_penalty, o.reg_scale, o.dt_scale, o.solver_iterations
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}",
+            o.radius,
+            o.weights,
+            o.terminate_on_fall,
+            o.fall_penalty,
+            o.success_bonus,
+            o.reg_scale,
+            o.dt_scale,
+            o.solver_iterations
         )
     }
 }
@@ -417,28 +450,41 @@ mod tests {
     fn options_shape_the_reward() {
         let t = RewardTerms { velocity: 1.0, heading: 0.5, joint_acc: -2.0, action_rate: -0.5, torque: 0.0 };
         let paper = Approach::new(ApproachOptions::default());
-        assert!(close(paper.shaped_reward(&t, false), t.total()));
-        assert!(close(paper.shaped_reward(&t, true), t.total()), "the paper has no fall penalty");
-        let o = ApproachOptions { reg_scale: 0.1, fall_penalty: -10.0, dt_scale: true, ..Default::default() };
+        assert!(close(paper.shaped_reward(&t, false, false), t.total()));
+        assert!(close(paper.shaped_reward(&t, true, true), t.total()), "the paper has no fall penalty or bonus");
+        let o = ApproachOptions {
+            reg_scale: 0.1,
+            fall_penalty: -10.0,
+            success_bonus: 100.0,
+            dt_scale: true,
+            ..Default::default()
+        };
         let shaped = Approach::new(o);
-        assert!(close(shaped.shaped_reward(&t, false), (1.5 - 0.25) * 0.02));
-        assert!(close(shaped.shaped_reward(&t, true), (1.5 - 0.25 - 10.0) * 0.02));
+        assert!(close(shaped.shaped_reward(&t, false, false), (1.5 - 0.25) * 0.02));
+        assert!(close(shaped.shaped_reward(&t, true, false), (1.5 - 0.25 - 10.0) * 0.02));
+        assert!(close(shaped.shaped_reward(&t, false, true), (1.5 - 0.25 + 100.0) * 0.02));
     }
 
     #[test]
     fn curriculum_widens_on_success_and_saves() {
         let o = ApproachOptions {
-            curriculum: Some(RadiusCurriculum { start: 1.0, step: 0.5, threshold: 0.8 }),
+            curriculum: Some(RadiusCurriculum { start: 1.0, step: 0.5, threshold: 0.8, min_episodes: 10 }),
             ..Default::default()
         };
         let mut a = Approach::new(o);
         assert_eq!(a.current_radius, 1.0);
-        assert!(!a.update_curriculum(Some(0.5)));
-        assert!(!a.update_curriculum(None));
-        assert!(a.update_curriculum(Some(0.9)));
+        assert!(!a.update_curriculum(10, 5), "50% < 80%");
+        assert!(!a.update_curriculum(0, 0));
+        assert!(!a.update_curriculum(5, 5), "too few episodes pooled yet");
+        assert!(a.update_curriculum(5, 4), "9 of 10");
         assert_eq!(a.current_radius, 1.5);
+        a.update_curriculum(3, 3);
+        assert_eq!(a.pooled, (3, 3));
+        let mut b = Approach::new(o);
+        b.set_curriculum_state(&a.curriculum_state()).unwrap();
+        assert_eq!(a, b);
         for _ in 0..20 {
-            a.update_curriculum(Some(1.0));
+            a.update_curriculum(10, 10);
         }
         assert_eq!(a.current_radius, 5.0);
         let mut b = Approach::new(o);

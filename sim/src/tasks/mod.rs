@@ -41,9 +41,10 @@ pub trait Task: Sync {
     fn scene(&self) -> SceneConfig;
     /// Reward and success of one step.
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome;
-    /// Curriculum update between iterations from the success rate of the
-    /// episodes that ended in it; returns whether the scene changed.
-    fn update_curriculum(&mut self, _success_rate: Option<f32>) -> bool {
+    /// Curriculum update between iterations from the episodes that ended
+    /// in it (`episodes`, of which `successes` succeeded); returns whether
+    /// the scene changed.
+    fn update_curriculum(&mut self, _episodes: u64, _successes: u64) -> bool {
         false
     }
     /// Curriculum state, saved in checkpoints.
