@@ -280,6 +280,10 @@ impl Controller {
         if !matches!(self.sm.mode, Mode::Run(_)) {
             expert = None;
             policy_targets = None;
+        }
+        if expert.is_none() {
+            // Holding the default pose is action 0: the next policy tick must
+            // not see a stale previous action.
             self.prev_action = [0.0; NUM_JOINTS];
         }
         if expert.is_some() && self.last_expert.is_some() && expert != self.last_expert {
