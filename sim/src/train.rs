@@ -262,7 +262,13 @@ pub struct RunSummary {
 
 /// Summary from the CSV (last 20 rows for the recent numbers).
 pub fn summarize(csv: &Path) -> RunSummary {
-    let rows = read_csv(csv);
+    summarize_upto(csv, u64::MAX)
+}
+
+/// Summary from the CSV rows up to `iteration` (a checkpoint's).
+pub fn summarize_upto(csv: &Path, iteration: u64) -> RunSummary {
+    let mut rows = read_csv(csv);
+    rows.retain(|r| r[0].parse::<u64>().is_ok_and(|i| i <= iteration));
     let last = rows.last();
     let get = |r: &Vec<String>, c: &str| r.get(col(c)).and_then(|v| v.parse::<f64>().ok());
     let tail = &rows[rows.len().saturating_sub(20)..];
@@ -349,6 +355,23 @@ pub fn write_card(models: &Path, settings: &RunSettings, task: &Approach, s: &Ru
         .unwrap_or_else(|_| "Not evaluated yet: `cargo run -p scoop-sim --release -- eval approach`.\n".into());
     let o = task.options;
     let hours = s.wall_s / 3600.0;
+    // A warm start's own run (its CSV beside the actor file) counts toward
+    // the cost of this model.
+    let before = settings.warm_start.as_ref().and_then(|p| {
+        let csv = p.parent()?.join("progress.csv");
+        csv.exists().then(|| summarize(&csv))
+    });
+    let before = before.map_or(String::new(), |b| {
+        format!(
+            "| warm-start run (`{}`) | {} iterations, {} env steps, {:.0} s; in all {:.1} M env steps, {:.2} h |\n",
+            settings.warm_start.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+            b.iterations,
+            b.env_steps,
+            b.wall_s,
+            (b.env_steps + s.env_steps) as f64 / 1e6,
+            (b.wall_s + s.wall_s) / 3600.0
+        )
+    });
     let section = format!(
         r#"{CARD_BEGIN}
 ## approach (`approach.f32.safetensors`, `approach.int8.safetensors`)
@@ -368,7 +391,7 @@ semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
 | iterations | {iters} |
 | environment steps | {steps} ({msteps:.1} M) |
 | training wall time | {wall:.0} s ({hours:.2} h) |
-| throughput (last 20 iterations) | {sps} env steps/s |
+{before}| throughput (last 20 iterations) | {sps} env steps/s |
 | training success rate (last 20 iterations) | {succ} |
 | seed | {seed} |
 | envs x steps per env | {ne} x {spe} |
@@ -565,7 +588,7 @@ pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<
 pub fn export_from_checkpoint(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
     let settings = load_settings(paths)?;
     let trainer = Trainer::load(paths.checkpoint(), settings.env()).map_err(|e| e.to_string())?;
-    let summary = summarize(&paths.csv());
+    let summary = summarize_upto(&paths.csv(), trainer.iteration());
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(&settings, trainer.env().task(), &summary);
     let out = export_models(&trainer, trainer.env().scales(), &prov, &paths.models)?;
