@@ -60,6 +60,10 @@ pub struct SceneConfig {
     pub armature: f32,
     /// Initial trunk height, m (MEASURED.md: start ~0.34 m, settles ~0.29).
     pub start_height: f32,
+    /// Fraction of resets that put the (first) object resting in the scoop
+    /// instead of where `placement` says: an option of the scoop_toss task
+    /// (paper: 0), so the toss can be learned before the scoop is.
+    pub in_scoop_fraction: f32,
 }
 
 impl Default for SceneConfig {
@@ -72,6 +76,7 @@ impl Default for SceneConfig {
             solver_iterations: crate::model::SOLVER_ITERATIONS,
             armature: crate::model::LINK_ARMATURE,
             start_height: 0.33,
+            in_scoop_fraction: 0.0,
         }
     }
 }

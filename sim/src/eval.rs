@@ -243,18 +243,24 @@ pub struct EvalCli {
     /// The task.
     #[arg(value_enum)]
     pub task: crate::train::TaskName,
-    /// The f32 model.
-    #[arg(long, default_value = "models/approach.f32.safetensors")]
-    pub model: std::path::PathBuf,
+    /// The f32 model (default `models/<task>.f32.safetensors`).
+    #[arg(long)]
+    pub model: Option<std::path::PathBuf>,
     /// The int8 model (default: the f32 path with `f32` -> `int8`).
     #[arg(long)]
     pub int8: Option<std::path::PathBuf>,
-    /// Targets.
+    /// Targets (approach).
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
-    /// Target radius, m.
+    /// Target radius, m (approach).
     #[arg(long, default_value_t = 5.0)]
     pub radius: f32,
+    /// Trials per angular sector (scoop_toss, Table 1; paper: 100).
+    #[arg(long, default_value_t = 100)]
+    pub per_sector: usize,
+    /// Trials per object type (scoop_toss, Table 2; paper: 100; 0 skips).
+    #[arg(long, default_value_t = 100)]
+    pub per_object: usize,
     /// Seed of the targets (fixed: every evaluation sees the same ones).
     #[arg(long, default_value_t = 20_240_601)]
     pub seed: u64,
@@ -264,13 +270,29 @@ pub struct EvalCli {
     /// Where the table, plot and card go.
     #[arg(long, default_value = "models")]
     pub out: std::path::PathBuf,
-    /// Checkpoint directory (its run.json and CSV feed the model card).
-    #[arg(long, default_value = "models/checkpoints/approach")]
-    pub dir: std::path::PathBuf,
+    /// Checkpoint directory (its run.json and CSV feed the model card;
+    /// default `models/checkpoints/<task>`).
+    #[arg(long)]
+    pub dir: Option<std::path::PathBuf>,
+}
+
+impl EvalCli {
+    /// The f32 model's path.
+    pub fn model_path(&self) -> std::path::PathBuf {
+        self.model.clone().unwrap_or_else(|| format!("models/{}.f32.safetensors", self.task.name()).into())
+    }
+
+    /// The f32 and int8 models.
+    pub fn models(&self) -> Result<(Model, Model), String> {
+        let f = self.model_path();
+        let q = self.int8.clone().unwrap_or_else(|| f.to_string_lossy().replace("f32", "int8").into());
+        let load = |p: &std::path::Path| Model::load(p).map_err(|e| format!("{}: {e}", p.display()));
+        Ok((load(&f)?, load(&q)?))
+    }
 }
 
 /// The "N iterations, M env steps" part of a provenance string.
-fn trained_for(provenance: &str) -> String {
+pub fn trained_for(provenance: &str) -> String {
     provenance
         .split(';')
         .find(|p| p.contains("iterations,") && p.contains("env steps"))
@@ -281,12 +303,11 @@ fn trained_for(provenance: &str) -> String {
 /// `approach_eval_sectors.svg` and updates the card.
 pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     crate::train::init_threads(cli.threads);
-    let int8 = cli
-        .int8
-        .clone()
-        .unwrap_or_else(|| std::path::PathBuf::from(cli.model.to_string_lossy().replace("f32", "int8")));
-    let load = |p: &std::path::Path| Model::load(p).map_err(|e| format!("{}: {e}", p.display()));
-    let (mf, mq) = (load(&cli.model)?, load(&int8)?);
+    let (mf, mq) = cli.models()?;
+    if cli.task == crate::train::TaskName::ScoopToss {
+        return crate::eval_scoop_toss::run_eval(cli, &mf, &mq);
+    }
+    let model_path = cli.model_path();
     let t0 = std::time::Instant::now();
     let rf = evaluate(&mf, cli.episodes, cli.radius, cli.seed)?;
     let rq = evaluate(&mq, cli.episodes, cli.radius, cli.seed)?;
@@ -309,17 +330,17 @@ pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
         cli.episodes,
         cli.radius,
         cli.seed,
-        cli.model.display(),
+        model_path.display(),
         mf.content_hash().unwrap_or_default(),
         trained_for(&mf.meta.provenance),
     );
     std::fs::write(cli.out.join("approach_eval.md"), md).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq)).map_err(|e| e.to_string())?;
-    let paths = crate::train::RunPaths { dir: cli.dir.clone(), models: cli.out.clone() };
+    let paths = crate::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
     if let Ok(settings) = crate::train::load_settings(&paths) {
         let task = Approach::new(settings.approach_options());
         let summary = crate::train::summarize(&paths.csv());
-        crate::train::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
+        crate::train::write_card::<Approach>(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -38,6 +38,11 @@ pub struct EpisodeCounts {
     pub time_outs: u64,
     /// Sum of the successful episodes' durations, s.
     pub success_time_s: f64,
+    /// Of them, episodes in which the target was scooped (contact force on
+    /// the scoop floor).
+    pub scoops: u64,
+    /// Of them, episodes in which the target entered the tray.
+    pub loads: u64,
 }
 
 impl EpisodeCounts {
@@ -49,6 +54,16 @@ impl EpisodeCounts {
     /// Fall rate, if any episode ended.
     pub fn fall_rate(&self) -> Option<f32> {
         (self.episodes > 0).then(|| self.falls as f32 / self.episodes as f32)
+    }
+
+    /// Fraction of episodes with a scoop.
+    pub fn scoop_rate(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.scoops as f32 / self.episodes as f32)
+    }
+
+    /// Fraction of episodes with a load.
+    pub fn load_rate(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.loads as f32 / self.episodes as f32)
     }
 
     /// Mean time to success, s.
@@ -112,7 +127,8 @@ impl<T: Task> TaskEnv<T> {
     /// Curriculum update between iterations; applies a changed scene to
     /// every world (from its next reset).
     pub fn update_curriculum(&mut self, counts: &EpisodeCounts) -> bool {
-        let changed = self.task.update_curriculum(counts.episodes, counts.successes);
+        let successes = self.task.curriculum_successes(counts);
+        let changed = self.task.update_curriculum(counts.episodes, successes);
         if changed {
             self.vec.set_config(&self.task.scene());
         }
@@ -211,6 +227,8 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             self.counts.successes += o.success as u64;
             self.counts.falls += fell as u64;
             self.counts.time_outs += time_out as u64;
+            self.counts.scoops += info.metrics.scoop.is_some() as u64;
+            self.counts.loads += info.metrics.load.is_some() as u64;
             if o.success {
                 self.counts.success_time_s += t as f64;
             }

@@ -1,5 +1,5 @@
-//! `scoop-sim train|export approach`: PPO ([`scoop_ppo`]) on the approach
-//! task, with a progress bar, a CSV log, SVG learning curves, resumable
+//! `scoop-sim train|export <task>`: PPO ([`scoop_ppo`]) on an expert's task
+//! ([`ExpertTask`]: approach or scoop_toss), with a progress bar, a CSV log, SVG learning curves, resumable
 //! checkpoints (Ctrl-C saves one), and the export of the actor into the
 //! runtime's model files plus the model card.
 //!
@@ -11,9 +11,9 @@
 //! | `<dir>/checkpoint.bin` | trainer state + environment state (scoop-ppo checkpoint, ~1.5 MB) |
 //! | `<dir>/run.json` | the run's settings (task options, PPO settings); `--resume` uses them |
 //! | `<dir>/progress.csv` | one row per iteration |
-//! | `<models>/approach.{f32,int8}.safetensors` | the exported actor |
-//! | `<models>/approach_learning_curve.svg`, `approach_reward.svg` | plots |
-//! | `<models>/README.md` | the model card (the approach section) |
+//! | `<models>/<task>.{f32,int8}.safetensors` | the exported actor |
+//! | `<models>/<task>_learning_curve.svg`, `<task>_reward.svg` | plots |
+//! | `<models>/README.md` | the model card (the task's section) |
 //!
 //! Exact resume: a checkpoint is written right after every world has been
 //! restarted ([`scoop_ppo::Trainer::restart_episodes`]; the running episodes
@@ -38,6 +38,21 @@ use serde::{Deserialize, Serialize};
 use crate::rl::{EpisodeCounts, TaskEnv};
 use crate::tasks::Task;
 use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
+use crate::tasks::scoop_toss::{Curriculum, ScoopToss, ScoopTossOptions};
+
+/// A task that `scoop-sim train` trains into an expert's model files.
+pub trait ExpertTask: Task + Sized {
+    /// The exported network's role.
+    const ROLE: Role;
+    /// Name used for file names and the card (`approach`).
+    const NAME: &'static str;
+    /// The task the run settings define.
+    fn from_settings(settings: &RunSettings) -> Self;
+    /// The card's "What" paragraph.
+    fn card_what(&self) -> String;
+    /// The card's task and options part.
+    fn card_task(&self, settings: &RunSettings) -> String;
+}
 
 /// The run's settings: everything that defines it, saved as `run.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
@@ -72,7 +87,7 @@ pub struct RunSettings {
     /// Option: reward added on a fall step (paper: 0).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub fall_penalty: f32,
-    /// Option: reward added on the successful step (paper: 0).
+    /// Option (approach): reward added on the successful step (paper: 0).
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub success_bonus: f32,
@@ -82,18 +97,25 @@ pub struct RunSettings {
     /// Option: multiply rewards by the policy period 0.02 s (legged_gym).
     #[arg(long)]
     pub dt_scale: bool,
-    /// Option: target-radius curriculum starting at this radius, m.
+    /// Option (approach): target-radius curriculum starting at this radius,
+    /// m (scoop_toss always runs the paper's curriculum from 0).
     #[arg(long)]
     pub curriculum_start: Option<f32>,
-    /// Curriculum increment, m.
-    #[arg(long, default_value_t = 0.5)]
-    pub curriculum_step: f32,
-    /// Curriculum: success rate that widens the radius.
-    #[arg(long, default_value_t = 0.8)]
-    pub curriculum_threshold: f32,
-    /// Curriculum: episodes pooled before each decision.
-    #[arg(long, default_value_t = 500)]
-    pub curriculum_episodes: u64,
+    /// Curriculum increment, m (approach 0.5, scoop_toss the paper's 0.05).
+    #[arg(long)]
+    pub curriculum_step: Option<f32>,
+    /// Curriculum: success rate that widens the radius (0.8).
+    #[arg(long)]
+    pub curriculum_threshold: Option<f32>,
+    /// Curriculum: episodes pooled before each decision (approach 500,
+    /// scoop_toss the paper's 10).
+    #[arg(long)]
+    pub curriculum_episodes: Option<u64>,
+    /// Option (scoop_toss): fraction of episodes that start with the cube in
+    /// the scoop (paper: 0).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub in_scoop_fraction: f32,
     /// Option: solver iterations (sim default 4).
     #[arg(long, default_value_t = crate::model::SOLVER_ITERATIONS)]
     pub solver_iterations: usize,
@@ -103,7 +125,7 @@ pub struct RunSettings {
 }
 
 impl RunSettings {
-    /// The task options these settings define.
+    /// The approach options these settings define.
     pub fn approach_options(&self) -> ApproachOptions {
         ApproachOptions {
             terminate_on_fall: self.terminate_on_fall,
@@ -113,12 +135,33 @@ impl RunSettings {
             dt_scale: self.dt_scale,
             curriculum: self.curriculum_start.map(|start| RadiusCurriculum {
                 start,
-                step: self.curriculum_step,
-                threshold: self.curriculum_threshold,
-                min_episodes: self.curriculum_episodes,
+                step: self.curriculum_step.unwrap_or(0.5),
+                threshold: self.curriculum_threshold.unwrap_or(0.8),
+                min_episodes: self.curriculum_episodes.unwrap_or(500),
             }),
             solver_iterations: self.solver_iterations,
             ..ApproachOptions::default()
+        }
+    }
+
+    /// The scoop_toss options these settings define (the paper's
+    /// curriculum, its step, threshold and pool overridable).
+    pub fn scoop_toss_options(&self) -> ScoopTossOptions {
+        let p = Curriculum::PAPER;
+        ScoopTossOptions {
+            terminate_on_fall: true,
+            fall_penalty: self.fall_penalty,
+            reg_scale: self.reg_scale,
+            dt_scale: self.dt_scale,
+            in_scoop_fraction: self.in_scoop_fraction,
+            curriculum: Curriculum {
+                radius_step: self.curriculum_step.unwrap_or(p.radius_step),
+                threshold: self.curriculum_threshold.unwrap_or(p.threshold),
+                min_episodes: self.curriculum_episodes.unwrap_or(p.min_episodes),
+                ..p
+            },
+            solver_iterations: self.solver_iterations,
+            ..ScoopTossOptions::default()
         }
     }
 
@@ -137,9 +180,9 @@ impl RunSettings {
         }
     }
 
-    /// The environment.
-    pub fn env(&self) -> TaskEnv<Approach> {
-        TaskEnv::new(Approach::new(self.approach_options()), self.num_envs, self.seed)
+    /// The environment of task `T`.
+    pub fn env<T: ExpertTask>(&self) -> TaskEnv<T> {
+        TaskEnv::new(T::from_settings(self), self.num_envs, self.seed)
     }
 }
 
@@ -185,7 +228,7 @@ pub struct Drive {
 }
 
 /// CSV columns.
-pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm";
+pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate";
 
 fn opt(v: Option<f32>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
@@ -194,7 +237,7 @@ fn opt(v: Option<f32>) -> String {
 fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius: f32) -> String {
     let timeouts = (c.episodes > 0).then(|| c.time_outs as f32 / c.episodes as f32);
     format!(
-        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{radius},{},{},{},{},{},{},{}",
+        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{radius},{},{},{},{},{},{},{},{},{}",
         s.iteration,
         s.steps_per_s,
         s.collect_s,
@@ -213,7 +256,9 @@ fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius:
         s.kl,
         s.learning_rate,
         s.action_std,
-        s.grad_norm
+        s.grad_norm,
+        opt(c.scoop_rate()),
+        opt(c.load_rate())
     )
 }
 
@@ -285,32 +330,40 @@ pub fn summarize_upto(csv: &Path, iteration: u64) -> RunSummary {
     }
 }
 
-/// Writes the learning-curve SVGs from the CSV into `models`.
-pub fn write_plots(csv: &Path, models: &Path) -> std::io::Result<()> {
+/// Writes `<name>`'s learning-curve SVGs from the CSV into `models`.
+pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()> {
     let rows = read_csv(csv);
     let series = |c: &str| -> Vec<(f64, f64)> {
         rows.iter()
             .filter_map(|r| Some((r[col("env_steps")].parse::<f64>().ok()? / 1e6, r.get(col(c))?.parse::<f64>().ok()?)))
             .collect()
     };
+    let title = format!("{name}: training episodes");
     let svg = crate::plot::line_chart(
-        "approach: training episodes",
+        &title,
         "environment steps (millions)",
         "fraction of episodes",
-        &[("success", series("success_rate")), ("fall", series("fall_rate")), ("time-out", series("timeout_rate"))],
+        &[
+            ("success", series("success_rate")),
+            ("fall", series("fall_rate")),
+            ("time-out", series("timeout_rate")),
+            ("scoop", series("scoop_rate")),
+            ("load", series("load_rate")),
+        ],
     );
-    std::fs::write(models.join("approach_learning_curve.svg"), svg)?;
+    std::fs::write(models.join(format!("{name}_learning_curve.svg")), svg)?;
+    let title = format!("{name}: mean reward per step");
     let svg = crate::plot::line_chart(
-        "approach: mean reward per step",
+        &title,
         "environment steps (millions)",
         "reward",
         &[("mean reward", series("mean_reward"))],
     );
-    std::fs::write(models.join("approach_reward.svg"), svg)
+    std::fs::write(models.join(format!("{name}_reward.svg")), svg)
 }
 
 /// The provenance string of an exported model.
-pub fn provenance(settings: &RunSettings, task: &Approach, s: &RunSummary) -> String {
+pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> String {
     format!(
         "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}",
         task.describe(),
@@ -329,31 +382,36 @@ pub fn provenance(settings: &RunSettings, task: &Approach, s: &RunSummary) -> St
     )
 }
 
-/// Writes `approach.f32.safetensors` and `approach.int8.safetensors`.
+/// Writes `<role>.f32.safetensors` and `<role>.int8.safetensors`.
 pub fn export_models<E: scoop_ppo::VecEnv>(
+    role: Role,
     trainer: &Trainer<E>,
     scales: &scoop_toss::observation::ObservationScales,
     provenance: &str,
     models: &Path,
 ) -> Result<(PathBuf, PathBuf), String> {
-    let mut meta = ModelMeta::contract(Role::Approach, provenance);
+    let mut meta = ModelMeta::contract(role, provenance);
     meta.obs = scales.clone();
     let model = trainer.export_model(meta);
-    let f = models.join("approach.f32.safetensors");
-    let q = models.join("approach.int8.safetensors");
+    let name = role.name();
+    let f = models.join(format!("{name}.f32.safetensors"));
+    let q = models.join(format!("{name}.int8.safetensors"));
     model.save(&f).map_err(|e| e.to_string())?;
     quantize_model(&model).and_then(|m| m.save(&q)).map_err(|e| e.to_string())?;
     Ok((f, q))
 }
 
-const CARD_BEGIN: &str = "<!-- approach:begin -->";
-const CARD_END: &str = "<!-- approach:end -->";
-
-/// Writes (or updates) the approach section of `models/README.md`.
-pub fn write_card(models: &Path, settings: &RunSettings, task: &Approach, s: &RunSummary) -> std::io::Result<()> {
-    let eval = std::fs::read_to_string(models.join("approach_eval.md"))
-        .unwrap_or_else(|_| "Not evaluated yet: `cargo run -p scoop-sim --release -- eval approach`.\n".into());
-    let o = task.options;
+/// Writes (or updates) task `T`'s section of `models/README.md`.
+pub fn write_card<T: ExpertTask>(
+    models: &Path,
+    settings: &RunSettings,
+    task: &T,
+    s: &RunSummary,
+) -> std::io::Result<()> {
+    let name = T::NAME;
+    let (begin, end) = (format!("<!-- {name}:begin -->"), format!("<!-- {name}:end -->"));
+    let eval = std::fs::read_to_string(models.join(format!("{name}_eval.md")))
+        .unwrap_or_else(|_| format!("Not evaluated yet: `cargo run -p scoop-sim --release -- eval {name}`.\n"));
     let hours = s.wall_s / 3600.0;
     // A warm start's own run (its CSV beside the actor file) counts toward
     // the cost of this model.
@@ -373,16 +431,12 @@ pub fn write_card(models: &Path, settings: &RunSettings, task: &Approach, s: &Ru
         )
     });
     let section = format!(
-        r#"{CARD_BEGIN}
-## approach (`approach.f32.safetensors`, `approach.int8.safetensors`)
+        r#"{begin}
+## {name} (`{name}.f32.safetensors`, `{name}.int8.safetensors`)
 
-**What**: `pi_approach` of the paper (section 3.2): walks the scoop to the
-target object. MLP 49 -> 256 -> 128 -> 64 -> 12, ELU; input = the contract
-observation scaled by `ObservationScales::default()` (stored in the file);
-output = 12 joint actions (target = default pose + 0.25 * action). The
-int8 file is the same network quantized per output channel.
+**What**: {what}
 
-**How trained**: `scoop-sim train approach` (scoop-ppo: PPO with rsl_rl
+**How trained**: `scoop-sim train {name}` (scoop-ppo: PPO with rsl_rl
 semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
 200 Hz physics, 50 Hz policy) on this project's 2-core VM.
 
@@ -397,7 +451,66 @@ semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
 | envs x steps per env | {ne} x {spe} |
 | PPO | lr {lr} adaptive (KL 0.01), {ep} epochs x {mb} mini-batches, entropy {ent}, init std {std} |
 
-Task: targets uniformly (by area) within {radius} m of the base; reward
+{task_part}
+Learning curves (training episodes; CSV: `checkpoints/{name}/progress.csv`):
+
+![success]({name}_learning_curve.svg) ![reward]({name}_reward.svg)
+
+### Evaluation
+
+{eval}
+Provenance string in the files: `{prov}`
+{end}
+"#,
+        what = task.card_what(),
+        iters = s.iterations,
+        steps = s.env_steps,
+        msteps = s.env_steps as f64 / 1e6,
+        wall = s.wall_s,
+        sps = s.recent_steps_per_s.map_or("-".into(), |v| format!("{v:.0}")),
+        succ = s.recent_success.map_or("-".into(), |v| format!("{:.1}%", 100.0 * v)),
+        seed = settings.seed,
+        ne = settings.num_envs,
+        spe = settings.steps_per_env,
+        lr = settings.learning_rate,
+        ep = settings.epochs,
+        mb = settings.mini_batches,
+        ent = settings.entropy_coef,
+        std = settings.init_noise_std,
+        task_part = task.card_task(settings),
+        prov = provenance(settings, task, s),
+    );
+    let path = models.join("README.md");
+    let old = std::fs::read_to_string(&path)
+        .unwrap_or_else(|_| "# Models\n\nTrained networks shipped with the runtime, one section per model.\n\n".into());
+    let new = match (old.find(&begin), old.find(&end)) {
+        (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], section.trim_end(), &old[b + end.len()..]),
+        _ => format!("{}\n\n{}", old.trim_end(), section.trim_end()),
+    };
+    std::fs::write(path, new + "\n")
+}
+
+impl ExpertTask for Approach {
+    const ROLE: Role = Role::Approach;
+    const NAME: &'static str = "approach";
+
+    fn from_settings(settings: &RunSettings) -> Self {
+        Approach::new(settings.approach_options())
+    }
+
+    fn card_what(&self) -> String {
+        "`pi_approach` of the paper (section 3.2): walks the scoop to the
+target object. MLP 49 -> 256 -> 128 -> 64 -> 12, ELU; input = the contract
+observation scaled by `ObservationScales::default()` (stored in the file);
+output = 12 joint actions (target = default pose + 0.25 * action). The
+int8 file is the same network quantized per output channel."
+            .into()
+    }
+
+    fn card_task(&self, settings: &RunSettings) -> String {
+        let o = self.options;
+        format!(
+            r#"Task: targets uniformly (by area) within {radius} m of the base; reward
 `3.5 min(<v, d_obj>, 0.3) + exp(-|yaw_obj - yaw|) + r_reg`, r_reg weights
 -1e-2 (joint acc), -3e-3 (action rate), -1e-5 (torque); success when the
 scoop centre is within 10 cm of the object; 20 s limit (bootstrapped).
@@ -417,52 +530,83 @@ effect column says what each is for.
 | solver iterations | {si} [n/a; sim default 4] | 4 is the sim's default (fewer creep or fall, MEASURED.md) |
 | warm start | {ws} [none] | |
 
-Learning curves (training episodes; CSV: `checkpoints/approach/progress.csv`):
-
-![success](approach_learning_curve.svg) ![reward](approach_reward.svg)
-
-### Evaluation
-
-{eval}
-Provenance string in the files: `{prov}`
-{CARD_END}
 "#,
-        iters = s.iterations,
-        steps = s.env_steps,
-        msteps = s.env_steps as f64 / 1e6,
-        wall = s.wall_s,
-        sps = s.recent_steps_per_s.map_or("-".into(), |v| format!("{v:.0}")),
-        succ = s.recent_success.map_or("-".into(), |v| format!("{:.1}%", 100.0 * v)),
-        seed = settings.seed,
-        ne = settings.num_envs,
-        spe = settings.steps_per_env,
-        lr = settings.learning_rate,
-        ep = settings.epochs,
-        mb = settings.mini_batches,
-        ent = settings.entropy_coef,
-        std = settings.init_noise_std,
-        radius = o.radius,
-        tof = o.terminate_on_fall,
-        fp = o.fall_penalty,
-        sb = o.success_bonus,
-        rs = o.reg_scale,
-        dts = o.dt_scale,
-        cur = o.curriculum.map_or("off".into(), |c| format!(
-            "from {} m, +{} m when the success rate over >= {} episodes is >= {}",
-            c.start, c.step, c.min_episodes, c.threshold
-        )),
-        si = o.solver_iterations,
-        ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
-        prov = provenance(settings, task, s),
-    );
-    let path = models.join("README.md");
-    let old = std::fs::read_to_string(&path)
-        .unwrap_or_else(|_| "# Models\n\nTrained networks shipped with the runtime, one section per model.\n\n".into());
-    let new = match (old.find(CARD_BEGIN), old.find(CARD_END)) {
-        (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], section.trim_end(), &old[b + CARD_END.len()..]),
-        _ => format!("{}\n{}", old.trim_end(), section),
-    };
-    std::fs::write(path, new)
+            radius = o.radius,
+            tof = o.terminate_on_fall,
+            fp = o.fall_penalty,
+            sb = o.success_bonus,
+            rs = o.reg_scale,
+            dts = o.dt_scale,
+            cur = o.curriculum.map_or("off".into(), |c| format!(
+                "from {} m, +{} m when the success rate over >= {} episodes is >= {}",
+                c.start, c.step, c.min_episodes, c.threshold
+            )),
+            si = o.solver_iterations,
+            ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
+        )
+    }
+}
+
+impl ExpertTask for ScoopToss {
+    const ROLE: Role = Role::ScoopToss;
+    const NAME: &'static str = "scoop_toss";
+
+    fn from_settings(settings: &RunSettings) -> Self {
+        ScoopToss::new(settings.scoop_toss_options())
+    }
+
+    fn card_what(&self) -> String {
+        "`pi_scoop_toss` of the paper (section 3.2): scoops the target cube
+with the passive scoop on the front-right calf and tosses it into the tray on
+the back. Same network shape, input and output as `approach` (the contract's
+49-float observation, 12 joint actions); int8 quantized per output channel."
+            .into()
+    }
+
+    fn card_task(&self, settings: &RunSettings) -> String {
+        let o = self.options;
+        let c = o.curriculum;
+        format!(
+            r#"Task: one 4 cm cube sampled in a disc around the point 5 cm in front of
+the scoop tip; reward `30 h_obj exp(-4 d_obj) + 100 [loaded] + r_reg`, r_reg
+weights -1e-3 (joint acc), -1e-4 (action rate), -3e-5 (torque); success when
+the cube has stayed in the tray for {retain} s; the episode also ends at a
+fall, when the cube is not loaded within the load time limit, or at {timeout} s.
+Curriculum (the paper's): the disc radius grows by {rstep} m and the load time
+limit by {tstep} s (from {tstart} s) whenever the fraction of >= {mine}
+episodes with a load exceeds {thr}, up to {rmax} m; reached: level {level}, radius
+{radius:.2} m, load time limit {tl:.1} s.
+
+Options in force (the paper's value in brackets):
+
+| option | value | why |
+|---|---|---|
+| fall penalty | {fp} [0] | with termination and a negative r_reg, falling would otherwise be a way out of the penalties |
+| r_reg scale | {rs} [1] | the paper's joint-acceleration term on 0.02 s finite differences dwarfs the task terms under exploration noise (see the approach card) |
+| reward x 0.02 s | {dts} [not stated] | legged_gym's convention; keeps values O(1) for the shared gradient-norm clip |
+| episodes starting in the scoop | {isf} [0] | the toss earns reward from the first iteration instead of only after a scoop was found |
+| solver iterations | {si} [n/a] | the sim's default |
+| warm start | {ws} [none] | |
+"#,
+            retain = o.retain,
+            timeout = o.timeout,
+            rstep = c.radius_step,
+            tstep = c.time_limit_step,
+            tstart = c.time_limit_start,
+            mine = c.min_episodes,
+            thr = c.threshold,
+            rmax = c.radius_max,
+            level = self.level,
+            radius = self.radius(),
+            tl = self.load_time_limit(),
+            fp = o.fall_penalty,
+            rs = o.reg_scale,
+            dts = o.dt_scale,
+            isf = o.in_scoop_fraction,
+            si = o.solver_iterations,
+            ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
+        )
+    }
 }
 
 /// Loads `run.json`.
@@ -474,8 +618,8 @@ pub fn load_settings(paths: &RunPaths) -> Result<RunSettings, String> {
 
 /// Saves a checkpoint at an iteration boundary (restarting every world
 /// first, see the module docs), then exports, plots and updates the card.
-fn checkpoint(
-    trainer: &mut Trainer<TaskEnv<Approach>>,
+fn checkpoint<T: ExpertTask>(
+    trainer: &mut Trainer<TaskEnv<T>>,
     settings: &RunSettings,
     paths: &RunPaths,
 ) -> Result<(), String> {
@@ -484,27 +628,27 @@ fn checkpoint(
     let summary = summarize(&paths.csv());
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(settings, trainer.env().task(), &summary);
-    export_models(trainer, trainer.env().scales(), &prov, &paths.models)?;
-    write_plots(&paths.csv(), &paths.models).map_err(|e| e.to_string())?;
+    export_models(T::ROLE, trainer, trainer.env().scales(), &prov, &paths.models)?;
+    write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
     write_card(&paths.models, settings, trainer.env().task(), &summary).map_err(|e| e.to_string())
 }
 
 /// Builds a trainer: fresh (saving `run.json`) or resumed from the
 /// directory's checkpoint with its `run.json`.
-pub fn open_trainer(
+pub fn open_trainer<T: ExpertTask>(
     settings: &RunSettings,
     paths: &RunPaths,
     resume: bool,
     update_threads: usize,
-) -> Result<(Trainer<TaskEnv<Approach>>, RunSettings), String> {
+) -> Result<(Trainer<TaskEnv<T>>, RunSettings), String> {
     std::fs::create_dir_all(&paths.dir).map_err(|e| format!("{}: {e}", paths.dir.display()))?;
     if resume {
         let saved = load_settings(paths)?;
-        let mut t = Trainer::load(paths.checkpoint(), saved.env()).map_err(|e| e.to_string())?;
+        let mut t = Trainer::load(paths.checkpoint(), saved.env::<T>()).map_err(|e| e.to_string())?;
         t.set_num_threads(update_threads);
         Ok((t, saved))
     } else {
-        let mut t = Trainer::new(settings.env(), settings.ppo(update_threads)).map_err(|e| e.to_string())?;
+        let mut t = Trainer::new(settings.env::<T>(), settings.ppo(update_threads)).map_err(|e| e.to_string())?;
         if let Some(p) = &settings.warm_start {
             let m = Model::load(p).map_err(|e| e.to_string())?;
             t.warm_start_from_model(&m).map_err(|e| e.to_string())?;
@@ -516,15 +660,19 @@ pub fn open_trainer(
     }
 }
 
-/// The training loop. Returns the trainer at the end (tests).
-pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<Trainer<TaskEnv<Approach>>, String> {
+/// The training loop of task `T`. Returns the trainer at the end (tests).
+pub fn train<T: ExpertTask>(
+    settings: &RunSettings,
+    paths: &RunPaths,
+    drive: &Drive,
+) -> Result<Trainer<TaskEnv<T>>, String> {
     if !drive.resume && paths.checkpoint().exists() {
         return Err(format!(
             "{} exists: pass --resume to continue it, or remove the directory to start over",
             paths.checkpoint().display()
         ));
     }
-    let (mut trainer, settings) = open_trainer(settings, paths, drive.resume, drive.update_threads)?;
+    let (mut trainer, settings) = open_trainer::<T>(settings, paths, drive.resume, drive.update_threads)?;
     let base_wall = truncate_csv(&paths.csv(), trainer.iteration()).map_err(|e| e.to_string())?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -538,8 +686,9 @@ pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<
     );
     bar.set_position(trainer.iteration());
     println!(
-        "{} approach from iteration {}: {} envs x {} steps, seed {}; {}",
+        "{} {} from iteration {}: {} envs x {} steps, seed {}; {}",
         if drive.resume { "resuming" } else { "training" },
+        T::NAME,
         trainer.iteration(),
         settings.num_envs,
         settings.steps_per_env,
@@ -551,17 +700,20 @@ pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<
     while trainer.iteration() < drive.iterations {
         let stats = trainer.iterate();
         let counts = trainer.env_mut().take_stats();
-        let radius = trainer.env().task().current_radius;
+        let radius = trainer.env().task().curriculum_level();
         let wall = base_wall + t0.elapsed().as_secs_f64();
         let steps = trainer.state().total_steps;
         writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, radius)).map_err(|e| e.to_string())?;
         trainer.env_mut().update_curriculum(&counts);
+        let pct = |v: Option<f32>| v.map_or("-".into(), |s| format!("{:.1}%", 100.0 * s));
         let msg = format!(
-            "{:.0} steps/s, reward {:.3}, success {}, falls {}, radius {radius:.1}",
+            "{:.0} steps/s, reward {:.3}, success {}, falls {}, scoop {}, load {}, radius {radius:.2}",
             stats.steps_per_s,
             stats.mean_reward,
-            counts.success_rate().map_or("-".into(), |s| format!("{:.1}%", 100.0 * s)),
-            counts.fall_rate().map_or("-".into(), |s| format!("{:.1}%", 100.0 * s)),
+            pct(counts.success_rate()),
+            pct(counts.fall_rate()),
+            pct(counts.scoop_rate()),
+            pct(counts.load_rate()),
         );
         bar.set_position(trainer.iteration());
         bar.set_message(msg.clone());
@@ -583,16 +735,16 @@ pub fn train(settings: &RunSettings, paths: &RunPaths, drive: &Drive) -> Result<
     Ok(trainer)
 }
 
-/// `scoop-sim export approach`: the checkpoint's actor into the model files
+/// `scoop-sim export <task>`: the checkpoint's actor into the model files
 /// and the card (no training).
-pub fn export_from_checkpoint(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
+pub fn export_from_checkpoint<T: ExpertTask>(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
     let settings = load_settings(paths)?;
-    let trainer = Trainer::load(paths.checkpoint(), settings.env()).map_err(|e| e.to_string())?;
+    let trainer = Trainer::load(paths.checkpoint(), settings.env::<T>()).map_err(|e| e.to_string())?;
     let summary = summarize_upto(&paths.csv(), trainer.iteration());
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(&settings, trainer.env().task(), &summary);
-    let out = export_models(&trainer, trainer.env().scales(), &prov, &paths.models)?;
-    write_plots(&paths.csv(), &paths.models).map_err(|e| e.to_string())?;
+    let out = export_models(T::ROLE, &trainer, trainer.env().scales(), &prov, &paths.models)?;
+    write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
     write_card(&paths.models, &settings, trainer.env().task(), &summary).map_err(|e| e.to_string())?;
     Ok(out)
 }
@@ -602,6 +754,25 @@ pub fn export_from_checkpoint(paths: &RunPaths) -> Result<(PathBuf, PathBuf), St
 pub enum TaskName {
     /// pi_approach.
     Approach,
+    /// pi_scoop_toss.
+    #[value(name = "scoop_toss")]
+    ScoopToss,
+}
+
+impl TaskName {
+    /// The name used in paths.
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskName::Approach => Approach::NAME,
+            TaskName::ScoopToss => ScoopToss::NAME,
+        }
+    }
+
+    /// `dir`, or the task's default checkpoint directory
+    /// `models/checkpoints/<task>`.
+    pub fn dir_or_default(self, dir: &Option<PathBuf>) -> PathBuf {
+        dir.clone().unwrap_or_else(|| PathBuf::from("models/checkpoints").join(self.name()))
+    }
 }
 
 /// `scoop-sim train <task>`.
@@ -635,9 +806,9 @@ pub struct TrainCli {
     /// Continue from the directory's checkpoint.
     #[arg(long)]
     pub resume: bool,
-    /// Checkpoint directory.
-    #[arg(long, default_value = "models/checkpoints/approach")]
-    pub dir: PathBuf,
+    /// Checkpoint directory (default `models/checkpoints/<task>`).
+    #[arg(long)]
+    pub dir: Option<PathBuf>,
     /// Where the models, plots and card go.
     #[arg(long, default_value = "models")]
     pub models: PathBuf,
@@ -649,9 +820,9 @@ pub struct ExportCli {
     /// The task.
     #[arg(value_enum)]
     pub task: TaskName,
-    /// Checkpoint directory.
-    #[arg(long, default_value = "models/checkpoints/approach")]
-    pub dir: PathBuf,
+    /// Checkpoint directory (default `models/checkpoints/<task>`).
+    #[arg(long)]
+    pub dir: Option<PathBuf>,
     /// Where the models, plots and card go.
     #[arg(long, default_value = "models")]
     pub models: PathBuf,
@@ -666,7 +837,7 @@ pub fn init_threads(threads: usize) {
 /// Runs `scoop-sim train`.
 pub fn run_train(cli: &TrainCli) -> Result<(), String> {
     init_threads(cli.threads);
-    let paths = RunPaths { dir: cli.dir.clone(), models: cli.models.clone() };
+    let paths = RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.models.clone() };
     let drive = Drive {
         iterations: cli.iterations,
         checkpoint_every: cli.checkpoint_every.max(1),
@@ -675,14 +846,27 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
         log_every: cli.log_every,
         resume: cli.resume,
     };
-    let t = train(&cli.settings, &paths, &drive)?;
-    println!("stopped at iteration {} ({} env steps)", t.iteration(), t.state().total_steps);
+    let (iteration, steps) = match cli.task {
+        TaskName::Approach => {
+            let t = train::<Approach>(&cli.settings, &paths, &drive)?;
+            (t.iteration(), t.state().total_steps)
+        }
+        TaskName::ScoopToss => {
+            let t = train::<ScoopToss>(&cli.settings, &paths, &drive)?;
+            (t.iteration(), t.state().total_steps)
+        }
+    };
+    println!("stopped at iteration {iteration} ({steps} env steps)");
     Ok(())
 }
 
 /// Runs `scoop-sim export`.
 pub fn run_export(cli: &ExportCli) -> Result<(), String> {
-    let (f, q) = export_from_checkpoint(&RunPaths { dir: cli.dir.clone(), models: cli.models.clone() })?;
+    let paths = RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.models.clone() };
+    let (f, q) = match cli.task {
+        TaskName::Approach => export_from_checkpoint::<Approach>(&paths)?,
+        TaskName::ScoopToss => export_from_checkpoint::<ScoopToss>(&paths)?,
+    };
     println!("wrote {} and {}", f.display(), q.display());
     Ok(())
 }

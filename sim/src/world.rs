@@ -189,7 +189,13 @@ impl World {
     fn fresh(config: &SceneConfig, seed: u64) -> (Core, IntegrationParameters) {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let trunk = Pose::from_translation(Vec3::new(0.0, 0.0, config.start_height));
-        let objects = place_objects(config, &trunk, &mut rng);
+        let mut objects = place_objects(config, &trunk, &mut rng);
+        if config.in_scoop_fraction > 0.0
+            && rng.random_range(0.0..1.0f32) < config.in_scoop_fraction
+            && let Some((kind, pose)) = objects.first_mut()
+        {
+            *pose = Pose::from_translation(trunk.transform_point(v3(default_in_scoop_position(*kind))));
+        }
         let spec = BuildSpec { trunk, q: DEFAULT_POSE, objects, armature: config.armature };
         let (physics, handles) = build::build(&spec);
         let n = handles.objects.len();
@@ -637,6 +643,17 @@ pub fn default_scoop_tip_in_base() -> [f32; 3] {
     let m = scoop::MOUNT;
     let s = scoop::SIDE_WIDTH;
     let p = calf * nalgebra::Point3::new(m[0] + d[0] * s, m[1] + d[1] * s, m[2] + d[2] * s);
+    [p.x, p.y, p.z]
+}
+
+/// Where an object's centre rests on the scoop floor (2 mm above it, at
+/// the scoop centre) in the base frame at the default pose.
+pub fn default_in_scoop_position(kind: crate::objects::ObjectKind) -> [f32; 3] {
+    let j = Leg::FrontRight.first_joint();
+    let calf = leg_poses(Leg::FrontRight, [DEFAULT_POSE[j], DEFAULT_POSE[j + 1], DEFAULT_POSE[j + 2]]).calf;
+    let up = -kind.shape().compute_local_aabb().mins.z + 0.002;
+    let (c, n) = (scoop::CENTER, scoop::FLOOR_NORMAL);
+    let p = calf * nalgebra::Point3::new(c[0] + n[0] * up, c[1] + n[1] * up, c[2] + n[2] * up);
     [p.x, p.y, p.z]
 }
 

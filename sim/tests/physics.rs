@@ -333,3 +333,27 @@ fn every_test_object_rests_in_the_scoop_and_in_the_tray() {
         }
     }
 }
+
+#[test]
+fn in_scoop_start_rests_the_cube_on_the_scoop_floor() {
+    // The scoop_toss option: the reset puts the cube in the scoop of the
+    // default-pose robot; it must still lie there once the robot has landed
+    // and settled (1 s), pressing on the floor, and the scripted toss must
+    // then load it as it does from the settled placement.
+    let cfg = SceneConfig { in_scoop_fraction: 1.0, ..SceneConfig::default() };
+    let mut w = World::new(cfg.clone(), 4);
+    let mut pressed = 0;
+    for _ in 0..50 {
+        pressed += w.step(&[0.0; NUM_JOINTS]).scoop as u32;
+    }
+    let i = w.step(&[0.0; NUM_JOINTS]);
+    assert!(i.scoop_distance < 0.05, "cube left the scoop: {i:?}");
+    assert!(pressed > 40, "contact on {pressed} of 50 steps");
+    assert!(i.object_height > 0.04 && !i.fallen, "{i:?}");
+    // A fraction of 0 never does; 0.5 does for some seeds and not others.
+    let ground = World::new(SceneConfig::default(), 4).reset(4);
+    assert!(ground.object_height < 0.03, "{ground:?}");
+    let half = SceneConfig { in_scoop_fraction: 0.5, ..SceneConfig::default() };
+    let heights: Vec<bool> = (0..16).map(|s| World::new(half.clone(), s).reset(s).object_height > 0.04).collect();
+    assert!(heights.iter().any(|&h| h) && heights.iter().any(|&h| !h), "{heights:?}");
+}

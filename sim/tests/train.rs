@@ -4,6 +4,7 @@
 use scoop_ppo::{StepOut, Trainer, VecEnv as _};
 use scoop_sim::rl::TaskEnv;
 use scoop_sim::tasks::approach::{Approach, ApproachOptions};
+use scoop_sim::tasks::scoop_toss::ScoopToss;
 use scoop_sim::train::{Drive, RunPaths, RunSettings, export_models, read_csv, train};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
@@ -95,9 +96,10 @@ fn tiny() -> RunSettings {
         reg_scale: 0.1,
         dt_scale: true,
         curriculum_start: Some(1.0),
-        curriculum_step: 0.5,
-        curriculum_threshold: 0.8,
-        curriculum_episodes: 2,
+        curriculum_step: Some(0.5),
+        curriculum_threshold: Some(0.8),
+        curriculum_episodes: Some(2),
+        in_scoop_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
     }
@@ -123,11 +125,11 @@ fn tiny_training_checkpoints_and_resumes_identically() {
     let paths = |name: &str| RunPaths { dir: tmp.path().join(name).join("ckpt"), models: tmp.path().join(name) };
     let (pa, pb) = (paths("a"), paths("b"));
     // a: 2 iterations in one go (checkpoint after each).
-    let a = train(&tiny(), &pa, &drive(2, false)).unwrap();
+    let a = train::<Approach>(&tiny(), &pa, &drive(2, false)).unwrap();
     // b: 1 iteration, stop, resume for the second.
-    train(&tiny(), &pb, &drive(1, false)).unwrap();
-    assert!(train(&tiny(), &pb, &drive(2, false)).is_err(), "refuses to overwrite a run without --resume");
-    let b = train(&tiny(), &pb, &drive(2, true)).unwrap();
+    train::<Approach>(&tiny(), &pb, &drive(1, false)).unwrap();
+    assert!(train::<Approach>(&tiny(), &pb, &drive(2, false)).is_err(), "refuses to overwrite a run without --resume");
+    let b = train::<Approach>(&tiny(), &pb, &drive(2, true)).unwrap();
     assert_eq!(a.iteration(), 2);
     assert_eq!(a.state(), b.state(), "resumed run diverged");
     assert_eq!(csv_learning(&pa.csv()), csv_learning(&pb.csv()));
@@ -139,10 +141,35 @@ fn tiny_training_checkpoints_and_resumes_identically() {
     assert!(card.contains("| iterations | 2 |"), "{card}");
     // Export from the checkpoint alone gives the same weights.
     let before = std::fs::read(pa.models.join("approach.f32.safetensors")).unwrap();
-    scoop_sim::train::export_from_checkpoint(&pa).unwrap();
+    scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
     let m0 = Model::from_bytes(&before).unwrap();
     let m1 = Model::load(pa.models.join("approach.f32.safetensors")).unwrap();
     assert_eq!(m0.weights, m1.weights);
+}
+
+#[test]
+fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
+    let tmp = tempfile::tempdir().unwrap();
+    let models = tmp.path().to_path_buf();
+    let pa = RunPaths { dir: models.join("checkpoints/approach"), models: models.clone() };
+    let ps = RunPaths { dir: models.join("checkpoints/scoop_toss"), models: models.clone() };
+    train::<Approach>(&tiny(), &pa, &drive(1, false)).unwrap();
+    let settings = RunSettings { in_scoop_fraction: 0.5, curriculum_start: None, ..tiny() };
+    let t = train::<ScoopToss>(&settings, &ps, &drive(1, false)).unwrap();
+    assert_eq!(t.iteration(), 1);
+    assert_eq!(t.env().task().options.in_scoop_fraction, 0.5);
+    assert_eq!(t.env().task().options.curriculum.radius_step, 0.5, "--curriculum-step overrides the paper's");
+    let m = Model::load(models.join("scoop_toss.f32.safetensors")).unwrap();
+    assert_eq!(m.meta.role, Role::ScoopToss);
+    PolicyNetwork::new(&Model::load(models.join("scoop_toss.int8.safetensors")).unwrap(), Role::ScoopToss).unwrap();
+    let card = std::fs::read_to_string(models.join("README.md")).unwrap();
+    assert!(card.contains("## approach (") && card.contains("## scoop_toss ("), "{card}");
+    assert!(card.contains("scoop_toss_learning_curve.svg") && models.join("scoop_toss_learning_curve.svg").exists());
+    // Re-exporting the approach leaves the scoop_toss section alone.
+    scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
+    let again = std::fs::read_to_string(models.join("README.md")).unwrap();
+    assert_eq!(again.matches("## scoop_toss (").count(), 1);
+    assert_eq!(again.matches("## approach (").count(), 1);
 }
 
 #[test]
@@ -151,7 +178,7 @@ fn exported_actor_on_raw_observations_equals_the_trainer_on_scaled_ones() {
     t.iterate();
     let tmp = tempfile::tempdir().unwrap();
     let scales = t.env().scales().clone();
-    let (f, q) = export_models(&t, &scales, "test", tmp.path()).unwrap();
+    let (f, q) = export_models(Role::Approach, &t, &scales, "test", tmp.path()).unwrap();
     let mut net = PolicyNetwork::new(&Model::load(&f).unwrap(), Role::Approach).unwrap();
     let mut net8 = PolicyNetwork::new(&Model::load(&q).unwrap(), Role::Approach).unwrap();
     // Raw observations from the worlds.

@@ -318,6 +318,10 @@ impl Task for Approach {
         }
     }
 
+    fn curriculum_level(&self) -> f32 {
+        self.current_radius
+    }
+
     fn curriculum_state(&self) -> Vec<f32> {
         // Counts stay exact in f32 up to 2^24 episodes per decision.
         vec![self.current_radius, self.pooled.0 as f32, self.pooled.1 as f32]

@@ -1,14 +1,15 @@
 //! Training tasks: what a world's step is worth (reward), when an episode
 //! succeeds, and which scene it runs in. Each task's reward lives in ONE
-//! file ([`approach`]); [`crate::rl::TaskEnv`] turns a task plus the
+//! file ([`approach`], [`scoop_toss`]); [`crate::rl::TaskEnv`] turns a task plus the
 //! vectorized simulator into a `scoop_ppo::VecEnv`.
 
-use scoop_toss::robot::NUM_JOINTS;
+use ::scoop_toss::robot::NUM_JOINTS;
 
 use crate::config::SceneConfig;
 use crate::world::{StepInfo, World};
 
 pub mod approach;
+pub mod scoop_toss;
 
 /// Everything a task may look at after one policy step of one world.
 pub struct StepContext<'a> {
@@ -41,11 +42,21 @@ pub trait Task: Sync {
     fn scene(&self) -> SceneConfig;
     /// Reward and success of one step.
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome;
+    /// Which of the ended episodes count as successes for the curriculum
+    /// (default: the task's successes).
+    fn curriculum_successes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+        counts.successes
+    }
     /// Curriculum update between iterations from the episodes that ended
-    /// in it (`episodes`, of which `successes` succeeded); returns whether
-    /// the scene changed.
+    /// in it (`episodes`, of which `successes` count, see
+    /// [`Task::curriculum_successes`]); returns whether the scene changed.
     fn update_curriculum(&mut self, _episodes: u64, _successes: u64) -> bool {
         false
+    }
+    /// The curriculum's level as one number for logs (a placement radius,
+    /// m).
+    fn curriculum_level(&self) -> f32 {
+        0.0
     }
     /// Curriculum state, saved in checkpoints.
     fn curriculum_state(&self) -> Vec<f32> {
