@@ -36,6 +36,13 @@ impl Expert {
         }
     }
 
+    /// The meta-policy's choice from its two outputs: the larger one (the
+    /// expert of highest probability). NaN picks approach;
+    /// `PolicyOutput::is_finite` still reports the fault.
+    pub fn choose(logits: &[f32; 2]) -> Self {
+        if logits[1] > logits[0] { Expert::ScoopToss } else { Expert::Approach }
+    }
+
     /// Name in the paper's words.
     pub fn name(self) -> &'static str {
         match self {
@@ -216,10 +223,7 @@ impl HierarchicalPolicy {
             Selection::Meta => {
                 let mut logits = [0.0f32; 2];
                 self.meta.run(obs, &mut logits);
-                // NaN logits pick approach; `PolicyOutput::is_finite` still
-                // reports the fault.
-                let e = if logits[1] > logits[0] { Expert::ScoopToss } else { Expert::Approach };
-                (e, Some(logits))
+                (Expert::choose(&logits), Some(logits))
             }
         };
         let mut action = [0.0f32; NUM_JOINTS];

@@ -64,6 +64,10 @@ pub struct SceneConfig {
     /// instead of where `placement` says: an option of the scoop_toss task
     /// (paper: 0), so the toss can be learned before the scoop is.
     pub in_scoop_fraction: f32,
+    /// STI (paper, appendix D): every reset starts the robot in a state
+    /// drawn from this buffer (objects placed anew around it); `None`: the
+    /// default pose.
+    pub sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
 }
 
 impl Default for SceneConfig {
@@ -77,6 +81,7 @@ impl Default for SceneConfig {
             armature: crate::model::LINK_ARMATURE,
             start_height: 0.33,
             in_scoop_fraction: 0.0,
+            sti: None,
         }
     }
 }

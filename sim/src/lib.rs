@@ -30,6 +30,7 @@ pub mod render;
 pub mod rl;
 pub mod scripted;
 pub mod serve;
+pub mod sti;
 pub mod tasks;
 pub mod train;
 pub mod urdf;

@@ -18,7 +18,9 @@
 //!   [`scoop_ppo::VecEnv::save_state`] returns `None`).
 
 use rayon::prelude::*;
+use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
+use scoop_toss::policy::{Expert, PolicyNetwork};
 use scoop_toss::robot::{ACTION_CLIP, CONTROL_DT, NUM_JOINTS};
 
 use crate::tasks::{Outcome, StepContext, Task};
@@ -38,6 +40,13 @@ pub struct EpisodeCounts {
     pub time_outs: u64,
     /// Sum of the successful episodes' durations, s.
     pub success_time_s: f64,
+    /// Objects loaded (and retained) over the ended episodes.
+    pub loaded_objects: u64,
+    /// Policy steps taken (all worlds), and of them steps on which the
+    /// meta-policy chose scoop_toss (with experts).
+    pub steps: u64,
+    /// See [`EpisodeCounts::steps`].
+    pub scoop_toss_steps: u64,
     /// Of them, episodes in which the target was scooped (contact force on
     /// the scoop floor).
     pub scoops: u64,
@@ -66,10 +75,29 @@ impl EpisodeCounts {
         (self.episodes > 0).then(|| self.loads as f32 / self.episodes as f32)
     }
 
+    /// Fraction of steps the meta-policy gave to scoop_toss.
+    pub fn scoop_toss_share(&self) -> Option<f32> {
+        (self.steps > 0).then(|| self.scoop_toss_steps as f32 / self.steps as f32)
+    }
+
+    /// Mean objects loaded per ended episode.
+    pub fn loaded_per_episode(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.loaded_objects as f32 / self.episodes as f32)
+    }
+
     /// Mean time to success, s.
     pub fn mean_success_time(&self) -> Option<f32> {
         (self.successes > 0).then(|| (self.success_time_s / self.successes as f64) as f32)
     }
+}
+
+/// The two experts a meta-policy chooses between, one copy per world (each
+/// network owns its scratch buffers), run through the runtime's kernels as
+/// on the robot.
+struct Experts {
+    nets: Vec<[PolicyNetwork; 2]>,
+    /// Each world's latest raw (unscaled) observation: the experts' input.
+    raw: Vec<Observation>,
 }
 
 /// A task on `N` simulated worlds.
@@ -80,6 +108,9 @@ pub struct TaskEnv<T: Task> {
     applied: Vec<[f32; NUM_JOINTS]>,
     prev_action: Vec<[f32; NUM_JOINTS]>,
     prev_dq: Vec<[f32; NUM_JOINTS]>,
+    prev_loaded: Vec<u32>,
+    experts: Option<Experts>,
+    sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
     fresh: bool,
     counts: EpisodeCounts,
 }
@@ -99,9 +130,50 @@ impl<T: Task> TaskEnv<T> {
             applied: vec![[0.0; NUM_JOINTS]; num_envs],
             prev_action: vec![[0.0; NUM_JOINTS]; num_envs],
             prev_dq: vec![[0.0; NUM_JOINTS]; num_envs],
+            prev_loaded: vec![0; num_envs],
+            experts: None,
+            sti: None,
             fresh: false,
             counts: EpisodeCounts::default(),
         }
+    }
+
+    /// The meta-policy's environment: the learner's action is two values
+    /// per world, the larger picks the expert ([`Expert::choose`], as the
+    /// runtime's hierarchy does: 0 approach, 1 scoop_toss), and that
+    /// expert's joint action is what the world receives (and what the
+    /// task's regularization sees).
+    pub fn with_experts(
+        task: T,
+        num_envs: usize,
+        seed: u64,
+        approach: &Model,
+        scoop_toss: &Model,
+    ) -> Result<Self, String> {
+        let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| format!("approach model: {e}"))?;
+        let s = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| format!("scoop_toss model: {e}"))?;
+        let mut env = Self::new(task, num_envs, seed);
+        env.experts = Some(Experts { nets: vec![[a, s]; num_envs], raw: vec![Observation([0.0; OBS_DIM]); num_envs] });
+        Ok(env)
+    }
+
+    /// STI fine-tuning: from the next reset on, every episode starts from a
+    /// robot state of `buffer` (the other expert's rollouts).
+    pub fn with_sti(mut self, buffer: crate::sti::StiBuffer) -> Self {
+        self.sti = Some(std::sync::Arc::new(buffer));
+        let scene = self.scene();
+        self.vec.set_config(&scene);
+        self
+    }
+
+    /// The STI buffer in use.
+    pub fn sti(&self) -> Option<&crate::sti::StiBuffer> {
+        self.sti.as_deref()
+    }
+
+    /// The task's current scene with the STI buffer attached.
+    fn scene(&self) -> crate::config::SceneConfig {
+        crate::config::SceneConfig { sti: self.sti.clone(), ..self.task.scene() }
     }
 
     /// The task.
@@ -130,7 +202,8 @@ impl<T: Task> TaskEnv<T> {
         let successes = self.task.curriculum_successes(counts);
         let changed = self.task.update_curriculum(counts.episodes, successes);
         if changed {
-            self.vec.set_config(&self.task.scene());
+            let scene = self.scene();
+            self.vec.set_config(&scene);
         }
         changed
     }
@@ -150,6 +223,10 @@ impl<T: Task> TaskEnv<T> {
     fn start(&mut self, i: usize, info: &StepInfo, obs: &mut [f32]) {
         self.prev_action[i] = [0.0; NUM_JOINTS];
         self.prev_dq[i] = info.state.dq;
+        self.prev_loaded[i] = 0;
+        if let Some(e) = &mut self.experts {
+            e.raw[i] = info.observation;
+        }
         self.scale_into(&info.observation, &mut obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
     }
 }
@@ -164,7 +241,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
     }
 
     fn act_dim(&self) -> usize {
-        NUM_JOINTS
+        if self.experts.is_some() { 2 } else { NUM_JOINTS }
     }
 
     fn provides_terminal_obs(&self) -> bool {
@@ -182,16 +259,31 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
 
     fn step(&mut self, actions: &[f32], out: &mut scoop_ppo::StepOut) {
         let n = self.vec.len();
-        assert_eq!(actions.len(), n * NUM_JOINTS, "actions are [N][12]");
-        for (a, row) in self.applied.iter_mut().zip(actions.chunks_exact(NUM_JOINTS)) {
-            for (x, &y) in a.iter_mut().zip(row) {
-                *x = y.clamp(-ACTION_CLIP, ACTION_CLIP);
+        if let Some(e) = &mut self.experts {
+            assert_eq!(actions.len(), n * 2, "meta actions are [N][2]");
+            let chosen: Vec<Expert> = actions.chunks_exact(2).map(|c| Expert::choose(&[c[0], c[1]])).collect();
+            self.counts.steps += n as u64;
+            self.counts.scoop_toss_steps += chosen.iter().filter(|&&c| c == Expert::ScoopToss).count() as u64;
+            e.nets.par_iter_mut().zip(&e.raw).zip(&chosen).zip(&mut self.applied).for_each(
+                |(((nets, raw), c), out)| {
+                    nets[*c as usize].run(raw, out);
+                },
+            );
+        } else {
+            assert_eq!(actions.len(), n * NUM_JOINTS, "actions are [N][12]");
+            self.applied.iter_mut().zip(actions.chunks_exact(NUM_JOINTS)).for_each(|(a, row)| a.copy_from_slice(row));
+            self.counts.steps += n as u64;
+        }
+        for a in &mut self.applied {
+            for x in a.iter_mut() {
+                *x = x.clamp(-ACTION_CLIP, ACTION_CLIP);
             }
         }
         let infos = self.vec.step(&self.applied);
         let worlds: &[World] = self.vec.worlds();
         let task = &self.task;
-        let (applied, prev_action, prev_dq) = (&self.applied, &self.prev_action, &self.prev_dq);
+        let (applied, prev_action, prev_dq, prev_loaded) =
+            (&self.applied, &self.prev_action, &self.prev_dq, &self.prev_loaded);
         let outcomes: Vec<Outcome> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -201,6 +293,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
                     action: &applied[i],
                     prev_action: &prev_action[i],
                     prev_dq: &prev_dq[i],
+                    prev_loaded_objects: prev_loaded[i],
                 })
             })
             .collect();
@@ -215,6 +308,10 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             if !done {
                 self.prev_action[i] = self.applied[i];
                 self.prev_dq[i] = info.state.dq;
+                self.prev_loaded[i] = info.metrics.loaded_objects;
+                if let Some(e) = &mut self.experts {
+                    e.raw[i] = info.observation;
+                }
                 self.scale_into(&info.observation, &mut out.obs[i * OBS_DIM..(i + 1) * OBS_DIM]);
                 continue;
             }
@@ -229,6 +326,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             self.counts.time_outs += time_out as u64;
             self.counts.scoops += info.metrics.scoop.is_some() as u64;
             self.counts.loads += info.metrics.load.is_some() as u64;
+            self.counts.loaded_objects += info.metrics.loaded_objects as u64;
             if o.success {
                 self.counts.success_time_s += t as f64;
             }
@@ -289,7 +387,8 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             return Err("trailing bytes in task environment state".into());
         }
         self.task.set_curriculum_state(&cur)?;
-        self.vec.set_config(&self.task.scene());
+        let scene = self.scene();
+        self.vec.set_config(&scene);
         let infos = self.vec.reset_all_to(&counts);
         let mut scratch = vec![0.0; n * OBS_DIM];
         for (i, info) in infos.iter().enumerate() {

@@ -1,5 +1,5 @@
 //! `scoop-sim train|export <task>`: PPO ([`scoop_ppo`]) on an expert's task
-//! ([`ExpertTask`]: approach or scoop_toss), with a progress bar, a CSV log, SVG learning curves, resumable
+//! ([`PolicyTask`]: approach or scoop_toss), with a progress bar, a CSV log, SVG learning curves, resumable
 //! checkpoints (Ctrl-C saves one), and the export of the actor into the
 //! runtime's model files plus the model card.
 //!
@@ -38,16 +38,34 @@ use serde::{Deserialize, Serialize};
 use crate::rl::{EpisodeCounts, TaskEnv};
 use crate::tasks::Task;
 use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
+use crate::tasks::meta::{Meta, MetaOptions};
 use crate::tasks::scoop_toss::{Curriculum, ScoopToss, ScoopTossOptions};
 
-/// A task that `scoop-sim train` trains into an expert's model files.
-pub trait ExpertTask: Task + Sized {
+/// A task that `scoop-sim train` trains into one policy's model files (an
+/// expert, or the meta-policy over the two trained experts).
+pub trait PolicyTask: Task + Sized {
     /// The exported network's role.
     const ROLE: Role;
     /// Name used for file names and the card (`approach`).
     const NAME: &'static str;
     /// The task the run settings define.
     fn from_settings(settings: &RunSettings) -> Self;
+    /// The expert whose rollouts feed this task's STI buffer, and the scene
+    /// they run in (`None`: no STI for this task).
+    fn sti_source() -> Option<(Role, crate::config::SceneConfig)> {
+        None
+    }
+    /// The training environment (the meta-policy's loads the experts; STI
+    /// fine-tuning collects its buffer first).
+    fn make_env(settings: &RunSettings) -> Result<TaskEnv<Self>, String> {
+        let env = TaskEnv::new(Self::from_settings(settings), settings.num_envs, settings.seed);
+        let Some(path) = &settings.sti_from else { return Ok(env) };
+        let (role, scene) = Self::sti_source().ok_or_else(|| format!("{}: no STI for this task", Self::NAME))?;
+        let model = Model::load(path).map_err(|e| format!("STI source {}: {e}", path.display()))?;
+        let n = settings.sti_states.unwrap_or(crate::sti::STI_STATES);
+        let buffer = crate::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?;
+        Ok(env.with_sti(buffer))
+    }
     /// The card's "What" paragraph.
     fn card_what(&self) -> String;
     /// The card's task and options part.
@@ -122,6 +140,29 @@ pub struct RunSettings {
     /// Option: warm start the actor from this f32 model file.
     #[arg(long)]
     pub warm_start: Option<PathBuf>,
+    /// Meta: episode time limit, s (default 100, the evaluation's).
+    #[arg(long)]
+    #[serde(default)]
+    pub meta_timeout: Option<f32>,
+    /// Meta: pay the load bonus once per load (the paper's "No Extra Bonus"
+    /// ablation) instead of 100 x objects loaded every step.
+    #[arg(long)]
+    #[serde(default)]
+    pub single_load_bonus: bool,
+    /// Meta: directory of the experts' int8 model files (default `models`).
+    #[arg(long)]
+    #[serde(default)]
+    pub experts: Option<PathBuf>,
+    /// STI fine-tuning: the other expert's f32 model; its rollouts' robot
+    /// states start every episode (paper, appendix D). Copied into the
+    /// checkpoint directory so a resumed run rebuilds the same buffer.
+    #[arg(long)]
+    #[serde(default)]
+    pub sti_from: Option<PathBuf>,
+    /// STI buffer size (default 10 000, the paper's).
+    #[arg(long)]
+    #[serde(default)]
+    pub sti_states: Option<usize>,
 }
 
 impl RunSettings {
@@ -181,8 +222,21 @@ impl RunSettings {
     }
 
     /// The environment of task `T`.
-    pub fn env<T: ExpertTask>(&self) -> TaskEnv<T> {
-        TaskEnv::new(T::from_settings(self), self.num_envs, self.seed)
+    pub fn env<T: PolicyTask>(&self) -> Result<TaskEnv<T>, String> {
+        T::make_env(self)
+    }
+
+    /// The meta options these settings define.
+    pub fn meta_options(&self) -> MetaOptions {
+        MetaOptions {
+            timeout: self.meta_timeout.unwrap_or(MetaOptions::default().timeout),
+            reg_scale: self.reg_scale,
+            dt_scale: self.dt_scale,
+            fall_penalty: self.fall_penalty,
+            single_load_bonus: self.single_load_bonus,
+            solver_iterations: self.solver_iterations,
+            ..MetaOptions::default()
+        }
     }
 }
 
@@ -365,7 +419,7 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
 /// The provenance string of an exported model.
 pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> String {
     format!(
-        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}",
+        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}{}",
         task.describe(),
         s.iterations,
         s.env_steps,
@@ -378,7 +432,12 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
         settings.mini_batches,
         settings.entropy_coef,
         settings.init_noise_std,
-        settings.warm_start.as_ref().map_or(String::new(), |p| format!(", warm start {}", p.display()))
+        settings.warm_start.as_ref().map_or(String::new(), |p| format!(", warm start {}", p.display())),
+        settings.sti_from.as_ref().map_or(String::new(), |p| format!(
+            ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
+            settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+            p.display()
+        ))
     )
 }
 
@@ -402,7 +461,7 @@ pub fn export_models<E: scoop_ppo::VecEnv>(
 }
 
 /// Writes (or updates) task `T`'s section of `models/README.md`.
-pub fn write_card<T: ExpertTask>(
+pub fn write_card<T: PolicyTask>(
     models: &Path,
     settings: &RunSettings,
     task: &T,
@@ -490,9 +549,14 @@ Provenance string in the files: `{prov}`
     std::fs::write(path, new + "\n")
 }
 
-impl ExpertTask for Approach {
+impl PolicyTask for Approach {
     const ROLE: Role = Role::Approach;
     const NAME: &'static str = "approach";
+
+    fn sti_source() -> Option<(Role, crate::config::SceneConfig)> {
+        let st = ScoopToss::new(ScoopTossOptions::default());
+        Some((Role::ScoopToss, st.scene_with(st.options.curriculum.radius_max, st.options.timeout, 0.0)))
+    }
 
     fn from_settings(settings: &RunSettings) -> Self {
         Approach::new(settings.approach_options())
@@ -547,9 +611,73 @@ effect column says what each is for.
     }
 }
 
-impl ExpertTask for ScoopToss {
+impl PolicyTask for Meta {
+    const ROLE: Role = Role::Meta;
+    const NAME: &'static str = "meta";
+
+    fn from_settings(settings: &RunSettings) -> Self {
+        Meta::new(settings.meta_options())
+    }
+
+    fn make_env(settings: &RunSettings) -> Result<TaskEnv<Self>, String> {
+        let dir = settings.experts.clone().unwrap_or_else(|| PathBuf::from("models"));
+        let load = |role: Role| {
+            let p = dir.join(scoop_toss::policy::Precision::Int8.file_name(role));
+            Model::load(&p).map_err(|e| format!("{}: {e} (train and export the experts first)", p.display()))
+        };
+        let (a, s) = (load(Role::Approach)?, load(Role::ScoopToss)?);
+        TaskEnv::with_experts(Self::from_settings(settings), settings.num_envs, settings.seed, &a, &s)
+    }
+
+    fn card_what(&self) -> String {
+        "`pi_meta` of the paper (section 3.3): every 20 ms picks the expert
+(output 0 approach, 1 scoop_toss; the larger wins) that acts on the
+contract's observation of the nearest uncollected object. MLP 49 -> 256 ->
+128 -> 64 -> 2, ELU. Trained over the shipped int8 experts, which run
+through the runtime's kernels inside the training environment. The learner
+samples the two outputs from a Gaussian around the network's output and the
+larger sample picks the expert: with two experts, the expert whose mean is
+larger is exactly the more probable one, so the deployed argmax is the
+paper's \"expert with the highest probability\"."
+            .into()
+    }
+
+    fn card_task(&self, _settings: &RunSettings) -> String {
+        let o = self.options;
+        format!(
+            r#"Task: {n} cubes within {r} m of the base, the target is the nearest uncollected
+one; reward `r_toss + 100 N_loaded + r_reg` (scoop_toss weights), the load bonus
+{bonus}; episode limit {t} s (bootstrapped), ends when all are collected or at
+a fall.
+
+| option | value |
+|---|---|
+| r_reg scale | {rs} [1] |
+| reward x 0.02 s | {dts} [not stated] |
+| fall penalty | {fp} [0] |
+"#,
+            n = o.objects,
+            r = o.radius,
+            bonus = if o.single_load_bonus {
+                "paid once per load (\"No Extra Bonus\" ablation)"
+            } else {
+                "paid every step"
+            },
+            t = o.timeout,
+            rs = o.reg_scale,
+            dts = o.dt_scale,
+            fp = o.fall_penalty,
+        )
+    }
+}
+
+impl PolicyTask for ScoopToss {
     const ROLE: Role = Role::ScoopToss;
     const NAME: &'static str = "scoop_toss";
+
+    fn sti_source() -> Option<(Role, crate::config::SceneConfig)> {
+        Some((Role::Approach, Approach::new(ApproachOptions::default()).scene_with_radius(5.0)))
+    }
 
     fn from_settings(settings: &RunSettings) -> Self {
         ScoopToss::new(settings.scoop_toss_options())
@@ -618,7 +746,7 @@ pub fn load_settings(paths: &RunPaths) -> Result<RunSettings, String> {
 
 /// Saves a checkpoint at an iteration boundary (restarting every world
 /// first, see the module docs), then exports, plots and updates the card.
-fn checkpoint<T: ExpertTask>(
+fn checkpoint<T: PolicyTask>(
     trainer: &mut Trainer<TaskEnv<T>>,
     settings: &RunSettings,
     paths: &RunPaths,
@@ -635,7 +763,7 @@ fn checkpoint<T: ExpertTask>(
 
 /// Builds a trainer: fresh (saving `run.json`) or resumed from the
 /// directory's checkpoint with its `run.json`.
-pub fn open_trainer<T: ExpertTask>(
+pub fn open_trainer<T: PolicyTask>(
     settings: &RunSettings,
     paths: &RunPaths,
     resume: bool,
@@ -644,11 +772,20 @@ pub fn open_trainer<T: ExpertTask>(
     std::fs::create_dir_all(&paths.dir).map_err(|e| format!("{}: {e}", paths.dir.display()))?;
     if resume {
         let saved = load_settings(paths)?;
-        let mut t = Trainer::load(paths.checkpoint(), saved.env::<T>()).map_err(|e| e.to_string())?;
+        let mut t = Trainer::load(paths.checkpoint(), saved.env::<T>()?).map_err(|e| e.to_string())?;
         t.set_num_threads(update_threads);
         Ok((t, saved))
     } else {
-        let mut t = Trainer::new(settings.env::<T>(), settings.ppo(update_threads)).map_err(|e| e.to_string())?;
+        let mut settings = settings.clone();
+        if let Some(src) = &settings.sti_from {
+            let copy = paths.dir.join("sti_source.f32.safetensors");
+            if src != &copy {
+                std::fs::copy(src, &copy).map_err(|e| format!("STI source {}: {e}", src.display()))?;
+            }
+            settings.sti_from = Some(copy);
+        }
+        let settings = &settings;
+        let mut t = Trainer::new(settings.env::<T>()?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
         if let Some(p) = &settings.warm_start {
             let m = Model::load(p).map_err(|e| e.to_string())?;
             t.warm_start_from_model(&m).map_err(|e| e.to_string())?;
@@ -661,7 +798,7 @@ pub fn open_trainer<T: ExpertTask>(
 }
 
 /// The training loop of task `T`. Returns the trainer at the end (tests).
-pub fn train<T: ExpertTask>(
+pub fn train<T: PolicyTask>(
     settings: &RunSettings,
     paths: &RunPaths,
     drive: &Drive,
@@ -737,9 +874,9 @@ pub fn train<T: ExpertTask>(
 
 /// `scoop-sim export <task>`: the checkpoint's actor into the model files
 /// and the card (no training).
-pub fn export_from_checkpoint<T: ExpertTask>(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
+pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
     let settings = load_settings(paths)?;
-    let trainer = Trainer::load(paths.checkpoint(), settings.env::<T>()).map_err(|e| e.to_string())?;
+    let trainer = Trainer::load(paths.checkpoint(), settings.env::<T>()?).map_err(|e| e.to_string())?;
     let summary = summarize_upto(&paths.csv(), trainer.iteration());
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(&settings, trainer.env().task(), &summary);
@@ -757,6 +894,8 @@ pub enum TaskName {
     /// pi_scoop_toss.
     #[value(name = "scoop_toss")]
     ScoopToss,
+    /// pi_meta (needs the two experts' models).
+    Meta,
 }
 
 impl TaskName {
@@ -765,6 +904,7 @@ impl TaskName {
         match self {
             TaskName::Approach => Approach::NAME,
             TaskName::ScoopToss => ScoopToss::NAME,
+            TaskName::Meta => Meta::NAME,
         }
     }
 
@@ -855,6 +995,10 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
             let t = train::<ScoopToss>(&cli.settings, &paths, &drive)?;
             (t.iteration(), t.state().total_steps)
         }
+        TaskName::Meta => {
+            let t = train::<Meta>(&cli.settings, &paths, &drive)?;
+            (t.iteration(), t.state().total_steps)
+        }
     };
     println!("stopped at iteration {iteration} ({steps} env steps)");
     Ok(())
@@ -866,6 +1010,7 @@ pub fn run_export(cli: &ExportCli) -> Result<(), String> {
     let (f, q) = match cli.task {
         TaskName::Approach => export_from_checkpoint::<Approach>(&paths)?,
         TaskName::ScoopToss => export_from_checkpoint::<ScoopToss>(&paths)?,
+        TaskName::Meta => export_from_checkpoint::<Meta>(&paths)?,
     };
     println!("wrote {} and {}", f.display(), q.display());
     Ok(())

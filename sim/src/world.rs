@@ -161,7 +161,9 @@ impl World {
     /// A world for `config`, reset with `seed`.
     pub fn new(config: SceneConfig, seed: u64) -> Self {
         let (core, params) = Self::fresh(&config, seed);
-        Self { config, params, pipeline: PhysicsPipeline::new(), core }
+        let mut w = Self { config, params, pipeline: PhysicsPipeline::new(), core };
+        w.apply_sti(seed);
+        w
     }
 
     /// The scene configuration.
@@ -177,13 +179,24 @@ impl World {
 
     /// Starts a new episode: rebuilds the world from scratch (so an episode
     /// depends on nothing but the configuration and `seed`), robot at the
-    /// default pose, objects placed by the configuration's placement.
+    /// default pose (or a state of the configuration's STI buffer), objects
+    /// placed by the configuration's placement.
     pub fn reset(&mut self, seed: u64) -> StepInfo {
         let (core, params) = Self::fresh(&self.config, seed);
         self.core = core;
         self.params = params;
         self.pipeline = PhysicsPipeline::new();
+        self.apply_sti(seed);
         self.info(false)
+    }
+
+    /// Puts the robot into the STI buffer's state that `seed` selects.
+    fn apply_sti(&mut self, seed: u64) {
+        if let Some(buf) = self.config.sti.clone()
+            && let Some(robot) = buf.pick(seed)
+        {
+            self.place_robot(robot);
+        }
     }
 
     fn fresh(config: &SceneConfig, seed: u64) -> (Core, IntegrationParameters) {
@@ -533,6 +546,15 @@ impl World {
     /// snapshot's state.
     pub fn reset_to(&mut self, robot: &RobotSnapshot, seed: u64) -> StepInfo {
         self.reset(seed);
+        self.place_robot(robot);
+        let mut info = self.info(false);
+        info.done = None;
+        info
+    }
+
+    /// Moves the robot of a freshly reset world into `robot`'s state,
+    /// carrying the objects along with the trunk's planar displacement.
+    fn place_robot(&mut self, robot: &RobotSnapshot) {
         let c = &mut self.core;
         let old_trunk = *c.trunk();
         for (h, s) in core::iter::once(c.handles.trunk).chain(c.handles.child).zip(&robot.bodies) {
@@ -560,9 +582,7 @@ impl World {
         c.episode.targets = robot.targets;
         c.episode.action = robot.action;
         c.episode.base_vel_prev = c.base_velocity();
-        let mut info = self.info(false);
-        info.done = None;
-        info
+        c.episode.metrics.toss_height = c.target().map(|i| c.object_pos(i)[2]).unwrap_or(0.0);
     }
 }
 

@@ -3,7 +3,9 @@
 
 use scoop_ppo::{StepOut, Trainer, VecEnv as _};
 use scoop_sim::rl::TaskEnv;
+use scoop_sim::tasks::Task as _;
 use scoop_sim::tasks::approach::{Approach, ApproachOptions};
+use scoop_sim::tasks::meta::Meta;
 use scoop_sim::tasks::scoop_toss::ScoopToss;
 use scoop_sim::train::{Drive, RunPaths, RunSettings, export_models, read_csv, train};
 use scoop_toss::model::{Model, Role};
@@ -102,6 +104,11 @@ fn tiny() -> RunSettings {
         in_scoop_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
+        meta_timeout: Some(2.0),
+        single_load_bonus: false,
+        experts: None,
+        sti_from: None,
+        sti_states: None,
     }
 }
 
@@ -165,6 +172,53 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let card = std::fs::read_to_string(models.join("README.md")).unwrap();
     assert!(card.contains("## approach (") && card.contains("## scoop_toss ("), "{card}");
     assert!(card.contains("scoop_toss_learning_curve.svg") && models.join("scoop_toss_learning_curve.svg").exists());
+    // The meta-policy over these two experts: refuses without them, then
+    // trains, and the three files form a hierarchy the runtime loads.
+    let pm = RunPaths { dir: models.join("checkpoints/meta"), models: models.clone() };
+    let missing = RunSettings { experts: Some(models.join("nowhere")), ..tiny() };
+    let err = train::<Meta>(&missing, &pm, &drive(1, false)).err().unwrap();
+    assert!(err.contains("approach.int8.safetensors") && err.contains("train and export the experts"), "{err}");
+    let _ = std::fs::remove_dir_all(&pm.dir);
+    let meta_settings = RunSettings { experts: Some(models.clone()), ..tiny() };
+    let mut t = train::<Meta>(&meta_settings, &pm, &drive(1, false)).unwrap();
+    assert_eq!(t.env().act_dim(), 2);
+    t.iterate();
+    let c = t.env_mut().take_stats();
+    assert_eq!(c.steps, 4 * 8);
+    assert!(c.scoop_toss_share().is_some());
+    let h = scoop_toss::policy::HierarchicalPolicy::load_dir(&models, scoop_toss::policy::Precision::Int8);
+    assert!(h.is_ok(), "{:?}", h.err());
+    assert!(std::fs::read_to_string(models.join("README.md")).unwrap().contains("## meta ("));
+    // STI: approach fine-tuning from the scoop_toss expert's states. The
+    // source is copied beside the checkpoint, every world starts in a state
+    // of the buffer, and a resume rebuilds the same buffer.
+    let pf = RunPaths { dir: models.join("checkpoints/approach_sti"), models: models.join("sti_out") };
+    let sti = RunSettings {
+        sti_from: Some(models.join("scoop_toss.f32.safetensors")),
+        sti_states: Some(16),
+        warm_start: Some(models.join("approach.f32.safetensors")),
+        ..tiny()
+    };
+    let t = train::<Approach>(&sti, &pf, &drive(1, false)).unwrap();
+    let buf = t.env().sti().expect("STI buffer").clone();
+    assert_eq!(buf.states.len(), 16);
+    assert!(buf.source.starts_with("scoop_toss "), "{}", buf.source);
+    assert!(pf.dir.join("sti_source.f32.safetensors").exists());
+    let cfg = scoop_sim::SceneConfig {
+        sti: Some(std::sync::Arc::new(buf.clone())),
+        ..Approach::new(ApproachOptions::default()).scene()
+    };
+    for seed in [3, 77] {
+        let w = scoop_sim::World::new(cfg.clone(), seed);
+        let want = buf.pick(seed).unwrap();
+        assert_eq!(w.robot_snapshot().bodies, want.bodies, "the world starts in the buffer's state");
+        let mut again = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);
+        again.set_config(cfg.clone());
+        again.reset(seed);
+        assert_eq!(again.robot_snapshot().bodies, want.bodies, "reset applies it too");
+    }
+    let resumed = train::<Approach>(&sti, &pf, &drive(2, true)).unwrap();
+    assert_eq!(resumed.env().sti().unwrap(), &buf);
     // Re-exporting the approach leaves the scoop_toss section alone.
     scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
     let again = std::fs::read_to_string(models.join("README.md")).unwrap();

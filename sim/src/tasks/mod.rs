@@ -9,6 +9,7 @@ use crate::config::SceneConfig;
 use crate::world::{StepInfo, World};
 
 pub mod approach;
+pub mod meta;
 pub mod scoop_toss;
 
 /// Everything a task may look at after one policy step of one world.
@@ -23,6 +24,8 @@ pub struct StepContext<'a> {
     pub prev_action: &'a [f32; NUM_JOINTS],
     /// Joint velocities before this step, rad/s.
     pub prev_dq: &'a [f32; NUM_JOINTS],
+    /// Objects loaded (and retained) before this step.
+    pub prev_loaded_objects: u32,
 }
 
 /// A task's verdict on one step.
