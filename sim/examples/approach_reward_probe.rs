@@ -35,6 +35,7 @@ fn main() {
                 action: &actions[i],
                 prev_action: &prev_a[i],
                 prev_dq: &prev_dq[i],
+                prev_loaded_objects: 0,
             };
             let t = reward_terms(&ApproachWeights::PAPER, &Approach::inputs(&ctx));
             if infos[i].done.is_none() {
