@@ -249,12 +249,19 @@ pub struct EvalCli {
     /// The int8 model (default: the f32 path with `f32` -> `int8`).
     #[arg(long)]
     pub int8: Option<std::path::PathBuf>,
-    /// Targets (approach).
+    /// Targets (approach) or episodes (meta).
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
     /// Target radius, m (approach).
     #[arg(long, default_value_t = 5.0)]
     pub radius: f32,
+    /// Cubes per episode (meta, Table 4; paper: 10).
+    #[arg(long, default_value_t = 10)]
+    pub objects: usize,
+    /// Another meta-policy to evaluate beside the trained one (meta,
+    /// Table 4 ablations), `NAME=PATH` to its f32 file; repeatable.
+    #[arg(long)]
+    pub ablation: Vec<String>,
     /// Trials per angular sector (scoop_toss, Table 1; paper: 100).
     #[arg(long, default_value_t = 100)]
     pub per_sector: usize,
@@ -304,8 +311,10 @@ pub fn trained_for(provenance: &str) -> String {
 pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     crate::train::init_threads(cli.threads);
     let (mf, mq) = cli.models()?;
-    if cli.task == crate::train::TaskName::ScoopToss {
-        return crate::eval_scoop_toss::run_eval(cli, &mf, &mq);
+    match cli.task {
+        crate::train::TaskName::ScoopToss => return crate::eval_scoop_toss::run_eval(cli, &mf, &mq),
+        crate::train::TaskName::Meta => return crate::eval_meta::run_eval(cli, &mf, &mq),
+        crate::train::TaskName::Approach => {}
     }
     let model_path = cli.model_path();
     let t0 = std::time::Instant::now();

@@ -21,6 +21,7 @@
 pub mod build;
 pub mod config;
 pub mod eval;
+pub mod eval_meta;
 pub mod eval_scoop_toss;
 pub mod metrics;
 pub mod model;

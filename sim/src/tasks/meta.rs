@@ -22,8 +22,7 @@ use ::scoop_toss::robot::CONTROL_DT;
 
 use super::scoop_toss::{ScoopTossWeights, toss_term};
 use super::{Outcome, StepContext, Task};
-use crate::config::{EpisodeConfig, Placement, SceneConfig};
-use crate::objects::ObjectKind;
+use crate::config::{Placement, SceneConfig};
 use crate::world::DoneReason;
 
 /// Per-object bonus of b_load_objs (paper: 100).
@@ -113,20 +112,17 @@ impl Meta {
         Self { options }
     }
 
-    /// The scene: `objects` cubes within `radius` of the base.
+    /// The scene: the evaluation's ([`crate::serve::collect_scene`]: cubes
+    /// within 5 m, at least 0.5 m from the base, a load counts once the
+    /// cube stayed 0.5 s in the tray) with `objects` cubes and the time
+    /// limit of the options.
     pub fn scene_with(options: &MetaOptions) -> SceneConfig {
-        SceneConfig {
-            objects: vec![ObjectKind::Cube; options.objects],
-            placement: Placement::AroundBase { radius: options.radius, min: 0.0 },
-            episode: EpisodeConfig {
-                load_time_limit: f32::INFINITY,
-                retain: 5.0,
-                timeout: options.timeout,
-                terminate_on_fall: true,
-            },
-            solver_iterations: options.solver_iterations,
-            ..SceneConfig::default()
-        }
+        let mut s = crate::serve::collect_scene(options.objects);
+        s.placement = Placement::AroundBase { radius: options.radius, min: 0.5 };
+        s.episode.timeout = options.timeout;
+        s.episode.load_time_limit = f32::INFINITY;
+        s.solver_iterations = options.solver_iterations;
+        s
     }
 }
 
@@ -193,6 +189,7 @@ impl Task for Meta {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::objects::ObjectKind;
 
     #[test]
     fn bonus_grows_with_the_objects_loaded() {
@@ -209,7 +206,8 @@ mod tests {
     fn paper_scene() {
         let s = Meta::new(MetaOptions::default()).scene();
         assert_eq!(s.objects, vec![ObjectKind::Cube; 5]);
-        assert_eq!(s.placement, Placement::AroundBase { radius: 5.0, min: 0.0 });
+        assert_eq!(s.placement, Placement::AroundBase { radius: 5.0, min: 0.5 });
+        assert_eq!(s.episode.retain, crate::serve::collect_scene(10).episode.retain);
         assert!(s.episode.terminate_on_fall);
     }
 }
