@@ -9,9 +9,13 @@
 //! out of range for inputs the calibration never saw. The u8 x i8 product is
 //! exactly what AVX512-VNNI `vpdpbusd` computes, 64 MACs per instruction.
 //!
-//! Packed weights are `[out / 16][in / 4][16][4]`: one 64-byte line holds, for
-//! 16 outputs, the 4 weights of 4 consecutive inputs, the operand layout of
-//! `vpdpbusd` against 4 input bytes broadcast to every lane.
+//! Packed weights: one 64-byte line holds, for 16 outputs (a block), the 4
+//! weights of 4 consecutive inputs (a group), the operand layout of
+//! `vpdpbusd` against 4 input bytes broadcast to every lane. The kernel works
+//! on runs of 8 blocks (then 4, then 1); within a run the lines are ordered
+//! `[group][block]`, so a layer's weights are read as one sequential stream
+//! (eight interleaved streams defeated the prefetcher: the weights do not
+//! fit L1 and come from L2 on every call).
 
 use super::cpu::Isa;
 use super::elu::elu_in_place;
@@ -93,7 +97,7 @@ struct PackedLayer {
     out_dim: usize,
     /// Output rounded up to a multiple of 16.
     out_pad: usize,
-    /// `[out_pad / 16][in_pad / 4]` lines.
+    /// `out_pad / 16 * in_pad / 4` lines, in [`line_index`] order.
     weight: Vec<Line>,
     /// `sum_i q[o][i]`, for the zero-point correction.
     weight_sum: Vec<i32>,
@@ -111,7 +115,7 @@ impl PackedLayer {
         for o in 0..l.out_dim {
             for i in 0..l.in_dim {
                 let q = l.weight[o * l.in_dim + i];
-                weight[(o / 16) * groups + i / 4].0[(o % 16) * 4 + i % 4] = q;
+                weight[line_index(out_pad / 16, groups, o / 16, i / 4)].0[(o % 16) * 4 + i % 4] = q;
                 weight_sum[o] += q as i32;
             }
         }
@@ -121,6 +125,29 @@ impl PackedLayer {
         bias[..l.out_dim].copy_from_slice(&l.bias);
         Self { in_dim: l.in_dim, in_pad, out_dim: l.out_dim, out_pad, weight, weight_sum, scale, bias }
     }
+}
+
+/// The runs of blocks the kernel processes together: `(first block, run
+/// length)`, runs of 8, then 4, then 1.
+fn block_runs(blocks: usize) -> impl Iterator<Item = (usize, usize)> {
+    let eights = blocks / 8;
+    let fours = (blocks - 8 * eights) / 4;
+    let ones = blocks - 8 * eights - 4 * fours;
+    let runs =
+        core::iter::repeat_n(8, eights).chain(core::iter::repeat_n(4, fours)).chain(core::iter::repeat_n(1, ones));
+    runs.scan(0, |start, u| {
+        let r = (*start, u);
+        *start += u;
+        Some(r)
+    })
+}
+
+/// Position of the line of block `blk`, group `g` in a layer of `blocks`
+/// blocks and `groups` groups: runs in order, `[group][block in run]`
+/// within a run.
+fn line_index(blocks: usize, groups: usize, blk: usize, g: usize) -> usize {
+    let (start, u) = block_runs(blocks).find(|&(s, u)| blk < s + u).expect("block inside the layer");
+    start * groups + g * u + (blk - start)
 }
 
 /// An int8 MLP ready for batch-1 inference.
@@ -276,8 +303,15 @@ fn quantize_activations(x: &[f32], xq: &mut [u8]) -> Option<(f32, i32)> {
     if !finite {
         return None;
     }
-    let lo = lo16.iter().fold(0.0f32, |a, &b| a.min(b));
-    let hi = hi16.iter().fold(0.0f32, |a, &b| a.max(b));
+    // Pairwise halving: 4 dependent steps instead of a 16-long chain. The
+    // lanes started at 0, so the range always includes 0.
+    for half in [8, 4, 2, 1] {
+        for j in 0..half {
+            lo16[j] = if lo16[j + half] < lo16[j] { lo16[j + half] } else { lo16[j] };
+            hi16[j] = if hi16[j + half] > hi16[j] { hi16[j + half] } else { hi16[j] };
+        }
+    }
+    let (lo, hi) = (lo16[0], hi16[0]);
     let range = hi - lo;
     let s = if range > 0.0 && range.is_finite() { range / 255.0 } else { 1.0 };
     let inv = 1.0 / s;
@@ -296,10 +330,11 @@ fn quantize_activations(x: &[f32], xq: &mut [u8]) -> Option<(f32, i32)> {
 /// Integer dot products of one layer, plain Rust.
 fn dot_portable(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
     let groups = l.in_pad / 4;
-    for (blk, a) in acc.chunks_exact_mut(16).enumerate() {
+    let blocks = l.out_pad / 16;
+    for (blk, a) in acc[..l.out_pad].chunks_exact_mut(16).enumerate() {
         let mut s = [0i32; 16];
-        for (g, x4) in xq.chunks_exact(4).enumerate() {
-            let w = &l.weight[blk * groups + g].0;
+        for (g, x4) in xq[..l.in_pad].chunks_exact(4).enumerate() {
+            let w = &l.weight[line_index(blocks, groups, blk, g)].0;
             for j in 0..16 {
                 for k in 0..4 {
                     s[j] += x4[k] as i32 * w[j * 4 + k] as i32;
@@ -325,8 +360,10 @@ unsafe fn dot_vnni(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
     debug_assert!(xq.len() >= l.in_pad && acc.len() >= l.out_pad);
     let w = l.weight.as_ptr().cast::<i8>();
     let mut blk = 0;
-    // SAFETY (all calls): block `blk..blk+U` lies inside `weight`, which has
-    // `blocks * groups` lines; `acc` has 16 values per block.
+    // SAFETY (all calls): the run `blk..blk+U` owns lines
+    // `blk * groups .. (blk + U) * groups` of `weight`, which has
+    // `blocks * groups` lines; `acc` has 16 values per block. The runs are
+    // those of `block_runs`, the packing order.
     while blk + 8 <= blocks {
         unsafe { vnni_blocks::<8>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
         blk += 8;
@@ -351,7 +388,7 @@ unsafe fn vnni_blocks<const U: usize>(w: *const i8, xq: *const u8, groups: usize
         for g in 0..groups {
             let x4 = _mm512_set1_epi32(xq.add(4 * g).cast::<i32>().read_unaligned());
             for (u, a) in acc.iter_mut().enumerate() {
-                let wv = _mm512_load_si512(w.add((u * groups + g) * 64).cast());
+                let wv = _mm512_load_si512(w.add((g * U + u) * 64).cast());
                 *a = _mm512_dpbusd_epi32(*a, x4, wv);
             }
         }
