@@ -39,7 +39,7 @@ use crate::rl::{EpisodeCounts, TaskEnv};
 use crate::tasks::Task;
 use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
 use crate::tasks::meta::{Meta, MetaOptions};
-use crate::tasks::scoop_toss::{Curriculum, ScoopToss, ScoopTossOptions};
+use crate::tasks::scoop_toss::{Ablation, Curriculum, ScoopToss, ScoopTossOptions};
 
 /// A task that `scoop-sim train` trains into one policy's model files (an
 /// expert, or the meta-policy over the two trained experts).
@@ -163,6 +163,10 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub sti_states: Option<usize>,
+    /// scoop_toss: a reward ablation of the paper's Table 3.
+    #[arg(long, value_enum, default_value_t = Ablation::None)]
+    #[serde(default)]
+    pub ablation: Ablation,
 }
 
 impl RunSettings {
@@ -195,6 +199,7 @@ impl RunSettings {
             reg_scale: self.reg_scale,
             dt_scale: self.dt_scale,
             in_scoop_fraction: self.in_scoop_fraction,
+            ablation: self.ablation,
             curriculum: Curriculum {
                 radius_step: self.curriculum_step.unwrap_or(p.radius_step),
                 threshold: self.curriculum_threshold.unwrap_or(p.threshold),
@@ -715,6 +720,7 @@ Options in force (the paper's value in brackets):
 | episodes starting in the scoop | {isf} [0] | the toss earns reward from the first iteration instead of only after a scoop was found |
 | solver iterations | {si} [n/a] | the sim's default |
 | warm start | {ws} [none] | |
+| reward ablation | {abl:?} [none] | Table 3 |
 "#,
             retain = o.retain,
             timeout = o.timeout,
@@ -731,6 +737,7 @@ Options in force (the paper's value in brackets):
             rs = o.reg_scale,
             dts = o.dt_scale,
             isf = o.in_scoop_fraction,
+            abl = o.ablation,
             si = o.solver_iterations,
             ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
         )

@@ -109,6 +109,7 @@ fn tiny() -> RunSettings {
         experts: None,
         sti_from: None,
         sti_states: None,
+        ablation: scoop_sim::tasks::scoop_toss::Ablation::None,
     }
 }
 

@@ -131,6 +131,32 @@ pub fn reward_terms(w: &ScoopTossWeights, x: &RewardInputs) -> RewardTerms {
     }
 }
 
+/// The paper's reward ablations (Table 3): one factor of the reward removed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize)]
+pub enum Ablation {
+    /// The full reward.
+    #[default]
+    None,
+    /// "No Height Reward": `r_toss = w1 exp(-w2 d_obj)`.
+    NoHeight,
+    /// "No ExpDist Reward": `r_toss = w1 h_obj`.
+    NoExpDist,
+    /// "No Load Bonus": `b_load = 0`.
+    NoLoadBonus,
+}
+
+impl Ablation {
+    /// Applies the ablation to the paper's terms.
+    pub fn apply(self, t: RewardTerms, w: &ScoopTossWeights, x: &RewardInputs) -> RewardTerms {
+        match self {
+            Ablation::None => t,
+            Ablation::NoHeight => RewardTerms { toss: w.w1 * (-w.w2 * x.object_tray_distance).exp(), ..t },
+            Ablation::NoExpDist => RewardTerms { toss: w.w1 * x.object_height, ..t },
+            Ablation::NoLoadBonus => RewardTerms { load: 0.0, ..t },
+        }
+    }
+}
+
 /// The paper's curriculum (appendix B.1 and B.2): placement radius and load
 /// time limit grow together, one level at a time.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -192,6 +218,8 @@ pub struct ScoopTossOptions {
     pub in_scoop_fraction: f32,
     /// Solver iterations (default the sim's).
     pub solver_iterations: usize,
+    /// Reward ablation (Table 3; default none).
+    pub ablation: Ablation,
 }
 
 impl Default for ScoopTossOptions {
@@ -207,6 +235,7 @@ impl Default for ScoopTossOptions {
             dt_scale: false,
             in_scoop_fraction: 0.0,
             solver_iterations: crate::model::SOLVER_ITERATIONS,
+            ablation: Ablation::None,
         }
     }
 }
@@ -298,7 +327,8 @@ impl Task for ScoopToss {
     }
 
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome {
-        let terms = reward_terms(&self.options.weights, &Self::inputs(ctx));
+        let (w, x) = (&self.options.weights, Self::inputs(ctx));
+        let terms = self.options.ablation.apply(reward_terms(w, &x), w, &x);
         let success = ctx.info.done == Some(DoneReason::Loaded);
         Outcome { reward: self.shaped_reward(&terms, ctx.info.fallen), success }
     }
@@ -350,7 +380,7 @@ impl Task for ScoopToss {
         let o = &self.options;
         let c = &o.curriculum;
         format!(
-            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at success > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, solver_iterations {}",
+            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at success > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, solver_iterations {}, ablation {:?}",
             o.weights,
             c.radius_step,
             c.radius_max,
@@ -365,7 +395,8 @@ impl Task for ScoopToss {
             o.reg_scale,
             o.dt_scale,
             o.in_scoop_fraction,
-            o.solver_iterations
+            o.solver_iterations,
+            o.ablation
         )
     }
 }
@@ -428,6 +459,19 @@ mod tests {
         assert!(close(t.joint_acc, -1e-3 * 2500.0));
         assert!(close(t.action_rate, -1e-4));
         assert!(close(t.torque, -3e-5 * 100.0));
+    }
+
+    #[test]
+    fn ablations_remove_one_factor() {
+        let x = RewardInputs { object_height: 0.3, object_tray_distance: 0.2, loaded: true, ..still() };
+        let t = reward_terms(&W, &x);
+        let nh = Ablation::NoHeight.apply(t, &W, &x);
+        assert!(close(nh.toss, 30.0 * (-0.8f32).exp()) && nh.load == 100.0);
+        let nd = Ablation::NoExpDist.apply(t, &W, &x);
+        assert!(close(nd.toss, 9.0) && nd.load == 100.0);
+        let nl = Ablation::NoLoadBonus.apply(t, &W, &x);
+        assert!(nl.toss == t.toss && nl.load == 0.0);
+        assert_eq!(Ablation::None.apply(t, &W, &x), t);
     }
 
     #[test]
