@@ -51,13 +51,22 @@ fn objects() -> ObjectsMsg {
     o
 }
 
+/// Every case's samples, for the histogram plot at the end.
+static SAMPLES: std::sync::Mutex<Vec<(String, Vec<u64>)>> = std::sync::Mutex::new(Vec::new());
+
+fn keep(case: &str, ns: &[u64]) {
+    SAMPLES.lock().unwrap().push((case.to_string(), ns.to_vec()));
+}
+
 fn percentiles(mut ns: Vec<u64>) -> [f64; 4] {
     ns.sort_unstable();
     let at = |q: f64| ns[((ns.len() - 1) as f64 * q) as usize] as f64 / 1e3;
     [at(0.5), at(0.99), at(0.999), *ns.last().unwrap() as f64 / 1e3]
 }
 
-fn row(case: &str, p: [f64; 4], note: &str) {
+fn row(case: &str, ns: Vec<u64>, note: &str) {
+    keep(case, &ns);
+    let p = percentiles(ns);
     println!("| {case} | {:.1} | {:.1} | {:.1} | {:.1} | {note} |", p[0], p[1], p[2], p[3]);
 }
 
@@ -225,12 +234,15 @@ fn main() {
         let prefix = format!("scoopbench/{pid}-{precision}-{wake}-{}", robot as u8);
         let ctl = spawn_controller(dir.path(), &prefix, precision, wake);
         std::thread::sleep(Duration::from_millis(300));
-        let p = percentiles(iceoryx_round_trips(&prefix, wake == "busy-poll", robot));
+        let ns = iceoryx_round_trips(&prefix, wake == "busy-poll", robot);
         stop(ctl);
         let how = if robot == RobotWait::SpinThenEvent { "robot spins 50 us, then sleeps" } else { "" };
         row(
-            &format!("iceoryx2 {wake}, controller {precision}"),
-            p,
+            &format!(
+                "iceoryx2 {}, controller {precision}",
+                if robot == RobotWait::SpinThenEvent { "spin-then-event" } else { wake }
+            ),
+            ns,
             &format!("scoop-controller process (full tick) {how}"),
         );
     }
@@ -238,25 +250,40 @@ fn main() {
         let prefix = format!("scoopbench/{pid}-echo-{busy}");
         let h = iceoryx_echo(prefix.clone(), busy);
         std::thread::sleep(Duration::from_millis(100));
-        let p = percentiles(iceoryx_round_trips(&prefix, busy, if busy { RobotWait::Spin } else { RobotWait::Event }));
+        let ns = iceoryx_round_trips(&prefix, busy, if busy { RobotWait::Spin } else { RobotWait::Event });
         h.join().unwrap();
         row(
             &format!("iceoryx2 {}, bare echo", if busy { "busy-poll" } else { "event" }),
-            p,
+            ns,
             "echo thread, no inference",
         );
     }
     for (spin, int8) in [(true, true), (false, true), (false, false)] {
-        let p = percentiles(udp_round_trips(spin, int8, true));
+        let ns = udp_round_trips(spin, int8, true);
         let kind = if spin { "spin" } else { "blocking" };
         row(
             &format!("UDP loopback {kind}, controller {}", if int8 { "int8" } else { "f32" }),
-            p,
+            ns,
             "controller tick in a thread",
         );
     }
     for spin in [true, false] {
-        let p = percentiles(udp_round_trips(spin, true, false));
-        row(&format!("UDP loopback {}, bare echo", if spin { "spin" } else { "blocking" }), p, "echo thread");
+        let ns = udp_round_trips(spin, true, false);
+        row(&format!("UDP loopback {}, bare echo", if spin { "spin" } else { "blocking" }), ns, "echo thread");
+    }
+    let plot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("ipc_latency.svg");
+    // The controller cases; the bare echoes stay in the table.
+    let series: Vec<(String, Vec<(f64, f64)>)> = SAMPLES
+        .lock()
+        .unwrap()
+        .iter()
+        .filter(|(c, _)| c.contains("controller"))
+        .map(|(c, ns)| (c.clone(), scoop_toss::plot::log_bins(ns)))
+        .collect();
+    let named: Vec<(&str, Vec<(f64, f64)>)> = series.iter().map(|(c, p)| (c.as_str(), p.clone())).collect();
+    let svg = scoop_toss::plot::latency_histogram("round trip state -> command", &named);
+    match std::fs::write(&plot, svg) {
+        Ok(()) => println!("\nhistograms: {}", plot.display()),
+        Err(e) => eprintln!("{}: {e}", plot.display()),
     }
 }

@@ -24,5 +24,6 @@ pub mod messages;
 pub mod mlp;
 pub mod model;
 pub mod observation;
+pub mod plot;
 pub mod policy;
 pub mod robot;

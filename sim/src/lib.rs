@@ -26,7 +26,7 @@ pub mod eval_scoop_toss;
 pub mod metrics;
 pub mod model;
 pub mod objects;
-pub mod plot;
+pub use scoop_toss::plot;
 pub mod render;
 pub mod rl;
 pub mod scripted;

@@ -110,6 +110,9 @@ enum Command {
         /// Print a status line every this many ticks (0: never).
         #[arg(long, default_value_t = 250)]
         print_every: u64,
+        /// At exit, write the tick-latency histogram as an SVG plot here.
+        #[arg(long)]
+        latency_plot: Option<PathBuf>,
     },
     /// Print the telemetry of a running controller (latency, faults, mode).
     Monitor {
@@ -169,7 +172,19 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
 
 fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     match cli.command {
-        Command::Run { model, prefix, sync, wake, record, mlock, rt_priority, cpu, max_ticks, print_every } => {
+        Command::Run {
+            model,
+            prefix,
+            sync,
+            wake,
+            record,
+            mlock,
+            rt_priority,
+            cpu,
+            max_ticks,
+            print_every,
+            latency_plot,
+        } => {
             let (mut controller, header) = load(&model)?;
             for line in realtime::setup_realtime(&RealTime { lock_memory: mlock, fifo_priority: rt_priority, cpu }) {
                 eprintln!("{line}");
@@ -202,6 +217,15 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 s.expert_switches,
                 realtime::fault_report(&s.faults),
             );
+            if let Some(path) = latency_plot {
+                let n = s.latency.count().max(1) as f64;
+                let points: Vec<(f64, f64)> =
+                    s.latency.buckets().map(|(up, c)| (up as f64 / 1e3, c as f64 / n)).collect();
+                let title = format!("controller tick latency, {} ticks (state in hand -> command published)", s.ticks);
+                std::fs::write(&path, scoop_toss::plot::latency_histogram(&title, &[("tick", points)]))
+                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                println!("wrote {}", path.display());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Monitor { prefix, samples } => {

@@ -67,6 +67,11 @@ impl LatencyHistogram {
         self.max
     }
 
+    /// Non-empty buckets as (upper edge ns, count), in order.
+    pub fn buckets(&self) -> impl Iterator<Item = (u64, u64)> + '_ {
+        self.counts.iter().enumerate().filter(|(_, c)| **c > 0).map(|(b, &c)| (Self::bucket_upper(b), c))
+    }
+
     /// Forgets everything.
     pub fn clear(&mut self) {
         *self = Self::default();

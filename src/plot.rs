@@ -1,6 +1,6 @@
-//! Minimal SVG charts (learning curves, success by sector). SVG text needs
-//! no font library at write time, unlike plotters' bitmap backend, and the
-//! files are small enough to commit.
+//! Minimal SVG charts (learning curves, success by sector, latency
+//! histograms). SVG text needs no font library at write time, unlike
+//! plotters' bitmap backend, and the files are small enough to commit.
 
 use std::fmt::Write;
 
@@ -10,7 +10,8 @@ const L: f64 = 70.0;
 const R: f64 = 20.0;
 const T: f64 = 40.0;
 const B: f64 = 50.0;
-const COLORS: [&str; 6] = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
+const COLORS: [&str; 10] =
+    ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
 
 fn nice_range(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
@@ -50,7 +51,7 @@ fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-fn ticks(svg: &mut String, x: (f64, f64), y: (f64, f64), xticks: bool) {
+fn ticks(svg: &mut String, x: (f64, f64), y: (f64, f64), xticks: bool, log_x: bool) {
     for k in 0..=4 {
         let f = k as f64 / 4.0;
         let yv = y.0 + f * (y.1 - y.0);
@@ -60,8 +61,12 @@ fn ticks(svg: &mut String, x: (f64, f64), y: (f64, f64), xticks: bool) {
         if xticks {
             let xv = x.0 + f * (x.1 - x.0);
             let px = L + f * (W - L - R);
-            let _ =
-                writeln!(svg, r#"<text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"#, H - B + 16.0, fmt_num(xv));
+            let _ = writeln!(
+                svg,
+                r#"<text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"#,
+                H - B + 16.0,
+                fmt_num(if log_x { 10f64.powf(xv) } else { xv })
+            );
         }
     }
 }
@@ -79,6 +84,31 @@ fn fmt_num(v: f64) -> String {
 
 /// A line chart of `series` (name, points) written as SVG text.
 pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<(f64, f64)>)]) -> String {
+    chart(title, xlabel, ylabel, series, false)
+}
+
+/// Latency histograms: per series, (latency in us, fraction of samples)
+/// points on a logarithmic latency axis (tails span decades).
+pub fn latency_histogram(title: &str, series: &[(&str, Vec<(f64, f64)>)]) -> String {
+    let logged: Vec<(&str, Vec<(f64, f64)>)> = series
+        .iter()
+        .map(|(n, p)| (*n, p.iter().filter(|(x, _)| *x > 0.0).map(|&(x, y)| (x.log10(), y)).collect()))
+        .collect();
+    chart(title, "latency (us, log scale)", "fraction of samples", &logged, true)
+}
+
+/// Histogram points of `samples_ns` for [`latency_histogram`]: 20 bins per
+/// decade, (bin centre in us, fraction of the samples).
+pub fn log_bins(samples_ns: &[u64]) -> Vec<(f64, f64)> {
+    let n = samples_ns.len().max(1) as f64;
+    let mut bins = std::collections::BTreeMap::<i64, u64>::new();
+    for &s in samples_ns {
+        *bins.entry(((s.max(1) as f64 / 1e3).log10() * 20.0).floor() as i64).or_default() += 1;
+    }
+    bins.into_iter().map(|(b, c)| (10f64.powf((b as f64 + 0.5) / 20.0), c as f64 / n)).collect()
+}
+
+fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<(f64, f64)>)], log_x: bool) -> String {
     let pts = series.iter().flat_map(|(_, p)| p.iter()).filter(|(a, b)| a.is_finite() && b.is_finite());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, y) in pts {
@@ -89,6 +119,9 @@ pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<
     }
     let (x0, x1) = if x0 > x1 {
         (0.0, 1.0)
+    } else if log_x {
+        // Whole decades, so the ticks fall on round numbers.
+        (x0.floor(), x1.ceil().max(x0.floor() + 1.0))
     } else if x0 == x1 {
         (x0 - 0.5, x1 + 0.5)
     } else {
@@ -97,7 +130,7 @@ pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<
     let (y0, y1) = if y0 > y1 { (0.0, 1.0) } else { nice_range(y0, y1) };
     let mut svg = String::new();
     header(&mut svg, title, xlabel, ylabel);
-    ticks(&mut svg, (x0, x1), (y0, y1), true);
+    ticks(&mut svg, (x0, x1), (y0, y1), true, log_x);
     let px = |x: f64| L + (x - x0) / (x1 - x0) * (W - L - R);
     let py = |y: f64| H - B - (y - y0) / (y1 - y0) * (H - T - B);
     for (k, (name, p)) in series.iter().enumerate() {
@@ -108,12 +141,14 @@ pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<
         }
         let _ = writeln!(svg, r#"<path d="{d}" fill="none" stroke="{c}" stroke-width="1.5"/>"#);
         let ly = T + 14.0 + 16.0 * k as f64;
+        // Latency histograms keep their tails on the right: legend there.
+        let lx = if log_x { W - R - 230.0 } else { L + 10.0 };
         let _ = writeln!(
             svg,
             r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{c}" stroke-width="2"/><text x="{}" y="{}">{}</text>"#,
-            L + 10.0,
-            L + 30.0,
-            L + 35.0,
+            lx,
+            lx + 20.0,
+            lx + 25.0,
             ly + 4.0,
             esc(name)
         );
@@ -127,7 +162,7 @@ pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<
 pub fn bar_chart(title: &str, ylabel: &str, categories: &[String], series: &[(&str, Vec<f64>)], ymax: f64) -> String {
     let mut svg = String::new();
     header(&mut svg, title, "", ylabel);
-    ticks(&mut svg, (0.0, 1.0), (0.0, ymax), false);
+    ticks(&mut svg, (0.0, 1.0), (0.0, ymax), false, false);
     let n = categories.len().max(1) as f64;
     let gw = (W - L - R) / n;
     let bw = 0.8 * gw / series.len().max(1) as f64;
@@ -180,5 +215,11 @@ mod tests {
         assert!(s.contains("M70.0,"));
         let b = bar_chart("s", "rate", &["front".into(), "rear".into()], &[("f32", vec![0.5, 1.0])], 1.0);
         assert!(b.contains("<rect") && b.contains("front"));
+        let bins = log_bins(&[1000, 1100, 2000, 1_000_000]);
+        assert!((bins.iter().map(|p| p.1).sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!(bins[0].0 > 0.95 && bins[0].0 < 1.2 && bins[0].1 == 0.5, "{bins:?}");
+        assert!((bins.last().unwrap().0 - 1000.0).abs() < 70.0);
+        let h = latency_histogram("h", &[("a", bins)]);
+        assert!(h.contains("latency (us, log scale)") && h.contains("<path"));
     }
 }
