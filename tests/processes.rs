@@ -267,3 +267,40 @@ fn free_run_ticks_on_fifty_hertz_deadlines_with_the_newest_state() {
     let summary = String::from_utf8_lossy(&out.stdout);
     assert!(summary.contains("ticks 50") && summary.contains("deadline misses"), "{summary}");
 }
+
+#[test]
+fn joystick_steers_the_approach_expert_then_the_button_runs_scoop_toss() {
+    // The paper's interactive mode over real processes: a scripted joystick
+    // asks for the teleop mode, pushes the stick left, and holds the scoop
+    // button from 4.5 s on; the stand-in robot ticks at 50 Hz.
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("joystick");
+    let ctl = controller(dir.path(), &p, &[]);
+    std::thread::sleep(Duration::from_millis(300));
+    let (robot, trace) = standin(&p, 350, &["--period-ms", "20", "--timeout-ms", "200"]);
+    let stick = Command::new(CONTROLLER)
+        .args(["joystick", "--prefix", &p, "--stick", "0,1", "--seconds", "6.5", "--scoop-after", "4.5"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let js = wait_with_timeout(stick, 30);
+    assert!(js.status.success(), "{}", String::from_utf8_lossy(&js.stderr));
+    wait_with_timeout(robot, 60);
+    let ctl = terminate(ctl);
+    assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
+    let out = read_trace(&trace);
+    // `cmd <state_seq> <mode> <expert> ...`: mode 4 is teleop, expert 0
+    // approach, 1 scoop_toss.
+    let teleop: Vec<u8> = out
+        .lines()
+        .filter_map(|l| l.strip_prefix("cmd "))
+        .map(|l| l.split_whitespace().collect::<Vec<_>>())
+        .filter(|v| v[1] == "4")
+        .map(|v| v[2].parse().unwrap())
+        .collect();
+    assert!(teleop.len() > 100, "{} teleop ticks", teleop.len());
+    let first_scoop = teleop.iter().position(|&e| e == 1).expect("the button ran scoop_toss");
+    assert!(first_scoop > 50, "approach first: {:?}", &teleop[..first_scoop.min(20)]);
+    assert!(teleop[..first_scoop].iter().filter(|&&e| e == 0).count() > 50, "the stick ran approach");
+}

@@ -4,6 +4,8 @@
 //! 50 Hz loop (lockstep with a simulator, or free-run on a robot) with the
 //! safety state machine; `replay` re-runs a flight recording.
 
+mod joystick;
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -113,6 +115,24 @@ enum Command {
         /// At exit, write the tick-latency histogram as an SVG plot here.
         #[arg(long)]
         latency_plot: Option<PathBuf>,
+    },
+    /// Drive a controller in the joystick mode from the keyboard (or a
+    /// script): the stick steers the approach expert, the scoop button runs
+    /// scoop_toss.
+    Joystick {
+        /// Service name prefix of the controller to drive.
+        #[arg(long, default_value = "scoop")]
+        prefix: String,
+        /// Scripted instead of the keyboard: this stick direction, `x,y`
+        /// (base frame, x forward, y left).
+        #[arg(long, value_parser = parse_stick, allow_hyphen_values = true)]
+        stick: Option<[f32; 2]>,
+        /// Scripted: hold the scoop button from this time on, s.
+        #[arg(long, requires = "stick")]
+        scoop_after: Option<f32>,
+        /// Scripted: run this long, s.
+        #[arg(long, default_value_t = 10.0, requires = "stick")]
+        seconds: f32,
     },
     /// Print the telemetry of a running controller (latency, faults, mode).
     Monitor {
@@ -228,6 +248,11 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Joystick { prefix, stick, scoop_after, seconds } => {
+            let script = stick.map(|stick| joystick::Script { stick, scoop_after, seconds });
+            joystick::run(&prefix, script)?;
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Monitor { prefix, samples } => {
             monitor(&prefix, samples)?;
             Ok(ExitCode::SUCCESS)
@@ -323,4 +348,12 @@ fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>>
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
     Ok(())
+}
+
+/// Parses `x,y` into a finite stick direction.
+fn parse_stick(s: &str) -> Result<[f32; 2], String> {
+    let (x, y) = s.split_once(',').ok_or_else(|| format!("{s:?}: expected x,y"))?;
+    let p = |v: &str| v.trim().parse::<f32>().map_err(|e| format!("{v:?}: {e}"));
+    let v = [p(x)?, p(y)?];
+    if v.iter().all(|c| c.is_finite()) { Ok(v) } else { Err(format!("{s:?}: not finite")) }
 }
