@@ -163,6 +163,11 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub sti_states: Option<usize>,
+    /// Changes made to a run when it was resumed (`--set-entropy-coef`),
+    /// in order: "iteration N: what".
+    #[arg(skip)]
+    #[serde(default)]
+    pub changes: Vec<String>,
     /// scoop_toss: a reward ablation of the paper's Table 3.
     #[arg(long, value_enum, default_value_t = Ablation::None)]
     #[serde(default)]
@@ -284,6 +289,8 @@ pub struct Drive {
     pub log_every: u64,
     /// Resume from the checkpoint in the directory.
     pub resume: bool,
+    /// On resume: change the entropy bonus weight (recorded in run.json).
+    pub set_entropy_coef: Option<f32>,
 }
 
 /// CSV columns.
@@ -424,7 +431,7 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
 /// The provenance string of an exported model.
 pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> String {
     format!(
-        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}{}",
+        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}{}{}",
         task.describe(),
         s.iterations,
         s.env_steps,
@@ -438,6 +445,11 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
         settings.entropy_coef,
         settings.init_noise_std,
         settings.warm_start.as_ref().map_or(String::new(), |p| format!(", warm start {}", p.display())),
+        if settings.changes.is_empty() {
+            String::new()
+        } else {
+            format!(", changed on resume: {}", settings.changes.join("; "))
+        },
         settings.sti_from.as_ref().map_or(String::new(), |p| format!(
             ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
             settings.sti_states.unwrap_or(crate::sti::STI_STATES),
@@ -816,7 +828,21 @@ pub fn train<T: PolicyTask>(
             paths.checkpoint().display()
         ));
     }
-    let (mut trainer, settings) = open_trainer::<T>(settings, paths, drive.resume, drive.update_threads)?;
+    let (mut trainer, mut settings) = open_trainer::<T>(settings, paths, drive.resume, drive.update_threads)?;
+    if let Some(c) = drive.set_entropy_coef {
+        if !drive.resume {
+            return Err("--set-entropy-coef changes a resumed run; a new run takes --entropy-coef".into());
+        }
+        trainer.set_entropy_coef(c);
+        settings.changes.push(format!(
+            "iteration {}: entropy coef {} -> {c}",
+            trainer.iteration(),
+            settings.entropy_coef
+        ));
+        settings.entropy_coef = c;
+        let json = serde_json::to_string_pretty(&settings).expect("plain data");
+        std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
+    }
     let base_wall = truncate_csv(&paths.csv(), trainer.iteration()).map_err(|e| e.to_string())?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
@@ -953,6 +979,9 @@ pub struct TrainCli {
     /// Continue from the directory's checkpoint.
     #[arg(long)]
     pub resume: bool,
+    /// With --resume: change the entropy bonus weight from now on.
+    #[arg(long, requires = "resume")]
+    pub set_entropy_coef: Option<f32>,
     /// Checkpoint directory (default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<PathBuf>,
@@ -992,6 +1021,7 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
         progress: !cli.no_progress,
         log_every: cli.log_every,
         resume: cli.resume,
+        set_entropy_coef: cli.set_entropy_coef,
     };
     let (iteration, steps) = match cli.task {
         TaskName::Approach => {

@@ -110,11 +110,20 @@ fn tiny() -> RunSettings {
         sti_from: None,
         sti_states: None,
         ablation: scoop_sim::tasks::scoop_toss::Ablation::None,
+        changes: Vec::new(),
     }
 }
 
 fn drive(iterations: u64, resume: bool) -> Drive {
-    Drive { iterations, checkpoint_every: 1, update_threads: 1, progress: false, log_every: 0, resume }
+    Drive {
+        iterations,
+        checkpoint_every: 1,
+        update_threads: 1,
+        progress: false,
+        log_every: 0,
+        resume,
+        set_entropy_coef: None,
+    }
 }
 
 /// The CSV without its timing columns.
@@ -260,4 +269,21 @@ fn exported_actor_on_raw_observations_equals_the_trainer_on_scaled_ones() {
             assert!((got8[j] - want[j]).abs() < 0.1 * (1.0 + want[j].abs()), "int8 {j}: {} vs {}", got8[j], want[j]);
         }
     }
+}
+
+#[test]
+fn a_resumed_run_can_lower_the_entropy_bonus_and_records_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = RunPaths { dir: tmp.path().join("ckpt"), models: tmp.path().to_path_buf() };
+    train::<Approach>(&tiny(), &p, &drive(1, false)).unwrap();
+    let fresh = Drive { set_entropy_coef: Some(0.001), ..drive(1, false) };
+    assert!(train::<Approach>(&tiny(), &RunPaths { dir: tmp.path().join("other"), ..p.clone() }, &fresh).is_err());
+    let d = Drive { set_entropy_coef: Some(0.001), ..drive(2, true) };
+    let t = train::<Approach>(&tiny(), &p, &d).unwrap();
+    assert_eq!(t.config().entropy_coef, 0.001);
+    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    assert_eq!(saved.entropy_coef, 0.001);
+    assert_eq!(saved.changes, vec!["iteration 1: entropy coef 0.01 -> 0.001".to_string()]);
+    let m = Model::load(p.models.join("approach.f32.safetensors")).unwrap();
+    assert!(m.meta.provenance.contains("changed on resume: iteration 1: entropy coef 0.01 -> 0.001"));
 }

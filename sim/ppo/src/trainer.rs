@@ -206,6 +206,13 @@ impl<E: VecEnv> Trainer<E> {
         self.ws = LossWorkspace::with_threads(threads);
     }
 
+    /// Changes the entropy bonus weight from the next iteration on (a
+    /// schedule decided while training; a resumed run that does this is no
+    /// longer the uninterrupted one).
+    pub fn set_entropy_coef(&mut self, coef: f32) {
+        self.cfg.entropy_coef = coef;
+    }
+
     /// The config.
     pub fn config(&self) -> &PpoConfig {
         &self.cfg
