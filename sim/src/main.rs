@@ -73,6 +73,17 @@ enum Cmd {
         /// Script: "load" (toss into the tray) or "swing" (plain upward swing).
         #[arg(long, default_value = "load")]
         script: String,
+        /// Instead of a script, run this expert model (approach: a target
+        /// 2 m away at --angle; scoop_toss: the object 5 cm in front of the
+        /// scoop, or in it with --in-scoop).
+        #[arg(long)]
+        policy: Option<std::path::PathBuf>,
+        /// With --policy approach: direction of the target, degrees (left +).
+        #[arg(long, default_value_t = 90.0, allow_hyphen_values = true)]
+        angle: f32,
+        /// With --policy scoop_toss: start with the object in the scoop.
+        #[arg(long)]
+        in_scoop: bool,
     },
     /// Solver iterations x link armature sweep: stand and toss numbers.
     Sweep,
@@ -271,16 +282,62 @@ fn main() {
                 }
             });
         }
-        Cmd::Render { out, object, seconds, script } => {
-            let kind = ObjectKind::from_name(&object).unwrap_or_else(|| panic!("unknown object {object}"));
-            let mut w = scripted::world_with_object_in_scoop(kind);
-            let mut rec = Recorder::new(&w);
+        Cmd::Render { out, object, seconds, script, policy, angle, in_scoop } => {
+            let Some(kind) = ObjectKind::from_name(&object) else {
+                eprintln!("scoop-sim render: unknown object {object:?}");
+                std::process::exit(2);
+            };
             let steps = (seconds / scoop_toss::robot::CONTROL_DT) as usize;
-            for k in 0..steps {
-                let a = if script == "swing" { scripted::toss_action(k) } else { scripted::load_toss_action(k) };
-                w.step(&a);
-                rec.record(&w);
-            }
+            let (w, rec) = match &policy {
+                None => {
+                    let mut w = scripted::world_with_object_in_scoop(kind);
+                    let mut rec = Recorder::new(&w);
+                    for k in 0..steps {
+                        let a =
+                            if script == "swing" { scripted::toss_action(k) } else { scripted::load_toss_action(k) };
+                        w.step(&a);
+                        rec.record(&w);
+                    }
+                    (w, rec)
+                }
+                Some(path) => {
+                    let model = scoop_toss::model::Model::load(path).unwrap_or_else(|e| {
+                        eprintln!("scoop-sim render: {}: {e}", path.display());
+                        std::process::exit(1);
+                    });
+                    let role = model.meta.role;
+                    let mut cfg = match role {
+                        scoop_toss::model::Role::Approach => {
+                            let a = angle.to_radians();
+                            SceneConfig::fixed(vec![(kind, [2.0 * a.cos(), 2.0 * a.sin(), kind.rest_height() + 0.001])])
+                        }
+                        _ => SceneConfig {
+                            objects: vec![kind],
+                            in_scoop_fraction: if in_scoop { 1.0 } else { 0.0 },
+                            ..SceneConfig::default()
+                        },
+                    };
+                    cfg.episode.load_time_limit = seconds;
+                    cfg.episode.timeout = seconds;
+                    let mut net = scoop_toss::policy::PolicyNetwork::new(&model, role).unwrap_or_else(|e| {
+                        eprintln!("scoop-sim render: {}: {e}", path.display());
+                        std::process::exit(1);
+                    });
+                    let mut w = World::new(cfg, 1);
+                    let mut info = w.reset(1);
+                    let mut rec = Recorder::new(&w);
+                    let mut a = [0.0f32; NUM_JOINTS];
+                    for _ in 0..steps {
+                        net.run(&info.observation, &mut a);
+                        info = w.step(&a);
+                        rec.record(&w);
+                        if info.done.is_some() {
+                            break;
+                        }
+                    }
+                    (w, rec)
+                }
+            };
             rec.write_gif(&out, &RenderOptions::default()).expect("writing the GIF");
             println!(
                 "wrote {out} ({} frames), toss height {:.3} m, metrics {:?}",
