@@ -294,7 +294,7 @@ pub struct Drive {
 }
 
 /// CSV columns.
-pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate";
+pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate,loaded_per_episode,scoop_toss_share";
 
 fn opt(v: Option<f32>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
@@ -303,7 +303,7 @@ fn opt(v: Option<f32>) -> String {
 fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius: f32) -> String {
     let timeouts = (c.episodes > 0).then(|| c.time_outs as f32 / c.episodes as f32);
     format!(
-        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{radius},{},{},{},{},{},{},{},{},{}",
+        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{radius},{},{},{},{},{},{},{},{},{},{},{}",
         s.iteration,
         s.steps_per_s,
         s.collect_s,
@@ -324,7 +324,9 @@ fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius:
         s.action_std,
         s.grad_norm,
         opt(c.scoop_rate()),
-        opt(c.load_rate())
+        opt(c.load_rate()),
+        opt(c.loaded_per_episode()),
+        opt(c.scoop_toss_share())
     )
 }
 
