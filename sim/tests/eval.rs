@@ -24,7 +24,7 @@ fn scoop_toss_trials_run_and_are_deterministic() {
     assert_eq!(s.n, 3);
     // Stages are nested in time only loosely, but a load needs the cube up.
     assert!(s.counts[3] <= s.counts[2] || s.counts[3] == 0);
-    let wrong = run_trials(&model(Role::Approach), &trials).err().expect("another role's file is refused");
+    let wrong = run_trials(&model(Role::Approach), &trials).expect_err("another role's file is refused");
     assert!(wrong.contains("approach"), "{wrong}");
     assert!(run_trials(&model(Role::Meta), &trials).is_err());
 }
