@@ -181,6 +181,14 @@ impl<T: Task> TaskEnv<T> {
         &self.task
     }
 
+    /// Changes the task (a resumed run's curriculum settings); the scene
+    /// it then defines applies from each world's next reset.
+    pub fn update_task(&mut self, f: impl FnOnce(&mut T)) {
+        f(&mut self.task);
+        let scene = self.scene();
+        self.vec.set_config(&scene);
+    }
+
     /// The worlds.
     pub fn vec_env(&self) -> &VecEnv {
         &self.vec

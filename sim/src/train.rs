@@ -68,6 +68,11 @@ pub trait PolicyTask: Task + Sized {
     }
     /// The card's "What" paragraph.
     fn card_what(&self) -> String;
+    /// Applies curriculum settings changed on resume (pool size, level);
+    /// `Err` if this task has no such curriculum.
+    fn change_curriculum(&mut self, _min_episodes: Option<u64>, _level: Option<u32>) -> Result<(), String> {
+        Err(format!("{}: no curriculum to change", Self::NAME))
+    }
     /// The card's task and options part.
     fn card_task(&self, settings: &RunSettings) -> String;
 }
@@ -291,6 +296,10 @@ pub struct Drive {
     pub resume: bool,
     /// On resume: change the entropy bonus weight (recorded in run.json).
     pub set_entropy_coef: Option<f32>,
+    /// On resume: change the curriculum's episode pool.
+    pub set_curriculum_episodes: Option<u64>,
+    /// On resume: move the curriculum to this level (scoop_toss).
+    pub set_curriculum_level: Option<u32>,
 }
 
 /// CSV columns.
@@ -698,6 +707,20 @@ impl PolicyTask for ScoopToss {
         Some((Role::Approach, Approach::new(ApproachOptions::default()).scene_with_radius(5.0)))
     }
 
+    fn change_curriculum(&mut self, min_episodes: Option<u64>, level: Option<u32>) -> Result<(), String> {
+        if let Some(e) = min_episodes {
+            self.options.curriculum.min_episodes = e;
+        }
+        if let Some(l) = level {
+            if l > self.options.curriculum.max_level() {
+                return Err(format!("level {l} above the last, {}", self.options.curriculum.max_level()));
+            }
+            self.level = l;
+        }
+        self.pooled = (0, 0);
+        Ok(())
+    }
+
     fn from_settings(settings: &RunSettings) -> Self {
         ScoopToss::new(settings.scoop_toss_options())
     }
@@ -842,6 +865,27 @@ pub fn train<T: PolicyTask>(
             settings.entropy_coef
         ));
         settings.entropy_coef = c;
+    }
+    if drive.set_curriculum_episodes.is_some() || drive.set_curriculum_level.is_some() {
+        if !drive.resume {
+            return Err("--set-curriculum-* change a resumed run; a new run takes --curriculum-episodes".into());
+        }
+        let (e, l) = (drive.set_curriculum_episodes, drive.set_curriculum_level);
+        let mut result = Ok(());
+        trainer.env_mut().update_task(|t| result = t.change_curriculum(e, l));
+        result?;
+        if let Some(e) = e {
+            settings.changes.push(format!("iteration {}: curriculum pool {e} episodes", trainer.iteration()));
+            settings.curriculum_episodes = Some(e);
+        }
+        if let Some(l) = l {
+            settings.changes.push(format!("iteration {}: curriculum set to level {l}", trainer.iteration()));
+        }
+    }
+    if drive.set_entropy_coef.is_some()
+        || drive.set_curriculum_episodes.is_some()
+        || drive.set_curriculum_level.is_some()
+    {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
     }
@@ -984,6 +1028,14 @@ pub struct TrainCli {
     /// With --resume: change the entropy bonus weight from now on.
     #[arg(long, requires = "resume")]
     pub set_entropy_coef: Option<f32>,
+    /// With --resume: pool at least this many episodes per curriculum
+    /// decision from now on.
+    #[arg(long, requires = "resume")]
+    pub set_curriculum_episodes: Option<u64>,
+    /// With --resume: move the curriculum to this level (scoop_toss: radius
+    /// level x 5 cm, load time limit 1 s + level x 0.5 s).
+    #[arg(long, requires = "resume")]
+    pub set_curriculum_level: Option<u32>,
     /// Checkpoint directory (default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<PathBuf>,
@@ -1024,6 +1076,8 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
         log_every: cli.log_every,
         resume: cli.resume,
         set_entropy_coef: cli.set_entropy_coef,
+        set_curriculum_episodes: cli.set_curriculum_episodes,
+        set_curriculum_level: cli.set_curriculum_level,
     };
     let (iteration, steps) = match cli.task {
         TaskName::Approach => {

@@ -123,6 +123,8 @@ fn drive(iterations: u64, resume: bool) -> Drive {
         log_every: 0,
         resume,
         set_entropy_coef: None,
+        set_curriculum_episodes: None,
+        set_curriculum_level: None,
     }
 }
 
@@ -286,4 +288,26 @@ fn a_resumed_run_can_lower_the_entropy_bonus_and_records_it() {
     assert_eq!(saved.changes, vec!["iteration 1: entropy coef 0.01 -> 0.001".to_string()]);
     let m = Model::load(p.models.join("approach.f32.safetensors")).unwrap();
     assert!(m.meta.provenance.contains("changed on resume: iteration 1: entropy coef 0.01 -> 0.001"));
+}
+
+#[test]
+fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = RunPaths { dir: tmp.path().join("ckpt"), models: tmp.path().to_path_buf() };
+    let s = RunSettings { curriculum_start: None, curriculum_step: None, curriculum_episodes: None, ..tiny() };
+    train::<ScoopToss>(&s, &p, &drive(1, false)).unwrap();
+    let d = Drive { set_curriculum_episodes: Some(500), set_curriculum_level: Some(3), ..drive(2, true) };
+    let t = train::<ScoopToss>(&s, &p, &d).unwrap();
+    assert_eq!(t.env().task().level, 3);
+    assert_eq!(t.env().task().options.curriculum.min_episodes, 500);
+    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    assert_eq!(saved.curriculum_episodes, Some(500));
+    assert_eq!(saved.changes.len(), 2, "{:?}", saved.changes);
+    // The next resume keeps both (the level through the checkpoint, the
+    // pool through run.json).
+    let t = train::<ScoopToss>(&s, &p, &drive(3, true)).unwrap();
+    assert_eq!((t.env().task().level, t.env().task().options.curriculum.min_episodes), (3, 500));
+    let bad = Drive { set_curriculum_level: Some(99), ..drive(4, true) };
+    assert!(train::<ScoopToss>(&s, &p, &bad).is_err());
+    assert!(train::<Approach>(&tiny(), &RunPaths { dir: tmp.path().join("a"), ..p.clone() }, &drive(1, false)).is_ok());
 }
