@@ -537,7 +537,7 @@ semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
 | seed | {seed} |
 | envs x steps per env | {ne} x {spe} |
 | PPO | lr {lr} adaptive (KL 0.01), {ep} epochs x {mb} mini-batches, entropy {ent}, init std {std} |
-
+{changes}
 {task_part}
 Learning curves (training episodes; CSV: `checkpoints/{name}/progress.csv`):
 
@@ -565,6 +565,11 @@ Provenance string in the files: `{prov}`
         ent = settings.entropy_coef,
         std = settings.init_noise_std,
         task_part = task.card_task(settings),
+        changes = if settings.changes.is_empty() {
+            String::new()
+        } else {
+            format!("| changed when resumed | {} |\n", settings.changes.join("; "))
+        },
         prov = provenance(settings, task, s),
     );
     let path = models.join("README.md");
