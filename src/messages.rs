@@ -69,6 +69,11 @@ pub mod status {
     pub const ESTOP: u32 = 1 << 1;
     /// The sender is the simulator.
     pub const SIMULATED: u32 = 1 << 2;
+    /// Simulator only: the first state of a new episode (the robot was put
+    /// back, standing, somewhere else). The controller starts over as if
+    /// just launched: passive, then stand-up from the measured pose when it
+    /// starts by itself, no memory of the last action or target.
+    pub const EPISODE_START: u32 = 1 << 3;
     /// Never sent by a peer: the controller's lockstep loop sets it on its
     /// copy of the last state when the link has been silent for more than
     /// [`crate::controller::STALE_TICKS`] periods, so the tick (and a

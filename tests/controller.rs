@@ -69,6 +69,31 @@ fn pairs_stands_up_and_runs_the_meta_policy() {
 }
 
 #[test]
+fn an_episode_start_from_the_simulator_starts_the_controller_over() {
+    let mut c = controller(RunMode::Auto);
+    let mut seq = 0;
+    run(&mut c, &mut seq, TRANSITION_TICKS + 5, &TeleopMsg::IDLE);
+    assert_eq!(c.mode(), Mode::Run(RunMode::Auto));
+    // The robot was put back with bent knees: the controller stands up again
+    // from that pose instead of carrying the last targets on.
+    let mut put_back = RobotState::standing();
+    put_back.q[2] = -2.2;
+    seq += 1;
+    let s = RobotStateMsg::from_state(seq, 0, &put_back, scoop_toss::messages::status::EPISODE_START);
+    let o = objects();
+    let cmd = c.tick(&scoop_toss::controller::TickInput { state: &s, objects: &o, teleop: &TeleopMsg::IDLE });
+    assert!(matches!(c.mode(), Mode::StandUp { .. }), "{:?}", c.mode());
+    assert!((cmd.q_target[2] + 2.2).abs() < 0.05, "starts from the measured pose: {}", cmd.q_target[2]);
+    // Without the bit the same jump is just a state: still running.
+    let mut d = controller(RunMode::Auto);
+    let mut seq = 0;
+    run(&mut d, &mut seq, TRANSITION_TICKS + 5, &TeleopMsg::IDLE);
+    let s = RobotStateMsg::from_state(seq + 1, 0, &put_back, 0);
+    d.tick(&scoop_toss::controller::TickInput { state: &s, objects: &o, teleop: &TeleopMsg::IDLE });
+    assert_eq!(d.mode(), Mode::Run(RunMode::Auto));
+}
+
+#[test]
 fn stale_state_damps_within_three_ticks_and_re_pairs_through_stand_up() {
     let mut c = controller(RunMode::Auto);
     let mut seq = 0;

@@ -145,8 +145,13 @@ pub fn run_episode(
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     while ticks < max_ticks && info.done.is_none() {
         *seq += 1;
-        let state =
-            RobotStateMsg::from_state(*seq, clock_ns(), &info.state, status::SIMULATED | status::MOTORS_ENABLED);
+        let start = if ticks == 0 { status::EPISODE_START } else { 0 };
+        let state = RobotStateMsg::from_state(
+            *seq,
+            clock_ns(),
+            &info.state,
+            status::SIMULATED | status::MOTORS_ENABLED | start,
+        );
         let objects = objects_msg(world, *seq);
         info = match answer(&state, &objects)? {
             Some(cmd) => world.step_targets(&cmd.q_target, &cmd.kp, &cmd.kd),

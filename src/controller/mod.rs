@@ -231,6 +231,15 @@ impl Controller {
 
         // Staleness: count ticks since the sequence last advanced.
         let new_state = self.last_state_sequence != Some(state.sequence);
+        if new_state && state.status & status::EPISODE_START != 0 {
+            // A simulated robot put back standing: what the last episode left
+            // (a fall's targets under the rate limit, its last action) must
+            // not drive the new one.
+            self.sm.mode = Mode::Passive;
+            self.prev_action = [0.0; NUM_JOINTS];
+            self.last_target = measured_pose(state, &DEFAULT_POSE);
+            self.last_expert = None;
+        }
         if new_state {
             self.last_state_sequence = Some(state.sequence);
             self.ticks_without_state = 0;
