@@ -14,8 +14,12 @@
 //! - [`model`]: self-describing safetensors model files, rsl_rl import.
 //! - [`policy`]: the hierarchy: meta-policy picks approach or scoop_toss.
 //! - [`messages`]: the iceoryx2 payloads between robot side and controller.
+//! - [`ipc`]: the iceoryx2 ports of both sides.
 //! - [`controller`]: the deterministic tick, its safety state machine,
 //!   telemetry and the flight recorder.
+//! - [`plot`]: small SVG charts (learning curves, latency histograms).
+
+#![warn(missing_docs)]
 
 pub mod controller;
 pub mod ipc;
