@@ -4,9 +4,9 @@
 //!
 //! | name                     | f32 file     | int8 file        |
 //! |--------------------------|--------------|------------------|
-//! | `layers.{k}.weight`      | F32 [out,in] | I8 [out,in]      |
-//! | `layers.{k}.weight_scale`| -            | F32 [out]        |
-//! | `layers.{k}.bias`        | F32 [out]    | F32 [out]        |
+//! | `layers.{k}.weight`      | F32 `[out, in]` | I8 `[out, in]`    |
+//! | `layers.{k}.weight_scale`| -            | F32 `[out]`      |
+//! | `layers.{k}.bias`        | F32 `[out]`  | F32 `[out]`      |
 //!
 //! Metadata (the safetensors `__metadata__` string map; JSON for arrays):
 //! `format` = `scoop-toss-mlp`, `format_version` = `1`, `role`
