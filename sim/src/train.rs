@@ -659,7 +659,16 @@ impl PolicyTask for Meta {
             Model::load(&p).map_err(|e| format!("{}: {e} (train and export the experts first)", p.display()))
         };
         let (a, s) = (load(Role::Approach)?, load(Role::ScoopToss)?);
-        TaskEnv::with_experts(Self::from_settings(settings), settings.num_envs, settings.seed, &a, &s)
+        let mut task = Self::from_settings(settings);
+        let hash = |m: &Model| m.content_hash().unwrap_or_default();
+        task.experts = format!(
+            "approach {} ({}), scoop_toss {} ({})",
+            hash(&a),
+            crate::eval::trained_for(&a.meta.provenance),
+            hash(&s),
+            crate::eval::trained_for(&s.meta.provenance)
+        );
+        TaskEnv::with_experts(task, settings.num_envs, settings.seed, &a, &s)
     }
 
     fn card_what(&self) -> String {

@@ -104,12 +104,15 @@ impl Default for MetaOptions {
 pub struct Meta {
     /// Options.
     pub options: MetaOptions,
+    /// Which expert files the environment runs (names and content hashes),
+    /// for the provenance.
+    pub experts: String,
 }
 
 impl Meta {
     /// The task with `options`.
     pub fn new(options: MetaOptions) -> Self {
-        Self { options }
+        Self { options, experts: String::new() }
     }
 
     /// The scene: the evaluation's ([`crate::serve::collect_scene`]: cubes
@@ -172,7 +175,7 @@ impl Task for Meta {
     fn describe(&self) -> String {
         let o = &self.options;
         format!(
-            "meta: {} cubes within {} m, timeout {} s, b_load_objs {} x N_loaded {}, reg_scale {}, dt_scale {}, fall_penalty {}, solver_iterations {}",
+            "meta: {} cubes within {} m, timeout {} s, b_load_objs {} x N_loaded {}, reg_scale {}, dt_scale {}, fall_penalty {}, solver_iterations {}, experts {}",
             o.objects,
             o.radius,
             o.timeout,
@@ -181,7 +184,8 @@ impl Task for Meta {
             o.reg_scale,
             o.dt_scale,
             o.fall_penalty,
-            o.solver_iterations
+            o.solver_iterations,
+            if self.experts.is_empty() { "-" } else { &self.experts }
         )
     }
 }
