@@ -11,8 +11,8 @@
 //! collect` runs the same scene through the controller process.
 
 use rayon::prelude::*;
-use scoop_toss::model::Model;
-use scoop_toss::policy::{Expert, HierarchicalPolicy, Selection};
+use scoop_toss::model::{Model, Role};
+use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
 use scoop_toss::robot::CONTROL_DT;
 
 use crate::world::World;
@@ -114,15 +114,15 @@ impl MetaSummary {
 /// Runs `scoop-sim eval meta`.
 pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model) -> Result<(), String> {
     let dir = cli.model_path().parent().map(std::path::Path::to_path_buf).unwrap_or_default();
-    let load = |name: &str| {
-        let p = dir.join(name);
-        Model::load(&p).map_err(|e| format!("{}: {e}", p.display()))
+    let experts = |precision: Precision| -> Result<(Model, Model), String> {
+        let load = |role| {
+            let p = dir.join(precision.file_name(role));
+            Model::load(&p).map_err(|e| format!("{}: {e}", p.display()))
+        };
+        Ok((load(Role::Approach)?, load(Role::ScoopToss)?))
     };
-    let experts = |p: &str| -> Result<(Model, Model), String> {
-        Ok((load(&format!("approach.{p}.safetensors"))?, load(&format!("scoop_toss.{p}.safetensors"))?))
-    };
-    let (af, sf) = experts("f32")?;
-    let (aq, sq) = experts("int8")?;
+    let (af, sf) = experts(Precision::F32)?;
+    let (aq, sq) = experts(Precision::Int8)?;
     let hf = HierarchicalPolicy::new(meta_f32, &af, &sf).map_err(|e| e.to_string())?;
     let hq = HierarchicalPolicy::new(meta_int8, &aq, &sq).map_err(|e| e.to_string())?;
     let mut variants: Vec<(String, HierarchicalPolicy, HierarchicalPolicy, Selection)> = vec![

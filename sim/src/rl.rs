@@ -91,11 +91,11 @@ impl EpisodeCounts {
     }
 }
 
-/// The two experts a meta-policy chooses between, one copy per world (each
-/// network owns its scratch buffers), run through the runtime's kernels as
-/// on the robot.
+/// The two experts a meta-policy chooses between, run through the runtime's
+/// kernels as on the robot. Each rayon job works on its own copy (a network
+/// owns its scratch buffers); outputs depend on the inputs alone.
 struct Experts {
-    nets: Vec<[PolicyNetwork; 2]>,
+    nets: [PolicyNetwork; 2],
     /// Each world's latest raw (unscaled) observation: the experts' input.
     raw: Vec<Observation>,
 }
@@ -153,7 +153,7 @@ impl<T: Task> TaskEnv<T> {
         let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| format!("approach model: {e}"))?;
         let s = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| format!("scoop_toss model: {e}"))?;
         let mut env = Self::new(task, num_envs, seed);
-        env.experts = Some(Experts { nets: vec![[a, s]; num_envs], raw: vec![Observation([0.0; OBS_DIM]); num_envs] });
+        env.experts = Some(Experts { nets: [a, s], raw: vec![Observation([0.0; OBS_DIM]); num_envs] });
         Ok(env)
     }
 
@@ -272,11 +272,11 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             let chosen: Vec<Expert> = actions.chunks_exact(2).map(|c| Expert::choose(&[c[0], c[1]])).collect();
             self.counts.steps += n as u64;
             self.counts.scoop_toss_steps += chosen.iter().filter(|&&c| c == Expert::ScoopToss).count() as u64;
-            e.nets.par_iter_mut().zip(&e.raw).zip(&chosen).zip(&mut self.applied).for_each(
-                |(((nets, raw), c), out)| {
-                    nets[*c as usize].run(raw, out);
-                },
-            );
+            self.applied
+                .par_iter_mut()
+                .zip(&e.raw)
+                .zip(&chosen)
+                .for_each_init(|| e.nets.clone(), |nets, ((out, raw), c)| nets[*c as usize].run(raw, out));
         } else {
             assert_eq!(actions.len(), n * NUM_JOINTS, "actions are [N][12]");
             self.applied.iter_mut().zip(actions.chunks_exact(NUM_JOINTS)).for_each(|(a, row)| a.copy_from_slice(row));

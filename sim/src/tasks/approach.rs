@@ -136,13 +136,14 @@ pub fn reward_terms(w: &ApproachWeights, x: &RewardInputs) -> RewardTerms {
         if len > 1e-6 { ([d[0] / len, d[1] / len], d[1].atan2(d[0])) } else { ([0.0, 0.0], x.base_yaw) };
     let v_toward = x.base_velocity[0] * dir[0] + x.base_velocity[1] * dir[1];
     let dyaw = wrap_angle(yaw_obj - x.base_yaw).abs();
-    let sq = |f: &dyn Fn(usize) -> f32| (0..NUM_JOINTS).map(|j| f(j).powi(2)).sum::<f32>();
+    let [joint_acc, action_rate, torque] =
+        super::regularization([w.w6, w.w7, w.w8], &x.dq, &x.prev_dq, &x.action, &x.prev_action, &x.torques);
     RewardTerms {
         velocity: w.w3 * v_toward.min(w.v_des),
         heading: w.w4 * (-w.w5 * dyaw).exp(),
-        joint_acc: w.w6 * sq(&|j| (x.dq[j] - x.prev_dq[j]) / CONTROL_DT),
-        action_rate: w.w7 * sq(&|j| x.prev_action[j] - x.action[j]),
-        torque: w.w8 * sq(&|j| x.torques[j]),
+        joint_acc,
+        action_rate,
+        torque,
     }
 }
 
@@ -303,13 +304,9 @@ impl Task for Approach {
 
     fn update_curriculum(&mut self, episodes: u64, successes: u64) -> bool {
         let Some(c) = self.options.curriculum else { return false };
-        self.pooled.0 += episodes;
-        self.pooled.1 += successes;
-        if self.pooled.0 < c.min_episodes.max(1) {
+        let Some(rate) = super::pooled_rate(&mut self.pooled, episodes, successes, c.min_episodes) else {
             return false;
-        }
-        let rate = self.pooled.1 as f32 / self.pooled.0 as f32;
-        self.pooled = (0, 0);
+        };
         if rate >= c.threshold && self.current_radius < self.options.radius {
             self.current_radius = (self.current_radius + c.step).min(self.options.radius);
             true

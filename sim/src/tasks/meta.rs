@@ -142,17 +142,16 @@ impl Task for Meta {
         let o = &self.options;
         let w = ScoopTossWeights::PAPER;
         let info = ctx.info;
-        let x = super::scoop_toss::RewardInputs {
-            object_height: info.object_height,
-            object_tray_distance: info.object_tray_distance,
-            loaded: false,
-            dq: info.state.dq,
-            prev_dq: *ctx.prev_dq,
-            action: *ctx.action,
-            prev_action: *ctx.prev_action,
-            torques: info.torques,
-        };
-        let reg = super::scoop_toss::reward_terms(&w, &x).regularization();
+        let reg: f32 = super::regularization(
+            [w.w6, w.w7, w.w8],
+            &info.state.dq,
+            ctx.prev_dq,
+            ctx.action,
+            ctx.prev_action,
+            &info.torques,
+        )
+        .iter()
+        .sum();
         let loaded = if o.single_load_bonus {
             // Paid on the step a load completes: the count went up.
             u32::from(info.metrics.loaded_objects > ctx.prev_loaded_objects)

@@ -72,3 +72,36 @@ pub trait Task: Sync {
     /// One line describing the options in force (provenance, model card).
     fn describe(&self) -> String;
 }
+
+/// r_reg of the paper (appendix C), the same form for every policy, with
+/// `w = [w6, w7, w8]`: `[w6 |joint acc|^2, w7 |a_{t-1} - a_t|^2, w8 |tau|^2]`,
+/// the joint acceleration a finite difference over the policy period.
+pub fn regularization(
+    w: [f32; 3],
+    dq: &[f32; NUM_JOINTS],
+    prev_dq: &[f32; NUM_JOINTS],
+    action: &[f32; NUM_JOINTS],
+    prev_action: &[f32; NUM_JOINTS],
+    torques: &[f32; NUM_JOINTS],
+) -> [f32; 3] {
+    let sq = |f: &dyn Fn(usize) -> f32| (0..NUM_JOINTS).map(|j| f(j).powi(2)).sum::<f32>();
+    [
+        w[0] * sq(&|j| (dq[j] - prev_dq[j]) / ::scoop_toss::robot::CONTROL_DT),
+        w[1] * sq(&|j| prev_action[j] - action[j]),
+        w[2] * sq(&|j| torques[j]),
+    ]
+}
+
+/// Adds an iteration's ended episodes to a curriculum's pool `(episodes,
+/// successes)`; once it holds at least `min_episodes` (and one), empties it
+/// and returns the pooled success rate for the decision.
+pub fn pooled_rate(pool: &mut (u64, u64), episodes: u64, successes: u64, min_episodes: u64) -> Option<f32> {
+    pool.0 += episodes;
+    pool.1 += successes;
+    if pool.0 < min_episodes.max(1) {
+        return None;
+    }
+    let rate = pool.1 as f32 / pool.0 as f32;
+    *pool = (0, 0);
+    Some(rate)
+}

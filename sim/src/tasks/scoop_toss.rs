@@ -121,13 +121,14 @@ pub fn toss_term(w: &ScoopTossWeights, object_height: f32, object_tray_distance:
 
 /// The scoop-and-toss reward's terms (the paper's formula, nothing added).
 pub fn reward_terms(w: &ScoopTossWeights, x: &RewardInputs) -> RewardTerms {
-    let sq = |f: &dyn Fn(usize) -> f32| (0..NUM_JOINTS).map(|j| f(j).powi(2)).sum::<f32>();
+    let [joint_acc, action_rate, torque] =
+        super::regularization([w.w6, w.w7, w.w8], &x.dq, &x.prev_dq, &x.action, &x.prev_action, &x.torques);
     RewardTerms {
         toss: toss_term(w, x.object_height, x.object_tray_distance),
         load: if x.loaded { w.b_load } else { 0.0 },
-        joint_acc: w.w6 * sq(&|j| (x.dq[j] - x.prev_dq[j]) / CONTROL_DT),
-        action_rate: w.w7 * sq(&|j| x.prev_action[j] - x.action[j]),
-        torque: w.w8 * sq(&|j| x.torques[j]),
+        joint_acc,
+        action_rate,
+        torque,
     }
 }
 
@@ -342,13 +343,9 @@ impl Task for ScoopToss {
 
     fn update_curriculum(&mut self, episodes: u64, successes: u64) -> bool {
         let c = self.options.curriculum;
-        self.pooled.0 += episodes;
-        self.pooled.1 += successes;
-        if self.pooled.0 < c.min_episodes.max(1) {
+        let Some(rate) = super::pooled_rate(&mut self.pooled, episodes, successes, c.min_episodes) else {
             return false;
-        }
-        let rate = self.pooled.1 as f32 / self.pooled.0 as f32;
-        self.pooled = (0, 0);
+        };
         if rate > c.threshold && self.level < c.max_level() {
             self.level += 1;
             true
