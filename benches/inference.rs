@@ -1,5 +1,5 @@
 //! Batch-1 inference latency: each network and the full hierarchical tick,
-//! f32 and int8, warm and cold cache, beside the limits of this CPU measured
+//! f32, int8 and bf16, warm and cold cache, beside the limits of this CPU measured
 //! in the same run, and (with `--features peers`) tract and candle.
 //!
 //! ```text
@@ -26,7 +26,7 @@ use scoop_toss::mlp::f32_kernel::MlpF32;
 use scoop_toss::mlp::int8::QuantizedMlp;
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::observation::{Observation, RobotState, build_observation};
-use scoop_toss::policy::{HierarchicalPolicy, PolicyNetwork, Selection};
+use scoop_toss::policy::{HierarchicalPolicy, PolicyNetwork, Precision, Selection};
 
 const WARM: usize = 20_000;
 const COLD: usize = 2_000;
@@ -130,10 +130,19 @@ unsafe fn sum_avx512(b: &[f32]) -> f32 {
     _mm512_reduce_add_ps(s)
 }
 
-fn model(role: Role, int8: bool, seed: u64) -> Model {
+/// An untrained model in the file form `precision` loads (bf16 packs an
+/// f32 file).
+fn model(role: Role, precision: Precision, seed: u64) -> Model {
     let net = DenseMlp::random(&[49, 256, 128, 64, role.out_dim()], seed);
-    let weights = if int8 { Weights::Int8(QuantizedMlp::quantize(&net)) } else { Weights::F32(net) };
+    let weights = match precision {
+        Precision::Int8 => Weights::Int8(QuantizedMlp::quantize(&net)),
+        Precision::F32 | Precision::Bf16 => Weights::F32(net),
+    };
     Model { meta: ModelMeta::contract(role, "bench: random init"), weights }
+}
+
+fn network(role: Role, precision: Precision, seed: u64) -> PolicyNetwork {
+    PolicyNetwork::with_precision(&model(role, precision, seed), role, precision).expect("contract model")
 }
 
 fn observation() -> Observation {
@@ -163,48 +172,62 @@ fn main() {
         .unwrap_or_else(|| "unknown CPU".into());
     println!("# Inference latency, batch 1\n");
     println!(
-        "CPU: {cpu}; kernels: f32 {isa}, int8 {}",
-        if isa == Isa::Avx512Vnni { "avx512-vnni" } else { "portable" }
+        "CPU: {cpu}; kernels: f32 {isa}, int8 {}, bf16 {}",
+        if isa == Isa::Avx512Vnni { "avx512-vnni" } else { "portable" },
+        if scoop_toss::mlp::bf16::has_avx512_bf16() { "avx512-bf16" } else { "portable" }
     );
 
     let expert_f32 = MlpF32::new(&DenseMlp::random(&[49, 256, 128, 64, 12], 1));
     let f32_bytes = expert_f32.weight_bytes();
-    let int8_bytes = PolicyNetwork::new(&model(Role::Approach, true, 1), Role::Approach).unwrap().weight_bytes();
+    let int8_bytes = network(Role::Approach, Precision::Int8, 1).weight_bytes();
+    let bf16_bytes = network(Role::Approach, Precision::Bf16, 1).weight_bytes();
     let gflops = peak_gflops();
     let bw = read_bandwidth(f32_bytes);
     let bw8 = read_bandwidth(int8_bytes.next_multiple_of(256));
+    let bw16 = read_bandwidth(bf16_bytes.next_multiple_of(512));
     let macs = DenseMlp::random(&[49, 256, 128, 64, 12], 1).macs();
     let flop_ns = 2.0 * macs as f64 / gflops;
     println!(
         "Limits measured now: FMA peak {gflops:.0} GFLOP/s -> FLOP bound {flop_ns:.0} ns per expert ({macs} MACs); \
-         read bandwidth over {} KB {bw:.0} GB/s -> f32 bound {:.0} ns; over {} KB {bw8:.0} GB/s -> int8 bound {:.0} ns\n",
+         read bandwidth over {} KB {bw:.0} GB/s -> f32 bound {:.0} ns; over {} KB {bw8:.0} GB/s -> int8 bound {:.0} ns; \
+         over {} KB {bw16:.0} GB/s -> bf16 bound {:.0} ns\n",
         f32_bytes / 1024,
         f32_bytes as f64 / bw,
         int8_bytes / 1024,
         int8_bytes as f64 / bw8,
+        bf16_bytes / 1024,
+        bf16_bytes as f64 / bw16,
     );
 
     let obs = observation();
     let mut rows = Vec::new();
-    for int8 in [false, true] {
-        let p = if int8 { "int8" } else { "f32" };
-        let (bytes, gbps) = if int8 { (int8_bytes, bw8) } else { (f32_bytes, bw) };
+    for precision in [Precision::F32, Precision::Int8, Precision::Bf16] {
+        let p = precision.name();
+        let (bytes, gbps) = match precision {
+            Precision::F32 => (f32_bytes, bw),
+            Precision::Int8 => (int8_bytes, bw8),
+            Precision::Bf16 => (bf16_bytes, bw16),
+        };
         for role in [Role::Approach, Role::Meta] {
-            let mut net = PolicyNetwork::new(&model(role, int8, 2), role).unwrap();
+            let mut net = network(role, precision, 2);
             let mut out = [0.0f32; 12];
             let n = role.out_dim();
             let warm = time(WARM, &mut net, |_| (), |net| net.run(black_box(&obs), &mut out[..n]));
             let cold =
                 time(COLD, &mut net, |net| net.flush_from_cache(), |net| net.run(black_box(&obs), &mut out[..n]));
-            // The FLOP bound binds f32 only (VNNI does 4x the MACs of an FMA).
-            let bound =
-                if int8 { net.weight_bytes() as f64 / gbps } else { (net.weight_bytes() as f64 / gbps).max(flop_ns) };
+            // The FLOP bound binds f32 only (VNNI does 4x and vdpbf16ps 2x
+            // the MACs of an FMA).
+            let bound = match precision {
+                Precision::F32 => (net.weight_bytes() as f64 / gbps).max(flop_ns),
+                _ => net.weight_bytes() as f64 / gbps,
+            };
             rows.push(Row { case: format!("{} {p}", role.name()), warm, cold: Some(cold), bound_ns: bound });
         }
-        let mut policy = HierarchicalPolicy::new(
-            &model(Role::Meta, int8, 1),
-            &model(Role::Approach, int8, 2),
-            &model(Role::ScoopToss, int8, 3),
+        let mut policy = HierarchicalPolicy::with_precision(
+            &model(Role::Meta, precision, 1),
+            &model(Role::Approach, precision, 2),
+            &model(Role::ScoopToss, precision, 3),
+            precision,
         )
         .unwrap();
         let state = RobotState::standing();
@@ -247,11 +270,11 @@ fn main() {
         );
     }
     let find = |name: &str| rows.iter().chain(&peer_rows).find(|r| r.case.starts_with(name)).map(|r| r.warm.median_ns);
-    if let (Some(f), Some(q)) = (find("tick f32"), find("tick int8")) {
-        println!("\nTick, warm median: f32 {f:.0} ns, int8 {q:.0} ns.");
+    if let (Some(f), Some(q), Some(h)) = (find("tick f32"), find("tick int8"), find("tick bf16")) {
+        println!("\nTick, warm median: f32 {f:.0} ns, int8 {q:.0} ns, bf16 {h:.0} ns.");
         for peer in ["tract", "candle"] {
             if let Some(p) = find(&format!("tick {peer}")) {
-                println!("{peer} tick / ours: f32 {:.1}x, int8 {:.1}x", p / f, p / q);
+                println!("{peer} tick / ours: f32 {:.1}x, int8 {:.1}x, bf16 {:.1}x", p / f, p / q, p / h);
             }
         }
     }

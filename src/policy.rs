@@ -9,6 +9,7 @@
 use std::path::Path;
 
 use crate::mlp::Scratch;
+use crate::mlp::bf16::MlpBf16;
 use crate::mlp::cpu::Isa;
 use crate::mlp::f32_kernel::MlpF32;
 use crate::mlp::int8::MlpInt8;
@@ -86,6 +87,7 @@ impl PolicyOutput {
 enum Kernel {
     F32(MlpF32),
     Int8(MlpInt8),
+    Bf16(MlpBf16),
 }
 
 /// One network with its observation scaling and buffers.
@@ -124,6 +126,30 @@ impl PolicyNetwork {
         Ok(Self { kernel, scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role })
     }
 
+    /// Packs `model` in `precision`: `F32` and `Int8` run the file's own
+    /// weights (and refuse a file of the other precision), `Bf16` rounds an
+    /// f32 file's weights to bf16 (see [`crate::mlp::bf16`]).
+    pub fn with_precision(model: &Model, role: Role, precision: Precision) -> Result<Self, ModelError> {
+        let stored = match model.weights {
+            Weights::F32(_) => "f32",
+            Weights::Int8(_) => "int8",
+        };
+        match (precision, &model.weights) {
+            (Precision::F32, Weights::F32(_)) | (Precision::Int8, Weights::Int8(_)) => Self::new(model, role),
+            (Precision::Bf16, Weights::F32(n)) => {
+                model.check_compatible(role)?;
+                let k = MlpBf16::new(n);
+                let scratch = k.scratch();
+                Ok(Self { kernel: Kernel::Bf16(k), scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role })
+            }
+            (p, _) => Err(ModelError::Incompatible(format!(
+                "{} precision needs {} weights, the model holds {stored}",
+                p.name(),
+                p.file_name(role).split('.').nth(1).unwrap_or("?")
+            ))),
+        }
+    }
+
     /// The slot this network fills.
     pub fn role(&self) -> Role {
         self.role
@@ -134,6 +160,7 @@ impl PolicyNetwork {
         match &self.kernel {
             Kernel::F32(k) => ("f32", k.isa()),
             Kernel::Int8(k) => ("int8", k.isa()),
+            Kernel::Bf16(k) => ("bf16", k.isa()),
         }
     }
 
@@ -142,6 +169,7 @@ impl PolicyNetwork {
         match &self.kernel {
             Kernel::F32(k) => k.flush_from_cache(),
             Kernel::Int8(k) => k.flush_from_cache(),
+            Kernel::Bf16(k) => k.flush_from_cache(),
         }
     }
 
@@ -150,6 +178,7 @@ impl PolicyNetwork {
         match &self.kernel {
             Kernel::F32(k) => k.weight_bytes(),
             Kernel::Int8(k) => k.weight_bytes(),
+            Kernel::Bf16(k) => k.weight_bytes(),
         }
     }
 
@@ -160,6 +189,7 @@ impl PolicyNetwork {
         match &self.kernel {
             Kernel::F32(k) => k.forward(&self.input, &mut self.scratch, out),
             Kernel::Int8(k) => k.forward(&self.input, &mut self.scratch, out),
+            Kernel::Bf16(k) => k.forward(&self.input, &mut self.scratch, out),
         }
     }
 }
@@ -179,6 +209,8 @@ pub enum Precision {
     F32,
     /// `*.int8.safetensors`.
     Int8,
+    /// The `*.f32.safetensors` files with weights rounded to bf16 at load.
+    Bf16,
 }
 
 impl Precision {
@@ -186,10 +218,19 @@ impl Precision {
     /// (`approach.f32.safetensors`, ...).
     pub fn file_name(self, role: Role) -> String {
         let p = match self {
-            Precision::F32 => "f32",
+            Precision::F32 | Precision::Bf16 => "f32",
             Precision::Int8 => "int8",
         };
         format!("{}.{p}.safetensors", role.name())
+    }
+
+    /// `"f32"`, `"int8"` or `"bf16"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::Int8 => "int8",
+            Precision::Bf16 => "bf16",
+        }
     }
 }
 
@@ -208,12 +249,27 @@ impl HierarchicalPolicy {
         })
     }
 
+    /// Builds the hierarchy in one precision (see
+    /// [`PolicyNetwork::with_precision`]).
+    pub fn with_precision(
+        meta: &Model,
+        approach: &Model,
+        scoop_toss: &Model,
+        precision: Precision,
+    ) -> Result<Self, ModelError> {
+        Ok(Self {
+            meta: PolicyNetwork::with_precision(meta, Role::Meta, precision)?,
+            approach: PolicyNetwork::with_precision(approach, Role::Approach, precision)?,
+            scoop_toss: PolicyNetwork::with_precision(scoop_toss, Role::ScoopToss, precision)?,
+        })
+    }
+
     /// Loads `meta`, `approach` and `scoop_toss` files of one precision from
     /// a directory (see [`Precision::file_name`]).
     pub fn load_dir(dir: impl AsRef<Path>, precision: Precision) -> Result<Self, ModelError> {
         let dir = dir.as_ref();
         let load = |role| Model::load(dir.join(precision.file_name(role)));
-        Self::new(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?)
+        Self::with_precision(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?, precision)
     }
 
     /// One tick: choose the expert, run it.

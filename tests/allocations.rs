@@ -9,7 +9,7 @@ use scoop_toss::mlp::DenseMlp;
 use scoop_toss::mlp::int8::QuantizedMlp;
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::observation::{RobotState, build_observation};
-use scoop_toss::policy::{Expert, HierarchicalPolicy, Selection};
+use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
 use scoop_toss::robot::action_to_targets;
 
 struct Counting;
@@ -59,11 +59,13 @@ fn model(role: Role, int8: bool, seed: u64) -> Model {
     Model { meta: ModelMeta::contract(role, "test"), weights }
 }
 
-fn ticks_allocate(int8: bool) -> usize {
-    let mut policy = HierarchicalPolicy::new(
+fn ticks_allocate(precision: Precision) -> usize {
+    let int8 = precision == Precision::Int8;
+    let mut policy = HierarchicalPolicy::with_precision(
         &model(Role::Meta, int8, 1),
         &model(Role::Approach, int8, 2),
         &model(Role::ScoopToss, int8, 3),
+        precision,
     )
     .unwrap();
     let mut state = RobotState::standing();
@@ -93,8 +95,9 @@ fn ticks_allocate(int8: bool) -> usize {
 
 #[test]
 fn hundred_thousand_ticks_allocate_nothing() {
-    assert_eq!(ticks_allocate(false), 0, "f32 ticks allocated");
-    assert_eq!(ticks_allocate(true), 0, "int8 ticks allocated");
+    for p in [Precision::F32, Precision::Int8, Precision::Bf16] {
+        assert_eq!(ticks_allocate(p), 0, "{} ticks allocated", p.name());
+    }
 }
 
 #[test]

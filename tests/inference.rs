@@ -4,6 +4,7 @@
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use scoop_toss::mlp::DenseMlp;
+use scoop_toss::mlp::bf16::{MlpBf16, has_avx512_bf16};
 use scoop_toss::mlp::cpu::Isa;
 use scoop_toss::mlp::f32_kernel::MlpF32;
 use scoop_toss::mlp::int8::{MlpInt8, QuantizedMlp};
@@ -167,6 +168,116 @@ fn non_finite_input_gives_non_finite_output() {
             let mut s = q.scratch();
             q.forward(&x, &mut s, &mut o);
             assert!(o.iter().all(|v| v.is_nan()), "int8 on {isa} with {bad}: {o:?}");
+        }
+    }
+}
+
+/// Max and mean absolute error of bf16 (on `isa`) against f32 over `n`
+/// N(0,1) inputs.
+fn bf16_error(net: &DenseMlp, isa: Isa, n: usize) -> (f32, f32) {
+    let b = MlpBf16::with_isa(net, isa).unwrap();
+    let f = MlpF32::new(net);
+    let (mut sb, mut sf) = (b.scratch(), f.scratch());
+    let (mut ob, mut of) = (vec![0.0; b.out_dim()], vec![0.0; f.out_dim()]);
+    let (mut max, mut sum, mut count) = (0.0f32, 0.0f32, 0);
+    for x in inputs(n, net.in_dim(), 9) {
+        b.forward(&x, &mut sb, &mut ob);
+        f.forward(&x, &mut sf, &mut of);
+        for (a, c) in ob.iter().zip(&of) {
+            max = max.max((a - c).abs());
+            sum += (a - c).abs();
+            count += 1;
+        }
+    }
+    (max, sum / count as f32)
+}
+
+/// The stated bf16 bound, on the same networks and inputs as int8's:
+/// max abs error < 0.03 and mean < 0.004 (about 3x tighter than int8).
+#[test]
+fn bf16_is_within_the_stated_bound_of_f32() {
+    for seed in [1, 2, 3] {
+        let net = DenseMlp::random(&EXPERT, seed);
+        let (max, mean) = bf16_error(&net, Isa::Portable, 500);
+        let (max8, mean8) = int8_error(&net, Isa::Portable, 500);
+        eprintln!("bf16 vs f32, seed {seed}: max {max:.4}, mean {mean:.5} (int8: {max8:.4}, {mean8:.5})");
+        assert!(max < 0.03 && mean < 0.004, "max {max}, mean {mean}");
+        assert!(mean < mean8, "bf16 is closer to f32 than int8");
+    }
+}
+
+#[test]
+fn bf16_native_agrees_with_portable() {
+    if !has_avx512_bf16() {
+        eprintln!("skipped: no AVX512-BF16 on this CPU");
+        assert!(MlpBf16::with_isa(&DenseMlp::random(&META, 1), Isa::Avx512).is_err());
+        return;
+    }
+    for dims in [&EXPERT[..], &META[..], &[5, 20, 3][..], &[7, 33, 17, 5][..]] {
+        let net = DenseMlp::random(dims, 5);
+        let v = MlpBf16::with_isa(&net, Isa::Avx512).unwrap();
+        let p = MlpBf16::with_isa(&net, Isa::Portable).unwrap();
+        assert!(v.is_native() && !p.is_native());
+        let (mut sv, mut sp) = (v.scratch(), p.scratch());
+        let (mut ov, mut op) = (vec![0.0; v.out_dim()], vec![0.0; p.out_dim()]);
+        for x in inputs(200, dims[0], 4) {
+            v.forward(&x, &mut sv, &mut ov);
+            p.forward(&x, &mut sp, &mut op);
+            // Exact products, but the f32 sums differ in order; where a sum
+            // sits on a bf16 rounding boundary, the next layer's input then
+            // differs by one bf16 step (2^-8 relative).
+            for (i, (&a, &b)) in ov.iter().zip(&op).enumerate() {
+                assert!((a - b).abs() <= 2e-3 * b.abs().max(1.0), "bf16 {dims:?} output {i}: {a} vs {b}");
+            }
+        }
+    }
+}
+
+#[test]
+fn bf16_is_exact_on_weights_and_inputs_that_bf16_holds() {
+    // Eighths and quarters survive the rounding, so one bf16 layer must then
+    // equal the f64 reference to f32 summation error.
+    let mut layer = DenseMlp::random(&[9, 32], 3);
+    let l = &mut layer.layers[0];
+    for v in l.weight.iter_mut().chain(&mut l.bias) {
+        *v = (*v * 8.0).round() / 8.0;
+    }
+    let x: Vec<f32> = (0..9).map(|i| i as f32 * 0.25 - 1.0).collect();
+    for isa in [Isa::Portable, Isa::Avx512] {
+        let Ok(b) = MlpBf16::with_isa(&layer, isa) else { continue };
+        let mut o = vec![0.0; 32];
+        b.forward(&x, &mut b.scratch(), &mut o);
+        assert_close(&o, &layer.forward_reference(&x), &format!("bf16 one layer on {isa}"));
+    }
+}
+
+#[test]
+fn bf16_policies_need_f32_files() {
+    use scoop_toss::model::{Model, ModelMeta, Role, Weights};
+    use scoop_toss::policy::{PolicyNetwork, Precision};
+    let net = DenseMlp::random(&EXPERT, 1);
+    let f = Model { meta: ModelMeta::contract(Role::Approach, "test"), weights: Weights::F32(net.clone()) };
+    let q = Model { weights: Weights::Int8(QuantizedMlp::quantize(&net)), ..f.clone() };
+    let p = PolicyNetwork::with_precision(&f, Role::Approach, Precision::Bf16).unwrap();
+    assert_eq!(p.describe().0, "bf16");
+    assert!(p.weight_bytes() < PolicyNetwork::new(&f, Role::Approach).unwrap().weight_bytes() * 6 / 10);
+    let e = PolicyNetwork::with_precision(&q, Role::Approach, Precision::Bf16).unwrap_err().to_string();
+    assert!(e.contains("bf16") && e.contains("int8"), "{e}");
+    assert!(PolicyNetwork::with_precision(&q, Role::Approach, Precision::F32).is_err());
+    assert!(PolicyNetwork::with_precision(&q, Role::Approach, Precision::Int8).is_ok());
+}
+
+#[test]
+fn bf16_non_finite_input_gives_non_finite_output() {
+    let net = DenseMlp::random(&EXPERT, 2);
+    for isa in [Isa::Portable, Isa::Avx512] {
+        let Ok(b) = MlpBf16::with_isa(&net, isa) else { continue };
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let mut x = vec![0.1f32; 49];
+            x[10] = bad;
+            let (mut s, mut o) = (b.scratch(), vec![0.0; 12]);
+            b.forward(&x, &mut s, &mut o);
+            assert!(o.iter().any(|v| !v.is_finite()), "bf16 on {isa} with {bad}: {o:?}");
         }
     }
 }

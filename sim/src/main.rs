@@ -164,6 +164,8 @@ enum Cmd {
 enum PrecisionArg {
     F32,
     Int8,
+    /// The f32 files, weights rounded to bf16 at load.
+    Bf16,
 }
 
 impl From<PrecisionArg> for scoop_toss::policy::Precision {
@@ -171,6 +173,7 @@ impl From<PrecisionArg> for scoop_toss::policy::Precision {
         match p {
             PrecisionArg::F32 => scoop_toss::policy::Precision::F32,
             PrecisionArg::Int8 => scoop_toss::policy::Precision::Int8,
+            PrecisionArg::Bf16 => scoop_toss::policy::Precision::Bf16,
         }
     }
 }
@@ -385,10 +388,7 @@ fn main() {
         }
         Cmd::Collect { models, precision, objects, episodes, seed, prefix } => {
             let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
-            let precision_name = match precision {
-                PrecisionArg::F32 => "f32",
-                PrecisionArg::Int8 => "int8",
-            };
+            let precision_name = scoop_toss::policy::Precision::from(precision).name();
             // Refuse early, with the reason, if the models are not there.
             let cfg = scoop_toss::controller::ControllerConfig::default();
             if let Err(e) = scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {

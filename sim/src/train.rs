@@ -73,6 +73,8 @@ pub trait PolicyTask: Task + Sized {
     fn change_curriculum(&mut self, _min_episodes: Option<u64>, _level: Option<u32>) -> Result<(), String> {
         Err(format!("{}: no curriculum to change", Self::NAME))
     }
+    /// Applies a fall penalty changed on resume.
+    fn set_fall_penalty(&mut self, penalty: f32);
     /// The card's task and options part.
     fn card_task(&self, settings: &RunSettings) -> String;
 }
@@ -300,6 +302,8 @@ pub struct Drive {
     pub set_curriculum_episodes: Option<u64>,
     /// On resume: move the curriculum to this level (scoop_toss).
     pub set_curriculum_level: Option<u32>,
+    /// On resume: change the reward added at a fall.
+    pub set_fall_penalty: Option<f32>,
 }
 
 /// CSV columns.
@@ -583,6 +587,10 @@ Provenance string in the files: `{prov}`
 }
 
 impl PolicyTask for Approach {
+    fn set_fall_penalty(&mut self, penalty: f32) {
+        self.options.fall_penalty = penalty;
+    }
+
     const ROLE: Role = Role::Approach;
     const NAME: &'static str = "approach";
 
@@ -645,6 +653,10 @@ effect column says what each is for.
 }
 
 impl PolicyTask for Meta {
+    fn set_fall_penalty(&mut self, penalty: f32) {
+        self.options.fall_penalty = penalty;
+    }
+
     const ROLE: Role = Role::Meta;
     const NAME: &'static str = "meta";
 
@@ -714,6 +726,10 @@ a fall.
 }
 
 impl PolicyTask for ScoopToss {
+    fn set_fall_penalty(&mut self, penalty: f32) {
+        self.options.fall_penalty = penalty;
+    }
+
     const ROLE: Role = Role::ScoopToss;
     const NAME: &'static str = "scoop_toss";
 
@@ -896,9 +912,22 @@ pub fn train<T: PolicyTask>(
             settings.changes.push(format!("iteration {}: curriculum set to level {l}", trainer.iteration()));
         }
     }
+    if let Some(p) = drive.set_fall_penalty {
+        if !drive.resume {
+            return Err("--set-fall-penalty changes a resumed run; a new run takes --fall-penalty".into());
+        }
+        trainer.env_mut().update_task(|t| t.set_fall_penalty(p));
+        settings.changes.push(format!(
+            "iteration {}: fall penalty {} -> {p}",
+            trainer.iteration(),
+            settings.fall_penalty
+        ));
+        settings.fall_penalty = p;
+    }
     if drive.set_entropy_coef.is_some()
         || drive.set_curriculum_episodes.is_some()
         || drive.set_curriculum_level.is_some()
+        || drive.set_fall_penalty.is_some()
     {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
@@ -1050,6 +1079,9 @@ pub struct TrainCli {
     /// level x 5 cm, load time limit 1 s + level x 0.5 s).
     #[arg(long, requires = "resume")]
     pub set_curriculum_level: Option<u32>,
+    /// With --resume: change the reward added at a fall from now on.
+    #[arg(long, requires = "resume", allow_hyphen_values = true)]
+    pub set_fall_penalty: Option<f32>,
     /// Checkpoint directory (default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<PathBuf>,
@@ -1092,6 +1124,7 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
         set_entropy_coef: cli.set_entropy_coef,
         set_curriculum_episodes: cli.set_curriculum_episodes,
         set_curriculum_level: cli.set_curriculum_level,
+        set_fall_penalty: cli.set_fall_penalty,
     };
     let (iteration, steps) = match cli.task {
         TaskName::Approach => {

@@ -125,6 +125,7 @@ fn drive(iterations: u64, resume: bool) -> Drive {
         set_entropy_coef: None,
         set_curriculum_episodes: None,
         set_curriculum_level: None,
+        set_fall_penalty: None,
     }
 }
 
@@ -288,6 +289,23 @@ fn a_resumed_run_can_lower_the_entropy_bonus_and_records_it() {
     assert_eq!(saved.changes, vec!["iteration 1: entropy coef 0.01 -> 0.001".to_string()]);
     let m = Model::load(p.models.join("approach.f32.safetensors")).unwrap();
     assert!(m.meta.provenance.contains("changed on resume: iteration 1: entropy coef 0.01 -> 0.001"));
+}
+
+#[test]
+fn a_resumed_run_can_change_its_fall_penalty() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = RunPaths { dir: tmp.path().join("ckpt"), models: tmp.path().to_path_buf() };
+    let s = RunSettings { fall_penalty: -50.0, ..tiny() };
+    assert!(train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-1.0), ..drive(1, false) }).is_err());
+    train::<Approach>(&s, &p, &drive(1, false)).unwrap();
+    let t = train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-150.0), ..drive(2, true) }).unwrap();
+    assert_eq!(t.env().task().options.fall_penalty, -150.0);
+    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    assert_eq!(saved.fall_penalty, -150.0);
+    assert_eq!(saved.changes, vec!["iteration 1: fall penalty -50 -> -150".to_string()]);
+    // A later plain resume keeps it (through run.json).
+    let t = train::<Approach>(&s, &p, &drive(3, true)).unwrap();
+    assert_eq!(t.env().task().options.fall_penalty, -150.0);
 }
 
 #[test]

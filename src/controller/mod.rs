@@ -143,7 +143,7 @@ pub fn load(
         hashes.insert(role.name().to_string(), hash);
         loaded.push(m);
     }
-    let policy = HierarchicalPolicy::new(&loaded[0], &loaded[1], &loaded[2])?;
+    let policy = HierarchicalPolicy::with_precision(&loaded[0], &loaded[1], &loaded[2], precision)?;
     Ok((Controller::new(policy, config), hashes, lines))
 }
 

@@ -7,10 +7,13 @@
 //!   runtime ISA detection.
 //! - [`int8::MlpInt8`]: per-output-channel symmetric int8 weights, dynamic
 //!   per-layer u8 activations, i32 accumulation (AVX512-VNNI when present).
+//! - [`bf16::MlpBf16`]: f32 networks rounded to bfloat16, f32 accumulation
+//!   (AVX512-BF16 when present): half the bytes of f32, no calibration.
 //!
 //! Every forward writes into caller-owned buffers ([`Scratch`]) and
 //! allocates nothing.
 
+pub mod bf16;
 pub mod cpu;
 pub mod elu;
 pub mod f32_kernel;

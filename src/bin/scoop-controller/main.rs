@@ -28,6 +28,8 @@ struct Cli {
 enum PrecisionArg {
     F32,
     Int8,
+    /// The f32 files, weights rounded to bf16 at load.
+    Bf16,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -167,6 +169,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
     let precision = match args.precision {
         PrecisionArg::F32 => Precision::F32,
         PrecisionArg::Int8 => Precision::Int8,
+        PrecisionArg::Bf16 => Precision::Bf16,
     };
     let mode = match args.mode {
         ModeArg::Auto => RunMode::Auto,
