@@ -140,7 +140,13 @@ impl PolicyNetwork {
                 model.check_compatible(role)?;
                 let k = MlpBf16::new(n);
                 let scratch = k.scratch();
-                Ok(Self { kernel: Kernel::Bf16(k), scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role })
+                Ok(Self {
+                    kernel: Kernel::Bf16(k),
+                    scales: model.meta.obs.clone(),
+                    input: [0.0; OBS_DIM],
+                    scratch,
+                    role,
+                })
             }
             (p, _) => Err(ModelError::Incompatible(format!(
                 "{} precision needs {} weights, the model holds {stored}",

@@ -64,6 +64,10 @@ pub struct SceneConfig {
     /// instead of where `placement` says: an option of the scoop_toss task
     /// (paper: 0), so the toss can be learned before the scoop is.
     pub in_scoop_fraction: f32,
+    /// Fraction of `Placement::AroundBase` targets drawn behind the robot
+    /// (within 30 deg of straight back, same radius law): an option of the
+    /// approach task (paper: 0) for the turn-around its falls come from.
+    pub rear_fraction: f32,
     /// STI (paper, appendix D): every reset starts the robot in a state
     /// drawn from this buffer (objects placed anew around it); `None`: the
     /// default pose.
@@ -81,6 +85,7 @@ impl Default for SceneConfig {
             armature: crate::model::LINK_ARMATURE,
             start_height: 0.33,
             in_scoop_fraction: 0.0,
+            rear_fraction: 0.0,
             sti: None,
         }
     }

@@ -152,7 +152,7 @@ enum Cmd {
         out: String,
     },
     /// Train an expert with PPO (resumable; Ctrl-C checkpoints and exits).
-    Train(scoop_sim::train::TrainCli),
+    Train(Box<scoop_sim::train::TrainCli>),
     /// Export a task's latest checkpoint into models/ (f32, int8, card).
     Export(scoop_sim::train::ExportCli),
     /// Evaluate an expert (f32 and int8 through the runtime's kernels).

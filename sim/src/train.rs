@@ -75,6 +75,11 @@ pub trait PolicyTask: Task + Sized {
     }
     /// Applies a fall penalty changed on resume.
     fn set_fall_penalty(&mut self, penalty: f32);
+    /// Applies a rear-target fraction changed on resume; `Err` if the task
+    /// has no such option.
+    fn set_rear_fraction(&mut self, _fraction: f32) -> Result<(), String> {
+        Err(format!("{}: no rear-target option (approach only)", Self::NAME))
+    }
     /// The card's task and options part.
     fn card_task(&self, settings: &RunSettings) -> String;
 }
@@ -141,6 +146,11 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub in_scoop_fraction: f32,
+    /// Option (approach): fraction of targets drawn behind the robot, within
+    /// 30 deg of straight back (paper: 0, uniform).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub rear_fraction: f32,
     /// Option: solver iterations (sim default 4).
     #[arg(long, default_value_t = crate::model::SOLVER_ITERATIONS)]
     pub solver_iterations: usize,
@@ -197,6 +207,7 @@ impl RunSettings {
                 min_episodes: self.curriculum_episodes.unwrap_or(500),
             }),
             solver_iterations: self.solver_iterations,
+            rear_fraction: self.rear_fraction,
             ..ApproachOptions::default()
         }
     }
@@ -304,6 +315,8 @@ pub struct Drive {
     pub set_curriculum_level: Option<u32>,
     /// On resume: change the reward added at a fall.
     pub set_fall_penalty: Option<f32>,
+    /// On resume: change the fraction of targets behind the robot (approach).
+    pub set_rear_fraction: Option<f32>,
 }
 
 /// CSV columns.
@@ -591,6 +604,11 @@ impl PolicyTask for Approach {
         self.options.fall_penalty = penalty;
     }
 
+    fn set_rear_fraction(&mut self, fraction: f32) -> Result<(), String> {
+        self.options.rear_fraction = fraction;
+        Ok(())
+    }
+
     const ROLE: Role = Role::Approach;
     const NAME: &'static str = "approach";
 
@@ -634,6 +652,7 @@ effect column says what each is for.
 | target-radius curriculum | {cur} [none] | short walks first: early successes to learn from; the evaluation always uses the full 5 m |
 | solver iterations | {si} [n/a; sim default 4] | 4 is the sim's default (fewer creep or fall, MEASURED.md) |
 | warm start | {ws} [none] | |
+| rear-target fraction | {rear} [0, uniform] | extra targets within 30 deg of straight back: the evaluation's falls were all turn-arounds to targets behind |
 
 "#,
             radius = o.radius,
@@ -648,6 +667,7 @@ effect column says what each is for.
             )),
             si = o.solver_iterations,
             ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
+            rear = o.rear_fraction,
         )
     }
 }
@@ -924,10 +944,28 @@ pub fn train<T: PolicyTask>(
         ));
         settings.fall_penalty = p;
     }
+    if let Some(f) = drive.set_rear_fraction {
+        if !drive.resume {
+            return Err("--set-rear-fraction changes a resumed run; a new run takes --rear-fraction".into());
+        }
+        if !(0.0..=1.0).contains(&f) {
+            return Err(format!("--set-rear-fraction {f}: a fraction in [0, 1]"));
+        }
+        let mut result = Ok(());
+        trainer.env_mut().update_task(|t| result = t.set_rear_fraction(f));
+        result?;
+        settings.changes.push(format!(
+            "iteration {}: rear-target fraction {} -> {f}",
+            trainer.iteration(),
+            settings.rear_fraction
+        ));
+        settings.rear_fraction = f;
+    }
     if drive.set_entropy_coef.is_some()
         || drive.set_curriculum_episodes.is_some()
         || drive.set_curriculum_level.is_some()
         || drive.set_fall_penalty.is_some()
+        || drive.set_rear_fraction.is_some()
     {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
@@ -1082,6 +1120,10 @@ pub struct TrainCli {
     /// With --resume: change the reward added at a fall from now on.
     #[arg(long, requires = "resume", allow_hyphen_values = true)]
     pub set_fall_penalty: Option<f32>,
+    /// With --resume: change the fraction of targets drawn behind the robot
+    /// (approach) from now on.
+    #[arg(long, requires = "resume")]
+    pub set_rear_fraction: Option<f32>,
     /// Checkpoint directory (default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<PathBuf>,
@@ -1125,6 +1167,7 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
         set_curriculum_episodes: cli.set_curriculum_episodes,
         set_curriculum_level: cli.set_curriculum_level,
         set_fall_penalty: cli.set_fall_penalty,
+        set_rear_fraction: cli.set_rear_fraction,
     };
     let (iteration, steps) = match cli.task {
         TaskName::Approach => {

@@ -692,6 +692,16 @@ fn place_objects(
                 let centre = tip + trunk.rotation * Vec3::new(0.05, 0.0, 0.0);
                 sample_disc(rng, centre, *radius, 0.0, trunk, &out, z)
             }
+            // The extra draw only when the option is on: the paper's scene
+            // keeps its random stream (and every seeded evaluation its targets).
+            Placement::AroundBase { radius, min }
+                if config.rear_fraction > 0.0 && rng.random_range(0.0..1.0f32) < config.rear_fraction =>
+            {
+                let fwd = trunk.rotation * Vec3::X;
+                let back = fwd.y.atan2(fwd.x) + core::f32::consts::PI;
+                let sector = (back - core::f32::consts::FRAC_PI_6, back + core::f32::consts::FRAC_PI_6);
+                sample_disc_in(rng, trunk.translation, *radius, *min, sector, trunk, &out, z)
+            }
             Placement::AroundBase { radius, min } => sample_disc(rng, trunk.translation, *radius, *min, trunk, &out, z),
         };
         out.push((kind, Pose::from_translation(pos)));
@@ -711,10 +721,25 @@ fn sample_disc(
     placed: &[(crate::objects::ObjectKind, Pose)],
     z: f32,
 ) -> Vec3 {
+    sample_disc_in(rng, centre, radius, min, (0.0, core::f32::consts::TAU), trunk, placed, z)
+}
+
+/// [`sample_disc`] restricted to the angles `sector` (world frame, rad).
+#[allow(clippy::too_many_arguments)]
+fn sample_disc_in(
+    rng: &mut Xoshiro256PlusPlus,
+    centre: Vec3,
+    radius: f32,
+    min: f32,
+    sector: (f32, f32),
+    trunk: &Pose,
+    placed: &[(crate::objects::ObjectKind, Pose)],
+    z: f32,
+) -> Vec3 {
     let mut p = Vec3::new(centre.x, centre.y, z);
     for _ in 0..64 {
         let u: f32 = rng.random_range(0.0..1.0);
-        let a: f32 = rng.random_range(0.0..core::f32::consts::TAU);
+        let a: f32 = rng.random_range(sector.0..sector.1);
         let r = (min * min + (radius * radius - min * min).max(0.0) * u).sqrt();
         p = Vec3::new(centre.x + r * a.cos(), centre.y + r * a.sin(), z);
         let b = trunk.inverse_transform_point(p);
@@ -728,4 +753,44 @@ fn sample_disc(
         }
     }
     p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Bearing of object 0 from the trunk's heading, rad in (-pi, pi].
+    fn bearing(w: &World) -> f32 {
+        let t = w.trunk_pose();
+        let o = t.inverse_transform_point(Vec3::from(w.object_position(0)));
+        o.y.atan2(o.x)
+    }
+
+    #[test]
+    fn rear_fraction_puts_targets_behind_and_off_keeps_the_paper_scene() {
+        let scene = |rear_fraction| SceneConfig {
+            placement: Placement::AroundBase { radius: 5.0, min: 0.0 },
+            rear_fraction,
+            ..SceneConfig::default()
+        };
+        let mut behind = World::new(scene(1.0), 3);
+        let mut uniform = World::new(scene(0.0), 3);
+        let mut front = 0;
+        for seed in 0..40 {
+            behind.reset(seed);
+            assert!(bearing(&behind).abs() > 150f32.to_radians() - 0.05, "seed {seed}: {}", bearing(&behind));
+            uniform.reset(seed);
+            front += (bearing(&uniform).abs() < 90f32.to_radians()) as usize;
+        }
+        assert!(front > 5, "uniform targets also lie in front ({front}/40)");
+        // Off draws nothing extra: the same seed gives the same target as a
+        // scene without the field set.
+        let mut a = World::new(scene(0.0), 7);
+        let mut b = World::new(
+            SceneConfig { placement: Placement::AroundBase { radius: 5.0, min: 0.0 }, ..Default::default() },
+            7,
+        );
+        assert_eq!(a.reset(11).target, b.reset(11).target);
+        assert_eq!(a.object_position(0), b.object_position(0));
+    }
 }

@@ -102,6 +102,7 @@ fn tiny() -> RunSettings {
         curriculum_threshold: Some(0.8),
         curriculum_episodes: Some(2),
         in_scoop_fraction: 0.0,
+        rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
         meta_timeout: Some(2.0),
@@ -126,6 +127,7 @@ fn drive(iterations: u64, resume: bool) -> Drive {
         set_curriculum_episodes: None,
         set_curriculum_level: None,
         set_fall_penalty: None,
+        set_rear_fraction: None,
     }
 }
 

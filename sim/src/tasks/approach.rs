@@ -190,6 +190,9 @@ pub struct ApproachOptions {
     pub curriculum: Option<RadiusCurriculum>,
     /// Solver iterations (paper: n/a; default the sim's).
     pub solver_iterations: usize,
+    /// Fraction of training targets drawn behind the robot
+    /// ([`SceneConfig::rear_fraction`]; paper: 0, targets uniform).
+    pub rear_fraction: f32,
 }
 
 impl Default for ApproachOptions {
@@ -204,6 +207,7 @@ impl Default for ApproachOptions {
             dt_scale: false,
             curriculum: None,
             solver_iterations: crate::model::SOLVER_ITERATIONS,
+            rear_fraction: 0.0,
         }
     }
 }
@@ -289,8 +293,10 @@ impl Task for Approach {
         "approach"
     }
 
+    /// The training scene: the current radius, and the rear-target option
+    /// (evaluation scenes come from [`Approach::scene_with_radius`]: uniform).
     fn scene(&self) -> SceneConfig {
-        self.scene_with_radius(self.current_radius)
+        SceneConfig { rear_fraction: self.options.rear_fraction, ..self.scene_with_radius(self.current_radius) }
     }
 
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome {
@@ -345,7 +351,7 @@ impl Task for Approach {
             None => "no curriculum".into(),
         };
         format!(
-            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}",
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}",
             o.radius,
             o.weights,
             o.terminate_on_fall,
@@ -353,7 +359,8 @@ impl Task for Approach {
             o.success_bonus,
             o.reg_scale,
             o.dt_scale,
-            o.solver_iterations
+            o.solver_iterations,
+            o.rear_fraction
         )
     }
 }
