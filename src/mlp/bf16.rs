@@ -14,7 +14,7 @@
 //! `B` outputs and each pair of inputs `(2p, 2p + 1)`, output `o`'s two
 //! weights sit side by side, which is what one `vdpbf16ps` lane reads.
 
-use super::elu::elu_in_place;
+use super::elu::elu_coarse_in_place;
 use super::f32_kernel::UnsupportedIsa;
 use super::{Activation, DenseMlp, Scratch};
 use crate::mlp::cpu::Isa;
@@ -220,7 +220,7 @@ fn forward_generic(
         dense(l, &xb[..l.in_pairs], y);
         if k < last {
             match net.activation {
-                Activation::Elu => elu_in_place(&mut y[..l.out_dim]),
+                Activation::Elu => elu_coarse_in_place(&mut y[..l.out_dim]),
             }
         } else {
             out[..l.out_dim].copy_from_slice(&y[..l.out_dim]);

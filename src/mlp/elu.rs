@@ -53,6 +53,50 @@ pub fn elu_in_place(xs: &mut [f32]) {
     }
 }
 
+/// `exp(x)` for `x` in [-87, 0] to 5e-5 relative: one-constant range
+/// reduction and a degree-4 polynomial, 8 fewer operations than
+/// [`exp_neg`].
+#[inline(always)]
+fn exp_neg_coarse(x: f32) -> f32 {
+    let x = x.max(-87.0);
+    let t = x * LOG2E + ROUND_MAGIC;
+    let n = t - ROUND_MAGIC;
+    let r = x - n * core::f32::consts::LN_2;
+    // Taylor to degree 4 on |r| <= ln2/2: error below r^5/120 = 4.2e-5.
+    let p = 1.0 / 24.0;
+    let p = p * r + 1.0 / 6.0;
+    let p = p * r + 0.5;
+    let p = p * r + 1.0;
+    let p = p * r + 1.0;
+    let bits = (t.to_bits() as i32).wrapping_sub(ROUND_MAGIC.to_bits() as i32);
+    p * f32::from_bits(((bits + 127) << 23) as u32)
+}
+
+/// ELU with an `exp` good to 5e-5, for the int8 and bf16 kernels: their
+/// next step rounds the activations to 8 bits (int8: a step of 1/255 of the
+/// layer's range; bf16: 2^-8 relative), so [`elu`]'s 2e-7 buys nothing,
+/// and ELU was a fifth of an int8 forward.
+#[inline(always)]
+pub fn elu_coarse(x: f32) -> f32 {
+    let e = exp_neg_coarse(x.min(0.0)) - 1.0;
+    // As in `elu`: a NaN input stays NaN.
+    if x > 0.0 {
+        x
+    } else if x <= 0.0 {
+        e
+    } else {
+        x
+    }
+}
+
+/// [`elu_coarse`] in place over a slice.
+#[inline(always)]
+pub fn elu_coarse_in_place(xs: &mut [f32]) {
+    for x in xs {
+        *x = elu_coarse(*x);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -68,6 +112,23 @@ mod tests {
             x += 0.001;
         }
         assert!(worst < 2e-7, "worst abs error {worst}");
+    }
+
+    #[test]
+    fn coarse_matches_libm_to_its_stated_bound() {
+        let mut worst = 0.0f64;
+        let mut x = -90.0f32;
+        while x < 10.0 {
+            let want = if x > 0.0 { x as f64 } else { (x as f64).exp_m1() };
+            worst = worst.max((elu_coarse(x) as f64 - want).abs());
+            x += 0.001;
+        }
+        assert!(worst < 5e-5, "worst abs error {worst}");
+        assert!(worst > 1e-7, "coarser than the exact one, as stated ({worst})");
+        assert_eq!(elu_coarse(0.0), 0.0);
+        assert_eq!(elu_coarse(2.5), 2.5);
+        assert_eq!(elu_coarse(-1000.0), -1.0);
+        assert!(elu_coarse(f32::NAN).is_nan());
     }
 
     #[test]

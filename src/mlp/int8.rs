@@ -18,7 +18,7 @@
 //! fit L1 and come from L2 on every call).
 
 use super::cpu::Isa;
-use super::elu::elu_in_place;
+use super::elu::elu_coarse_in_place;
 use super::f32_kernel::UnsupportedIsa;
 use super::{Activation, DenseLayer, DenseMlp, Scratch};
 
@@ -225,7 +225,7 @@ impl MlpInt8 {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `with_isa` checked the CPU supports AVX512-VNNI.
             Isa::Avx512Vnni => unsafe { forward_vnni(self, input, scratch, out) },
-            _ => forward_generic(self, input, scratch, out, dot_portable),
+            _ => forward_generic(self, input, scratch, out, dot_run_portable),
         }
     }
 }
@@ -233,89 +233,140 @@ impl MlpInt8 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512vnni,avx2,fma")]
 unsafe fn forward_vnni(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
-    forward_generic(net, input, scratch, out, |l, xq, acc| {
+    forward_generic(net, input, scratch, out, |l, xq, run, acc| {
         // SAFETY: this function only runs where VNNI is supported, and the
-        // packed layer and buffers have the sizes `dot_vnni` reads.
-        unsafe { dot_vnni(l, xq, acc) }
+        // packed layer and buffers have the sizes `dot_run_vnni` reads.
+        unsafe { dot_run_vnni(l, xq, run, acc) }
     })
+}
+
+/// Running min and max of a layer's outputs in sixteen independent lanes
+/// (a single running min/max is a serial chain the compiler will not
+/// reorder), and whether all were finite. The lanes start at 0, so the
+/// range always includes 0.
+#[derive(Clone, Copy)]
+struct Range {
+    lo: [f32; 16],
+    hi: [f32; 16],
+    finite: bool,
+}
+
+impl Range {
+    const ZERO: Self = Self { lo: [0.0; 16], hi: [0.0; 16], finite: true };
+
+    /// Adds `x`: whole chunks of 16 here, a tail (only the network input
+    /// has one) through [`Range::add_tail`].
+    #[inline(always)]
+    fn add(&mut self, x: &[f32]) {
+        let (chunks, rest) = x.as_chunks::<16>();
+        // Locals, not fields: through `self` the lanes stayed in memory and
+        // the loop did not vectorize.
+        let (mut lo, mut hi, mut finite) = (self.lo, self.hi, self.finite);
+        for c in chunks {
+            for j in 0..16 {
+                lo[j] = if c[j] < lo[j] { c[j] } else { lo[j] };
+                hi[j] = if c[j] > hi[j] { c[j] } else { hi[j] };
+                finite &= c[j].is_finite();
+            }
+        }
+        *self = Self { lo, hi, finite };
+        if !rest.is_empty() {
+            self.add_tail(rest);
+        }
+    }
+
+    #[inline(never)]
+    fn add_tail(&mut self, rest: &[f32]) {
+        for (j, &v) in rest.iter().enumerate() {
+            self.lo[j] = if v < self.lo[j] { v } else { self.lo[j] };
+            self.hi[j] = if v > self.hi[j] { v } else { self.hi[j] };
+            self.finite &= v.is_finite();
+        }
+    }
+
+    /// The u8 scale and zero point of the range, or `None` if a value was
+    /// NaN or infinite (the caller then reports a non-finite output rather
+    /// than computing with a meaningless range).
+    #[inline(always)]
+    fn quantization(mut self) -> Option<(f32, f32)> {
+        if !self.finite {
+            return None;
+        }
+        // Pairwise halving: 4 dependent steps instead of a 16-long chain.
+        for half in [8, 4, 2, 1] {
+            for j in 0..half {
+                self.lo[j] = if self.lo[j + half] < self.lo[j] { self.lo[j + half] } else { self.lo[j] };
+                self.hi[j] = if self.hi[j + half] > self.hi[j] { self.hi[j + half] } else { self.hi[j] };
+            }
+        }
+        let range = self.hi[0] - self.lo[0];
+        let s = if range > 0.0 && range.is_finite() { range / 255.0 } else { 1.0 };
+        let z = (-self.lo[0] * (1.0 / s)).round_ties_even().clamp(0.0, 255.0);
+        Some((s, z))
+    }
 }
 
 /// The float stages around the integer dot product; inlined into each ISA
 /// wrapper. Every float operation is plain mul/add so all paths agree bit
 /// for bit.
+///
+/// A layer runs as a sequence of block runs (8, 4, 1 blocks of 16 outputs):
+/// each run's dot product is followed at once by its dequantization, ELU
+/// and the running range of the next layer's input, so that float work
+/// overlaps the weight stream of the next run instead of waiting for the
+/// whole layer.
 #[inline(always)]
 fn forward_generic(
     net: &MlpInt8,
     input: &[f32],
     scratch: &mut Scratch,
     out: &mut [f32],
-    dot: impl Fn(&PackedLayer, &[u8], &mut [i32]),
+    dot_run: impl Fn(&PackedLayer, &[u8], (usize, usize), &mut [i32]),
 ) {
     let Scratch { a, q, acc, .. } = scratch;
     let last = net.layers.len() - 1;
+    let mut range = Range::ZERO;
+    range.add(&input[..net.layers[0].in_dim]);
     for (k, l) in net.layers.iter().enumerate() {
         let x: &[f32] = if k == 0 { &input[..l.in_dim] } else { &a[..l.in_dim] };
-        let Some((s_x, z)) = quantize_activations(x, &mut q[..l.in_pad]) else {
+        let Some((s_x, z)) = range.quantization() else {
             out[..net.out_dim()].fill(f32::NAN);
             return;
         };
-        dot(l, &q[..l.in_pad], &mut acc[..l.out_pad]);
-        let y = &mut a[..l.out_pad];
-        // Zipped equal-length slices: indexing here kept bounds checks in
-        // the loop and stopped it vectorizing.
-        let terms = acc[..l.out_pad].iter().zip(&l.weight_sum).zip(&l.scale).zip(&l.bias);
-        for (y, (((&acc, &sum), &scale), &bias)) in y.iter_mut().zip(terms) {
-            *y = (acc - z * sum) as f32 * (s_x * scale) + bias;
-        }
-        if k < last {
-            match net.activation {
-                Activation::Elu => elu_in_place(&mut y[..l.out_dim]),
+        quantize_activations(x, s_x, z, &mut q[..l.in_pad]);
+        let (s_x, z) = (s_x, z as i32);
+        let hidden = k < last;
+        range = Range::ZERO;
+        for (start, u) in block_runs(l.out_pad / 16) {
+            let o = start * 16..(start + u) * 16;
+            dot_run(l, &q[..l.in_pad], (start, u), &mut acc[o.clone()]);
+            let y = &mut a[o.clone()];
+            // Zipped equal-length slices: indexing here kept bounds checks in
+            // the loop and stopped it vectorizing.
+            let terms = acc[o.clone()].iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o.clone()]).zip(&l.bias[o]);
+            for (y, (((&acc, &sum), &scale), &bias)) in y.iter_mut().zip(terms) {
+                *y = (acc - z * sum) as f32 * (s_x * scale) + bias;
             }
-        } else {
-            out[..l.out_dim].copy_from_slice(&y[..l.out_dim]);
+            if hidden {
+                // The padding outputs are 0 (zero weights, scale and bias),
+                // and ELU(0) = 0: they leave the range as it is.
+                match net.activation {
+                    Activation::Elu => elu_coarse_in_place(y),
+                }
+                range.add(y);
+            }
+        }
+        if !hidden {
+            out[..l.out_dim].copy_from_slice(&a[..l.out_dim]);
         }
     }
 }
 
-/// Quantizes `x` into `xq` (u8 with zero point), zero-filling the padding.
-/// Returns the scale and the zero point, or `None` if `x` holds a NaN or an
-/// infinity (the caller then reports a non-finite output rather than
-/// computing with a meaningless range).
+/// Quantizes `x` into `xq` (u8 with scale `s` and zero point `z`),
+/// zero-filling the padding.
 #[inline(always)]
-fn quantize_activations(x: &[f32], xq: &mut [u8]) -> Option<(f32, i32)> {
-    // Sixteen independent lanes: a single running min/max is a serial chain
-    // the compiler will not reorder (it cost ~0.8 us per forward).
-    let (mut lo16, mut hi16) = ([0.0f32; 16], [0.0f32; 16]);
-    let mut finite = true;
-    let (chunks, rest) = x.as_chunks::<16>();
-    for c in chunks {
-        for j in 0..16 {
-            lo16[j] = if c[j] < lo16[j] { c[j] } else { lo16[j] };
-            hi16[j] = if c[j] > hi16[j] { c[j] } else { hi16[j] };
-            finite &= c[j].is_finite();
-        }
-    }
-    for (j, &v) in rest.iter().enumerate() {
-        lo16[j] = if v < lo16[j] { v } else { lo16[j] };
-        hi16[j] = if v > hi16[j] { v } else { hi16[j] };
-        finite &= v.is_finite();
-    }
-    if !finite {
-        return None;
-    }
-    // Pairwise halving: 4 dependent steps instead of a 16-long chain. The
-    // lanes started at 0, so the range always includes 0.
-    for half in [8, 4, 2, 1] {
-        for j in 0..half {
-            lo16[j] = if lo16[j + half] < lo16[j] { lo16[j + half] } else { lo16[j] };
-            hi16[j] = if hi16[j + half] > hi16[j] { hi16[j + half] } else { hi16[j] };
-        }
-    }
-    let (lo, hi) = (lo16[0], hi16[0]);
-    let range = hi - lo;
-    let s = if range > 0.0 && range.is_finite() { range / 255.0 } else { 1.0 };
+fn quantize_activations(x: &[f32], s: f32, z: f32, xq: &mut [u8]) {
     let inv = 1.0 / s;
-    let z = (-lo * inv).round_ties_even().clamp(0.0, 255.0);
     for (q, &v) in xq.iter_mut().zip(x) {
         // Adding 1.5 * 2^23 rounds to the nearest integer (ties to even) and
         // leaves it in the low mantissa bits: a pure bit operation that
@@ -324,14 +375,15 @@ fn quantize_activations(x: &[f32], xq: &mut [u8]) -> Option<(f32, i32)> {
         *q = t.to_bits() as u8;
     }
     xq[x.len()..].fill(0);
-    Some((s, z as i32))
 }
 
-/// Integer dot products of one layer, plain Rust.
-fn dot_portable(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
+/// Integer dot products of the blocks `run = (first, count)` of one layer,
+/// plain Rust; `acc` holds the run's `16 * count` outputs.
+fn dot_run_portable(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
     let groups = l.in_pad / 4;
     let blocks = l.out_pad / 16;
-    for (blk, a) in acc[..l.out_pad].chunks_exact_mut(16).enumerate() {
+    for (b, a) in acc.chunks_exact_mut(16).enumerate() {
+        let blk = run.0 + b;
         let mut s = [0i32; 16];
         for (g, x4) in xq[..l.in_pad].chunks_exact(4).enumerate() {
             let w = &l.weight[line_index(blocks, groups, blk, g)].0;
@@ -345,36 +397,27 @@ fn dot_portable(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
     }
 }
 
-/// Integer dot products of one layer with `vpdpbusd`, eight (or four) output
-/// blocks at a time so independent accumulators hide the instruction's
-/// latency.
+/// Integer dot products of one run of 8, 4 or 1 blocks with `vpdpbusd`;
+/// the run's independent accumulators hide the instruction's latency.
 ///
 /// # Safety
-/// The CPU must support AVX512-VNNI; `xq` holds `in_pad` bytes and `acc`
-/// `out_pad` values.
+/// The CPU must support AVX512-VNNI; `run` is one of the layer's
+/// [`block_runs`], `xq` holds `in_pad` bytes and `acc` `16 * run.1` values.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
-unsafe fn dot_vnni(l: &PackedLayer, xq: &[u8], acc: &mut [i32]) {
+unsafe fn dot_run_vnni(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
     let groups = l.in_pad / 4;
-    let blocks = l.out_pad / 16;
-    debug_assert!(xq.len() >= l.in_pad && acc.len() >= l.out_pad);
-    let w = l.weight.as_ptr().cast::<i8>();
-    let mut blk = 0;
-    // SAFETY (all calls): the run `blk..blk+U` owns lines
-    // `blk * groups .. (blk + U) * groups` of `weight`, which has
-    // `blocks * groups` lines; `acc` has 16 values per block. The runs are
-    // those of `block_runs`, the packing order.
-    while blk + 8 <= blocks {
-        unsafe { vnni_blocks::<8>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
-        blk += 8;
-    }
-    while blk + 4 <= blocks {
-        unsafe { vnni_blocks::<4>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
-        blk += 4;
-    }
-    while blk < blocks {
-        unsafe { vnni_blocks::<1>(w.add(blk * groups * 64), xq.as_ptr(), groups, acc.as_mut_ptr().add(blk * 16)) };
-        blk += 1;
+    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1);
+    // SAFETY: the run `first..first + count` owns lines `first * groups ..
+    // (first + count) * groups` of `weight` (the packing order of
+    // `block_runs`), which has `blocks * groups` lines.
+    unsafe {
+        let w = l.weight.as_ptr().cast::<i8>().add(run.0 * groups * 64);
+        match run.1 {
+            8 => vnni_blocks::<8>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
+            4 => vnni_blocks::<4>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
+            _ => vnni_blocks::<1>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
+        }
     }
 }
 
