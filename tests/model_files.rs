@@ -37,6 +37,24 @@ fn f32_round_trip_gives_identical_outputs() {
 }
 
 #[test]
+fn the_same_model_always_gives_the_same_bytes() {
+    // The metadata is a HashMap: without sorting, its order (and so the
+    // file) changed from one write to the next.
+    let m = f32_model(Role::Meta, 4);
+    let first = m.to_bytes().unwrap();
+    for _ in 0..8 {
+        assert_eq!(m.to_bytes().unwrap(), first);
+    }
+    let n = u64::from_le_bytes(first[..8].try_into().unwrap()) as usize;
+    assert_eq!(n % 8, 0, "header padded to 8 bytes");
+    let header = std::str::from_utf8(&first[8..8 + n]).unwrap();
+    let keys: Vec<usize> =
+        ["\"action_scale\"", "\"content_hash\"", "\"role\""].iter().map(|k| header.find(k).unwrap()).collect();
+    assert!(keys.windows(2).all(|w| w[0] < w[1]), "metadata keys sorted: {header}");
+    assert_eq!(Model::from_bytes(&first).unwrap(), m);
+}
+
+#[test]
 fn int8_round_trip_and_save_load() {
     let Weights::F32(net) = f32_model(Role::ScoopToss, 2).weights else { unreachable!() };
     let m =

@@ -301,11 +301,10 @@ pub fn run_eval(cli: &crate::eval::EvalCli, mf: &Model, mq: &Model) -> Result<()
     let paths = crate::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
     if let Ok(settings) = crate::train::load_settings(&paths) {
         use crate::train::PolicyTask as _;
-        let trainer_dir = paths.checkpoint();
         // The card shows the curriculum level reached: read it from the
         // checkpoint's task when there is one.
-        let task = scoop_ppo::Trainer::load(&trainer_dir, settings.env::<crate::tasks::scoop_toss::ScoopToss>()?)
-            .map(|t| t.env().task().clone())
+        let task = crate::train::read_checkpoint::<crate::tasks::scoop_toss::ScoopToss>(&settings, &paths)
+            .map(|(_, task)| task)
             .unwrap_or_else(|_| crate::tasks::scoop_toss::ScoopToss::from_settings(&settings));
         let summary = crate::train::summarize(&paths.csv());
         crate::train::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;

@@ -368,41 +368,48 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
     }
 
     fn load_state(&mut self, state: &[u8]) -> Result<(), String> {
-        let mut r = state.strip_prefix(STATE_MAGIC.as_slice()).ok_or("not a task environment state")?;
-        let mut take = |k: usize| -> Result<&[u8], String> {
-            if r.len() < k {
-                return Err("truncated task environment state".into());
-            }
-            let (a, rest) = r.split_at(k);
-            r = rest;
-            Ok(a)
-        };
-        let u32_at = |b: &[u8]| u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize;
-        let n = u32_at(take(4)?);
-        if n != self.vec.len() {
-            return Err(format!("state of {n} worlds, the environment has {}", self.vec.len()));
-        }
-        let mut counts = Vec::with_capacity(n);
-        for _ in 0..n {
-            counts.push(u64::from_le_bytes(take(8)?.try_into().expect("8 bytes")));
-        }
-        let m = u32_at(take(4)?);
-        let mut cur = Vec::with_capacity(m);
-        for _ in 0..m {
-            cur.push(f32::from_le_bytes(take(4)?.try_into().expect("4 bytes")));
-        }
-        if !r.is_empty() {
-            return Err("trailing bytes in task environment state".into());
+        let (counts, cur) = parse_env_state(state)?;
+        if counts.len() != self.vec.len() {
+            return Err(format!("state of {} worlds, the environment has {}", counts.len(), self.vec.len()));
         }
         self.task.set_curriculum_state(&cur)?;
         let scene = self.scene();
         self.vec.set_config(&scene);
         let infos = self.vec.reset_all_to(&counts);
-        let mut scratch = vec![0.0; n * OBS_DIM];
+        let mut scratch = vec![0.0; counts.len() * OBS_DIM];
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, &mut scratch);
         }
         self.fresh = true;
         Ok(())
     }
+}
+
+/// Splits a [`TaskEnv`] state (from `save_state`) into each world's episode
+/// count and the task's curriculum state, without an environment.
+pub fn parse_env_state(state: &[u8]) -> Result<(Vec<u64>, Vec<f32>), String> {
+    let mut r = state.strip_prefix(STATE_MAGIC.as_slice()).ok_or("not a task environment state")?;
+    let mut take = |k: usize| -> Result<&[u8], String> {
+        if r.len() < k {
+            return Err("truncated task environment state".into());
+        }
+        let (a, rest) = r.split_at(k);
+        r = rest;
+        Ok(a)
+    };
+    let u32_at = |b: &[u8]| u32::from_le_bytes(b.try_into().expect("4 bytes")) as usize;
+    let n = u32_at(take(4)?);
+    let mut counts = Vec::with_capacity(n.min(1 << 20));
+    for _ in 0..n {
+        counts.push(u64::from_le_bytes(take(8)?.try_into().expect("8 bytes")));
+    }
+    let m = u32_at(take(4)?);
+    let mut cur = Vec::with_capacity(m.min(1 << 20));
+    for _ in 0..m {
+        cur.push(f32::from_le_bytes(take(4)?.try_into().expect("4 bytes")));
+    }
+    if !r.is_empty() {
+        return Err("trailing bytes in task environment state".into());
+    }
+    Ok((counts, cur))
 }

@@ -75,6 +75,17 @@ pub trait PolicyTask: Task + Sized {
     }
     /// Applies a fall penalty changed on resume.
     fn set_fall_penalty(&mut self, penalty: f32);
+    /// Fills in what [`PolicyTask::make_env`] records for the provenance
+    /// (the meta-policy's expert files) when the task is rebuilt from a
+    /// checkpoint without its environment.
+    fn restore_provenance(&mut self, _settings: &RunSettings) -> Result<(), String> {
+        Ok(())
+    }
+    /// What [`PolicyTask::restore_provenance`] needs, recorded in run.json
+    /// when a run starts.
+    fn recorded_provenance(&self) -> Option<String> {
+        None
+    }
     /// Applies a rear-target fraction changed on resume; `Err` if the task
     /// has no such option.
     fn set_rear_fraction(&mut self, _fraction: f32) -> Result<(), String> {
@@ -170,6 +181,12 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub experts: Option<PathBuf>,
+    /// Meta: the expert files the run started over (content hashes and
+    /// training), recorded when it starts, so an export names the experts
+    /// it was trained with even after the files in `models/` change.
+    #[arg(skip)]
+    #[serde(default)]
+    pub experts_provenance: Option<String>,
     /// STI fine-tuning: the other expert's f32 model; its rollouts' robot
     /// states start every episode (paper, appendix D). Copied into the
     /// checkpoint directory so a resumed run rebuilds the same buffer.
@@ -487,16 +504,16 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
 }
 
 /// Writes `<role>.f32.safetensors` and `<role>.int8.safetensors`.
-pub fn export_models<E: scoop_ppo::VecEnv>(
+pub fn export_models(
     role: Role,
-    trainer: &Trainer<E>,
+    actor: &scoop_toss::mlp::DenseMlp,
     scales: &scoop_toss::observation::ObservationScales,
     provenance: &str,
     models: &Path,
 ) -> Result<(PathBuf, PathBuf), String> {
     let mut meta = ModelMeta::contract(role, provenance);
     meta.obs = scales.clone();
-    let model = trainer.export_model(meta);
+    let model = Model { meta, weights: scoop_toss::model::Weights::F32(actor.clone()) };
     let name = role.name();
     let f = models.join(format!("{name}.f32.safetensors"));
     let q = models.join(format!("{name}.int8.safetensors"));
@@ -596,7 +613,9 @@ Provenance string in the files: `{prov}`
         (Some(a), Some(b)) if b > a => format!("{}{}{}", &old[..a], section.trim_end(), &old[b + end.len()..]),
         _ => format!("{}\n\n{}", old.trim_end(), section.trim_end()),
     };
-    std::fs::write(path, new + "\n")
+    // Trimmed: the tail after the last section kept its newline, so each
+    // write added one more.
+    std::fs::write(path, format!("{}\n", new.trim_end()))
 }
 
 impl PolicyTask for Approach {
@@ -672,6 +691,29 @@ effect column says what each is for.
     }
 }
 
+/// The int8 expert files the meta-policy trains over (`--experts`, default
+/// `models`).
+fn meta_experts(settings: &RunSettings) -> Result<(Model, Model), String> {
+    let dir = settings.experts.clone().unwrap_or_else(|| PathBuf::from("models"));
+    let load = |role: Role| {
+        let p = dir.join(scoop_toss::policy::Precision::Int8.file_name(role));
+        Model::load(&p).map_err(|e| format!("{}: {e} (train and export the experts first)", p.display()))
+    };
+    Ok((load(Role::Approach)?, load(Role::ScoopToss)?))
+}
+
+/// Names the experts by content hash and training, for the provenance.
+fn experts_provenance(approach: &Model, scoop_toss: &Model) -> String {
+    let hash = |m: &Model| m.content_hash().unwrap_or_default();
+    format!(
+        "approach {} ({}), scoop_toss {} ({})",
+        hash(approach),
+        crate::eval::trained_for(&approach.meta.provenance),
+        hash(scoop_toss),
+        crate::eval::trained_for(&scoop_toss.meta.provenance)
+    )
+}
+
 impl PolicyTask for Meta {
     fn set_fall_penalty(&mut self, penalty: f32) {
         self.options.fall_penalty = penalty;
@@ -685,22 +727,22 @@ impl PolicyTask for Meta {
     }
 
     fn make_env(settings: &RunSettings) -> Result<TaskEnv<Self>, String> {
-        let dir = settings.experts.clone().unwrap_or_else(|| PathBuf::from("models"));
-        let load = |role: Role| {
-            let p = dir.join(scoop_toss::policy::Precision::Int8.file_name(role));
-            Model::load(&p).map_err(|e| format!("{}: {e} (train and export the experts first)", p.display()))
-        };
-        let (a, s) = (load(Role::Approach)?, load(Role::ScoopToss)?);
+        let (a, s) = meta_experts(settings)?;
         let mut task = Self::from_settings(settings);
-        let hash = |m: &Model| m.content_hash().unwrap_or_default();
-        task.experts = format!(
-            "approach {} ({}), scoop_toss {} ({})",
-            hash(&a),
-            crate::eval::trained_for(&a.meta.provenance),
-            hash(&s),
-            crate::eval::trained_for(&s.meta.provenance)
-        );
+        task.experts = experts_provenance(&a, &s);
         TaskEnv::with_experts(task, settings.num_envs, settings.seed, &a, &s)
+    }
+
+    fn restore_provenance(&mut self, settings: &RunSettings) -> Result<(), String> {
+        self.experts = settings
+            .experts_provenance
+            .clone()
+            .unwrap_or_else(|| "not recorded (the run started before run.json kept them)".into());
+        Ok(())
+    }
+
+    fn recorded_provenance(&self) -> Option<String> {
+        Some(self.experts.clone())
     }
 
     fn card_what(&self) -> String {
@@ -850,7 +892,7 @@ fn checkpoint<T: PolicyTask>(
     let summary = summarize(&paths.csv());
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(settings, trainer.env().task(), &summary);
-    export_models(T::ROLE, trainer, trainer.env().scales(), &prov, &paths.models)?;
+    export_models(T::ROLE, &trainer.actor_dense(), trainer.env().scales(), &prov, &paths.models)?;
     write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
     write_card(&paths.models, settings, trainer.env().task(), &summary).map_err(|e| e.to_string())
 }
@@ -878,13 +920,13 @@ pub fn open_trainer<T: PolicyTask>(
             }
             settings.sti_from = Some(copy);
         }
-        let settings = &settings;
         let mut t = Trainer::new(settings.env::<T>()?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
         if let Some(p) = &settings.warm_start {
             let m = Model::load(p).map_err(|e| e.to_string())?;
             t.warm_start_from_model(&m).map_err(|e| e.to_string())?;
         }
-        let json = serde_json::to_string_pretty(settings).expect("plain data");
+        settings.experts_provenance = t.env().task().recorded_provenance();
+        let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
         std::fs::write(paths.csv(), format!("{CSV_HEADER}\n")).map_err(|e| e.to_string())?;
         Ok((t, settings.clone()))
@@ -1036,14 +1078,32 @@ pub fn train<T: PolicyTask>(
 /// and the card (no training).
 pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
     let settings = load_settings(paths)?;
-    let trainer = Trainer::load(paths.checkpoint(), settings.env::<T>()?).map_err(|e| e.to_string())?;
-    let summary = summarize_upto(&paths.csv(), trainer.iteration());
+    let (saved, task) = read_checkpoint::<T>(&settings, paths)?;
+    let summary = summarize_upto(&paths.csv(), saved.state.iteration);
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
-    let prov = provenance(&settings, trainer.env().task(), &summary);
-    let out = export_models(T::ROLE, &trainer, trainer.env().scales(), &prov, &paths.models)?;
+    let prov = provenance(&settings, &task, &summary);
+    let scales = scoop_toss::observation::ObservationScales::default();
+    let out = export_models(T::ROLE, &saved.actor_dense(), &scales, &prov, &paths.models)?;
     write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
-    write_card(&paths.models, &settings, trainer.env().task(), &summary).map_err(|e| e.to_string())?;
+    write_card(&paths.models, &settings, &task, &summary).map_err(|e| e.to_string())?;
     Ok(out)
+}
+
+/// A run's checkpoint and its task as saved (curriculum included), read
+/// without building the training environment: no worlds, no expert
+/// networks, no STI collection.
+pub fn read_checkpoint<T: PolicyTask>(
+    settings: &RunSettings,
+    paths: &RunPaths,
+) -> Result<(scoop_ppo::SavedRun, T), String> {
+    let saved = scoop_ppo::SavedRun::read(paths.checkpoint()).map_err(|e| e.to_string())?;
+    let mut task = T::from_settings(settings);
+    if let Some(state) = &saved.env_state {
+        let (_, curriculum) = crate::rl::parse_env_state(state)?;
+        task.set_curriculum_state(&curriculum)?;
+    }
+    task.restore_provenance(settings)?;
+    Ok((saved, task))
 }
 
 /// Tasks with a trainer.

@@ -102,6 +102,7 @@ fn tiny() -> RunSettings {
         curriculum_threshold: Some(0.8),
         curriculum_episodes: Some(2),
         in_scoop_fraction: 0.0,
+        experts_provenance: None,
         rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
@@ -204,6 +205,16 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let h = scoop_toss::policy::HierarchicalPolicy::load_dir(&models, scoop_toss::policy::Precision::Int8);
     assert!(h.is_ok(), "{:?}", h.err());
     assert!(std::fs::read_to_string(models.join("README.md")).unwrap().contains("## meta ("));
+    // run.json keeps the experts it started over; an export names them even
+    // after the expert files change.
+    let recorded = scoop_sim::train::load_settings(&pm).unwrap().experts_provenance.unwrap();
+    let approach_hash = Model::load(models.join("approach.int8.safetensors")).unwrap().content_hash().unwrap();
+    assert!(recorded.contains(&approach_hash), "{recorded}");
+    std::fs::copy(models.join("scoop_toss.int8.safetensors"), models.join("approach.int8.safetensors")).ok();
+    scoop_sim::train::export_from_checkpoint::<Meta>(&pm).unwrap();
+    let prov = Model::load(models.join("meta.f32.safetensors")).unwrap().meta.provenance;
+    assert!(prov.contains(&recorded), "{prov}");
+    train::<Approach>(&tiny(), &pa, &drive(2, true)).unwrap();
     // STI: approach fine-tuning from the scoop_toss expert's states. The
     // source is copied beside the checkpoint, every world starts in a state
     // of the buffer, and a resume rebuilds the same buffer.
@@ -239,6 +250,10 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let again = std::fs::read_to_string(models.join("README.md")).unwrap();
     assert_eq!(again.matches("## scoop_toss (").count(), 1);
     assert_eq!(again.matches("## approach (").count(), 1);
+    // And writes the same card again (no blank lines piling up at the end).
+    scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
+    assert_eq!(std::fs::read_to_string(models.join("README.md")).unwrap(), again);
+    assert!(again.ends_with("-->\n"), "{:?}", &again[again.len() - 20..]);
 }
 
 #[test]
@@ -247,7 +262,7 @@ fn exported_actor_on_raw_observations_equals_the_trainer_on_scaled_ones() {
     t.iterate();
     let tmp = tempfile::tempdir().unwrap();
     let scales = t.env().scales().clone();
-    let (f, q) = export_models(Role::Approach, &t, &scales, "test", tmp.path()).unwrap();
+    let (f, q) = export_models(Role::Approach, &t.actor_dense(), &scales, "test", tmp.path()).unwrap();
     let mut net = PolicyNetwork::new(&Model::load(&f).unwrap(), Role::Approach).unwrap();
     let mut net8 = PolicyNetwork::new(&Model::load(&q).unwrap(), Role::Approach).unwrap();
     // Raw observations from the worlds.
@@ -327,6 +342,13 @@ fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
     // pool through run.json).
     let t = train::<ScoopToss>(&s, &p, &drive(3, true)).unwrap();
     assert_eq!((t.env().task().level, t.env().task().options.curriculum.min_episodes), (3, 500));
+    // Export reads the same task from the checkpoint without building worlds.
+    let saved_settings = scoop_sim::train::load_settings(&p).unwrap();
+    let (run, task) = scoop_sim::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).unwrap();
+    assert_eq!((run.state.iteration, task.level, task.options.curriculum.min_episodes), (3, 3, 500));
+    assert_eq!(&run.state, t.state());
+    std::fs::write(p.checkpoint(), b"not a checkpoint").unwrap();
+    assert!(scoop_sim::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).is_err());
     let bad = Drive { set_curriculum_level: Some(99), ..drive(4, true) };
     assert!(train::<ScoopToss>(&s, &p, &bad).is_err());
     assert!(train::<Approach>(&tiny(), &RunPaths { dir: tmp.path().join("a"), ..p.clone() }, &drive(1, false)).is_ok());

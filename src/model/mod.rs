@@ -370,7 +370,8 @@ impl Model {
             .map_err(|e| ModelError::Container(e.to_string()))?;
         let st = SafeTensors::deserialize(&draft).map_err(|e| ModelError::Container(e.to_string()))?;
         md.insert("content_hash".into(), content_hash(&md, &st));
-        safetensors::serialize(views, Some(md)).map_err(|e| ModelError::Container(e.to_string()))
+        let bytes = safetensors::serialize(views, Some(md)).map_err(|e| ModelError::Container(e.to_string()))?;
+        sorted_header(bytes)
     }
 
     /// Writes the file atomically (temporary file + rename), so a crash
@@ -419,6 +420,32 @@ impl Model {
 
 fn get<'a>(md: &'a HashMap<String, String>, key: &'static str) -> Result<&'a str, ModelError> {
     md.get(key).map(String::as_str).ok_or(ModelError::MissingMetadata(key))
+}
+
+/// Rewrites a safetensors header with its keys sorted. The metadata is a
+/// `HashMap`, so the writer's key order changes from run to run: the same
+/// model would give different bytes (and a spurious diff in version
+/// control) on every export. Tensor data and offsets are untouched.
+fn sorted_header(bytes: Vec<u8>) -> Result<Vec<u8>, ModelError> {
+    use std::collections::BTreeMap;
+    let bad = |e: String| ModelError::Container(format!("re-reading the written header: {e}"));
+    let n =
+        u64::from_le_bytes(bytes.get(..8).ok_or_else(|| bad("short".into()))?.try_into().expect("8 bytes")) as usize;
+    let header = bytes.get(8..8 + n).ok_or_else(|| bad("truncated".into()))?;
+    let mut map: BTreeMap<String, serde_json::Value> =
+        serde_json::from_slice(header).map_err(|e| bad(e.to_string()))?;
+    if let Some(md) = map.remove("__metadata__") {
+        let md: BTreeMap<String, String> = serde_json::from_value(md).map_err(|e| bad(e.to_string()))?;
+        map.insert("__metadata__".into(), serde_json::to_value(md).map_err(|e| bad(e.to_string()))?);
+    }
+    let mut out = serde_json::to_vec(&map).map_err(|e| bad(e.to_string()))?;
+    // The format pads the header with spaces to a multiple of 8.
+    out.resize(out.len().next_multiple_of(8), b' ');
+    let mut file = Vec::with_capacity(8 + out.len() + bytes.len() - 8 - n);
+    file.extend_from_slice(&(out.len() as u64).to_le_bytes());
+    file.extend_from_slice(&out);
+    file.extend_from_slice(&bytes[8 + n..]);
+    Ok(file)
 }
 
 fn json<T: serde::de::DeserializeOwned>(md: &HashMap<String, String>, key: &'static str) -> Result<T, ModelError> {

@@ -85,4 +85,4 @@ pub mod trainer;
 
 pub use config::{PpoConfig, Schedule};
 pub use env::{EpisodeEnd, StepOut, VecEnv};
-pub use trainer::{IterationStats, Trainer, TrainerError, TrainerState};
+pub use trainer::{IterationStats, SavedRun, Trainer, TrainerError, TrainerState};

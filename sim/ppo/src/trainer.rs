@@ -556,3 +556,30 @@ fn check_env<E: VecEnv>(env: &E) -> Result<(), TrainerError> {
     }
     Ok(())
 }
+
+/// A checkpoint read without building its environment: what export and
+/// inspection need (the actor, the counters, the environment's own saved
+/// state), at the cost of reading one file.
+#[derive(Clone, Debug)]
+pub struct SavedRun {
+    /// The run's PPO settings.
+    pub config: PpoConfig,
+    /// Networks, optimizer and counters.
+    pub state: TrainerState,
+    /// What the environment saved ([`VecEnv::save_state`]), if anything.
+    pub env_state: Option<Vec<u8>>,
+}
+
+impl SavedRun {
+    /// Reads a checkpoint written by [`Trainer::save`].
+    pub fn read(path: impl AsRef<Path>) -> Result<Self, TrainerError> {
+        let (config, state, env_state) = checkpoint::load(path.as_ref())?;
+        config.validate().map_err(TrainerError::Config)?;
+        Ok(Self { config, state, env_state })
+    }
+
+    /// The actor as a plain runtime network.
+    pub fn actor_dense(&self) -> DenseMlp {
+        self.state.ac.actor.to_dense()
+    }
+}
