@@ -51,21 +51,16 @@ fn objects() -> ObjectsMsg {
     o
 }
 
-/// Every case's samples, for the histogram plot at the end.
-static SAMPLES: std::sync::Mutex<Vec<(String, Vec<u64>)>> = std::sync::Mutex::new(Vec::new());
-
-fn keep(case: &str, ns: &[u64]) {
-    SAMPLES.lock().unwrap().push((case.to_string(), ns.to_vec()));
-}
-
 fn percentiles(mut ns: Vec<u64>) -> [f64; 4] {
     ns.sort_unstable();
     let at = |q: f64| ns[((ns.len() - 1) as f64 * q) as usize] as f64 / 1e3;
     [at(0.5), at(0.99), at(0.999), *ns.last().unwrap() as f64 / 1e3]
 }
 
-fn row(case: &str, ns: Vec<u64>, note: &str) {
-    keep(case, &ns);
+/// Prints one table row and keeps the samples in `kept` (for the
+/// histogram plot at the end).
+fn row(kept: &mut Vec<(String, Vec<u64>)>, case: &str, ns: Vec<u64>, note: &str) {
+    kept.push((case.to_string(), ns.clone()));
     let p = percentiles(ns);
     println!("| {case} | {:.1} | {:.1} | {:.1} | {:.1} | {note} |", p[0], p[1], p[2], p[3]);
 }
@@ -224,6 +219,7 @@ fn main() {
     println!("# Round trip state -> command, {TICKS} ticks each, microseconds\n");
     println!("| case | p50 | p99 | p99.9 | max | what answers |");
     println!("|---|---:|---:|---:|---:|---|");
+    let mut kept = Vec::new();
     for (precision, wake, robot) in [
         ("int8", "busy-poll", RobotWait::Spin),
         ("f32", "busy-poll", RobotWait::Spin),
@@ -238,6 +234,7 @@ fn main() {
         stop(ctl);
         let how = if robot == RobotWait::SpinThenEvent { "robot spins 50 us, then sleeps" } else { "" };
         row(
+            &mut kept,
             &format!(
                 "iceoryx2 {}, controller {precision}",
                 if robot == RobotWait::SpinThenEvent { "spin-then-event" } else { wake }
@@ -253,6 +250,7 @@ fn main() {
         let ns = iceoryx_round_trips(&prefix, busy, if busy { RobotWait::Spin } else { RobotWait::Event });
         h.join().unwrap();
         row(
+            &mut kept,
             &format!("iceoryx2 {}, bare echo", if busy { "busy-poll" } else { "event" }),
             ns,
             "echo thread, no inference",
@@ -262,6 +260,7 @@ fn main() {
         let ns = udp_round_trips(spin, int8, true);
         let kind = if spin { "spin" } else { "blocking" };
         row(
+            &mut kept,
             &format!("UDP loopback {kind}, controller {}", if int8 { "int8" } else { "f32" }),
             ns,
             "controller tick in a thread",
@@ -269,13 +268,16 @@ fn main() {
     }
     for spin in [true, false] {
         let ns = udp_round_trips(spin, true, false);
-        row(&format!("UDP loopback {}, bare echo", if spin { "spin" } else { "blocking" }), ns, "echo thread");
+        row(
+            &mut kept,
+            &format!("UDP loopback {}, bare echo", if spin { "spin" } else { "blocking" }),
+            ns,
+            "echo thread",
+        );
     }
     let plot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("ipc_latency.svg");
     // The controller cases; the bare echoes stay in the table.
-    let series: Vec<(String, Vec<(f64, f64)>)> = SAMPLES
-        .lock()
-        .unwrap()
+    let series: Vec<(String, Vec<(f64, f64)>)> = kept
         .iter()
         .filter(|(c, _)| c.contains("controller"))
         .map(|(c, ns)| (c.clone(), scoop_toss::plot::log_bins(ns)))

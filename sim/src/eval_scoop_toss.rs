@@ -230,26 +230,18 @@ pub fn run_eval(cli: &crate::eval::EvalCli, mf: &Model, mq: &Model) -> Result<()
         indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} trial sets {elapsed_precise}").expect("template"),
     );
     let mut by_sector = Vec::new();
+    let (mut all_f, mut all_q) = (Vec::new(), Vec::new());
     for (k, &sector) in SECTORS.iter().enumerate() {
         let trials = sample_trials(ObjectKind::Cube, sector, cli.per_sector, cli.seed.wrapping_add(1000 * k as u64));
         let (a, b) = (run_trials(mf, &trials)?, run_trials(mq, &trials)?);
         by_sector.push((sector_label(sector), Stages::of(&a), Stages::of(&b)));
+        all_f.extend(a);
+        all_q.extend(b);
         bar.inc(trials.len() as u64);
     }
-    let (all_f, all_q) = by_sector.iter().fold((Vec::new(), Vec::new()), |(mut f, mut q), r| {
-        f.push(r.1);
-        q.push(r.2);
-        (f, q)
-    });
-    let sum = |v: &[Stages]| Stages {
-        n: v.iter().map(|s| s.n).sum(),
-        counts: core::array::from_fn(|k| v.iter().map(|s| s.counts[k]).sum()),
-        falls: v.iter().map(|s| s.falls).sum(),
-        height_success: None,
-        height_failure: None,
-    };
     let mut rows1 = by_sector.clone();
-    rows1.push(("all".into(), sum(&all_f), sum(&all_q)));
+    // Over every trial, so the row has the mean heights too.
+    rows1.push(("all".into(), Stages::of(&all_f), Stages::of(&all_q)));
     let table1 = stage_table("sector (deg)", &rows1);
     let mut rows2 = Vec::new();
     if cli.per_object > 0 {
