@@ -58,23 +58,30 @@ fn f32_simd_paths_agree_with_portable() {
     }
 }
 
-/// Max and mean absolute error of int8 against f32 over `n` N(0,1) inputs.
-fn int8_error(net: &DenseMlp, isa: Isa, n: usize) -> (f32, f32) {
-    let q = MlpInt8::with_isa(&QuantizedMlp::quantize(net), isa).unwrap();
+/// Max and mean absolute error of `forward` against f32 over `n` N(0,1)
+/// inputs.
+fn error_against_f32(net: &DenseMlp, n: usize, mut forward: impl FnMut(&[f32], &mut [f32])) -> (f32, f32) {
     let f = MlpF32::new(net);
-    let (mut sq, mut sf) = (q.scratch(), f.scratch());
-    let (mut oq, mut of) = (vec![0.0; q.out_dim()], vec![0.0; f.out_dim()]);
+    let mut sf = f.scratch();
+    let (mut o, mut of) = (vec![0.0; f.out_dim()], vec![0.0; f.out_dim()]);
     let (mut max, mut sum, mut count) = (0.0f32, 0.0f32, 0);
     for x in inputs(n, net.in_dim(), 9) {
-        q.forward(&x, &mut sq, &mut oq);
+        forward(&x, &mut o);
         f.forward(&x, &mut sf, &mut of);
-        for (a, b) in oq.iter().zip(&of) {
+        for (a, b) in o.iter().zip(&of) {
             max = max.max((a - b).abs());
             sum += (a - b).abs();
             count += 1;
         }
     }
     (max, sum / count as f32)
+}
+
+/// Max and mean absolute error of int8 against f32 over `n` N(0,1) inputs.
+fn int8_error(net: &DenseMlp, isa: Isa, n: usize) -> (f32, f32) {
+    let q = MlpInt8::with_isa(&QuantizedMlp::quantize(net), isa).unwrap();
+    let mut s = q.scratch();
+    error_against_f32(net, n, |x, o| q.forward(x, &mut s, o))
 }
 
 /// The stated int8 bound: on Xavier-initialized 49-256-128-64-12 networks and
@@ -176,20 +183,8 @@ fn non_finite_input_gives_non_finite_output() {
 /// N(0,1) inputs.
 fn bf16_error(net: &DenseMlp, isa: Isa, n: usize) -> (f32, f32) {
     let b = MlpBf16::with_isa(net, isa).unwrap();
-    let f = MlpF32::new(net);
-    let (mut sb, mut sf) = (b.scratch(), f.scratch());
-    let (mut ob, mut of) = (vec![0.0; b.out_dim()], vec![0.0; f.out_dim()]);
-    let (mut max, mut sum, mut count) = (0.0f32, 0.0f32, 0);
-    for x in inputs(n, net.in_dim(), 9) {
-        b.forward(&x, &mut sb, &mut ob);
-        f.forward(&x, &mut sf, &mut of);
-        for (a, c) in ob.iter().zip(&of) {
-            max = max.max((a - c).abs());
-            sum += (a - c).abs();
-            count += 1;
-        }
-    }
-    (max, sum / count as f32)
+    let mut s = b.scratch();
+    error_against_f32(net, n, |x, o| b.forward(x, &mut s, o))
 }
 
 /// The stated bf16 bound, on the same networks and inputs as int8's:
