@@ -334,6 +334,9 @@ pub struct Drive {
     pub set_fall_penalty: Option<f32>,
     /// On resume: change the fraction of targets behind the robot (approach).
     pub set_rear_fraction: Option<f32>,
+    /// On resume: a change made outside the run's settings (the scene, the
+    /// robot), recorded in run.json, the provenance and the card.
+    pub record_change: Option<String>,
 }
 
 /// CSV columns.
@@ -1003,11 +1006,18 @@ pub fn train<T: PolicyTask>(
         ));
         settings.rear_fraction = f;
     }
+    if let Some(what) = &drive.record_change {
+        if !drive.resume {
+            return Err("--record-change records a change to a resumed run".into());
+        }
+        settings.changes.push(format!("iteration {}: {what}", trainer.iteration()));
+    }
     if drive.set_entropy_coef.is_some()
         || drive.set_curriculum_episodes.is_some()
         || drive.set_curriculum_level.is_some()
         || drive.set_fall_penalty.is_some()
         || drive.set_rear_fraction.is_some()
+        || drive.record_change.is_some()
     {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
@@ -1184,6 +1194,10 @@ pub struct TrainCli {
     /// (approach) from now on.
     #[arg(long, requires = "resume")]
     pub set_rear_fraction: Option<f32>,
+    /// With --resume: record a change made outside the run's settings (the
+    /// scene or the robot changed in code) in run.json and the card.
+    #[arg(long, requires = "resume")]
+    pub record_change: Option<String>,
     /// Checkpoint directory (default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<PathBuf>,
@@ -1228,6 +1242,7 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
         set_curriculum_level: cli.set_curriculum_level,
         set_fall_penalty: cli.set_fall_penalty,
         set_rear_fraction: cli.set_rear_fraction,
+        record_change: cli.record_change.clone(),
     };
     let (iteration, steps) = match cli.task {
         TaskName::Approach => {

@@ -129,6 +129,7 @@ fn drive(iterations: u64, resume: bool) -> Drive {
         set_curriculum_level: None,
         set_fall_penalty: None,
         set_rear_fraction: None,
+        record_change: None,
     }
 }
 
@@ -323,6 +324,11 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     // A later plain resume keeps it (through run.json).
     let t = train::<Approach>(&s, &p, &drive(3, true)).unwrap();
     assert_eq!(t.env().task().options.fall_penalty, -150.0);
+    // A change outside the settings is recorded as said.
+    let d = Drive { record_change: Some("scoop mounted lower".into()), ..drive(3, true) };
+    train::<Approach>(&s, &p, &d).unwrap();
+    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    assert_eq!(saved.changes.last().unwrap(), "iteration 3: scoop mounted lower");
 }
 
 #[test]
