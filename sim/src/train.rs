@@ -517,6 +517,9 @@ pub fn export_models(
     let mut meta = ModelMeta::contract(role, provenance);
     meta.obs = scales.clone();
     let model = Model { meta, weights: scoop_toss::model::Weights::F32(actor.clone()) };
+    // Before anything is written: a checkpoint of another task (a wrong
+    // --dir) must not overwrite this role's good files.
+    model.check_compatible(role).map_err(|e| format!("the checkpoint's actor does not fit {}: {e}", role.name()))?;
     let name = role.name();
     let f = models.join(format!("{name}.f32.safetensors"));
     let q = models.join(format!("{name}.int8.safetensors"));
@@ -948,6 +951,13 @@ pub fn train<T: PolicyTask>(
             paths.checkpoint().display()
         ));
     }
+    if !drive.resume && settings.rear_fraction != 0.0 {
+        if !(0.0..=1.0).contains(&settings.rear_fraction) {
+            return Err(format!("--rear-fraction {}: a fraction in [0, 1]", settings.rear_fraction));
+        }
+        // Refused by tasks without the option, rather than recorded unused.
+        T::from_settings(settings).set_rear_fraction(settings.rear_fraction)?;
+    }
     let (mut trainer, mut settings) = open_trainer::<T>(settings, paths, drive.resume, drive.update_threads)?;
     if let Some(c) = drive.set_entropy_coef {
         if !drive.resume {
@@ -978,6 +988,9 @@ pub fn train<T: PolicyTask>(
         }
     }
     if let Some(p) = drive.set_fall_penalty {
+        if !p.is_finite() {
+            return Err(format!("--set-fall-penalty {p}: a finite number"));
+        }
         if !drive.resume {
             return Err("--set-fall-penalty changes a resumed run; a new run takes --fall-penalty".into());
         }

@@ -783,14 +783,13 @@ mod tests {
             front += (bearing(&uniform).abs() < 90f32.to_radians()) as usize;
         }
         assert!(front > 5, "uniform targets also lie in front ({front}/40)");
-        // Off draws nothing extra: the same seed gives the same target as a
-        // scene without the field set.
-        let mut a = World::new(scene(0.0), 7);
-        let mut b = World::new(
-            SceneConfig { placement: Placement::AroundBase { radius: 5.0, min: 0.0 }, ..Default::default() },
-            7,
-        );
-        assert_eq!(a.reset(11).target, b.reset(11).target);
-        assert_eq!(a.object_position(0), b.object_position(0));
+        // Off draws nothing extra: the target is the plain disc sample of
+        // the seed's stream, as before the option existed.
+        let w = World::new(scene(0.0), 11);
+        let trunk = Pose::from_translation(Vec3::new(0.0, 0.0, w.config().start_height));
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let z = crate::objects::ObjectKind::Cube.rest_height() + 0.001;
+        let want = sample_disc(&mut rng, trunk.translation, 5.0, 0.0, &trunk, &[], z);
+        assert_eq!(w.object_position(0), want.to_array());
     }
 }

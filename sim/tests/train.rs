@@ -211,7 +211,7 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let recorded = scoop_sim::train::load_settings(&pm).unwrap().experts_provenance.unwrap();
     let approach_hash = Model::load(models.join("approach.int8.safetensors")).unwrap().content_hash().unwrap();
     assert!(recorded.contains(&approach_hash), "{recorded}");
-    std::fs::copy(models.join("scoop_toss.int8.safetensors"), models.join("approach.int8.safetensors")).ok();
+    std::fs::copy(models.join("scoop_toss.int8.safetensors"), models.join("approach.int8.safetensors")).unwrap();
     scoop_sim::train::export_from_checkpoint::<Meta>(&pm).unwrap();
     let prov = Model::load(models.join("meta.f32.safetensors")).unwrap().meta.provenance;
     assert!(prov.contains(&recorded), "{prov}");
@@ -315,6 +315,10 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     let p = RunPaths { dir: tmp.path().join("ckpt"), models: tmp.path().to_path_buf() };
     let s = RunSettings { fall_penalty: -50.0, ..tiny() };
     assert!(train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-1.0), ..drive(1, false) }).is_err());
+    let rear = |f| RunSettings { rear_fraction: f, ..tiny() };
+    let other = RunPaths { dir: tmp.path().join("other"), ..p.clone() };
+    assert!(train::<Approach>(&rear(1.5), &other, &drive(1, false)).is_err(), "a fraction");
+    assert!(train::<ScoopToss>(&rear(0.3), &other, &drive(1, false)).is_err(), "approach only");
     train::<Approach>(&s, &p, &drive(1, false)).unwrap();
     let t = train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-150.0), ..drive(2, true) }).unwrap();
     assert_eq!(t.env().task().options.fall_penalty, -150.0);

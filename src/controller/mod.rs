@@ -139,7 +139,7 @@ pub fn load(
             other => ModelError::Incompatible(format!("{}: {other}", path.display())),
         })?;
         let hash = m.content_hash()?;
-        lines.push(format!("loaded {} ({hash}): {}", path.display(), m.meta.provenance));
+        lines.push(format!("loaded {} ({hash}) as {}: {}", path.display(), precision.name(), m.meta.provenance));
         hashes.insert(role.name().to_string(), hash);
         loaded.push(m);
     }

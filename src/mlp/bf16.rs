@@ -7,8 +7,9 @@
 //! read of its weights, so half the bytes is about half the time. With
 //! AVX512-BF16, `vdpbf16ps` multiplies 32 bf16 pairs and adds them into 16
 //! f32 lanes; elsewhere a portable loop computes the same products (each is
-//! exact in f32) with the same rounding of inputs, so the two paths agree
-//! to f32 summation-order error.
+//! exact in f32) with the same rounding of inputs. The two paths agree to
+//! f32 summation error: `vdpbf16ps` adds the pair's products in its own
+//! order and flushes denormals to zero, the portable loop does neither.
 //!
 //! Weights are packed as `[out_pad / B][in_pairs][B][2]`: for each block of
 //! `B` outputs and each pair of inputs `(2p, 2p + 1)`, output `o`'s two
@@ -19,8 +20,8 @@ use super::f32_kernel::UnsupportedIsa;
 use super::{Activation, DenseMlp, Scratch};
 use crate::mlp::cpu::Isa;
 
-/// `f32` to bf16 bits, round to nearest even (what `vcvtne2ps2bf16` does);
-/// a NaN stays a (quiet) NaN.
+/// `f32` to bf16 bits, round to nearest even (as `vcvtne2ps2bf16` does,
+/// except that it flushes denormals to zero); a NaN stays a (quiet) NaN.
 #[inline(always)]
 pub fn to_bf16(x: f32) -> u16 {
     let b = x.to_bits();
