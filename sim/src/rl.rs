@@ -126,7 +126,7 @@ impl<T: Task> TaskEnv<T> {
         Self {
             task,
             vec,
-            scales: ObservationScales::default(),
+            scales: training_scales(),
             applied: vec![[0.0; NUM_JOINTS]; num_envs],
             prev_action: vec![[0.0; NUM_JOINTS]; num_envs],
             prev_dq: vec![[0.0; NUM_JOINTS]; num_envs],
@@ -412,4 +412,10 @@ pub fn parse_env_state(state: &[u8]) -> Result<(Vec<u64>, Vec<f32>), String> {
         return Err("trailing bytes in task environment state".into());
     }
     Ok((counts, cur))
+}
+
+/// The observation scales every training environment applies (and every
+/// exported model file therefore records).
+pub fn training_scales() -> ObservationScales {
+    ObservationScales::default()
 }

@@ -1025,12 +1025,25 @@ pub fn train<T: PolicyTask>(
         }
         settings.changes.push(format!("iteration {}: {what}", trainer.iteration()));
     }
+    // A resumed meta run trains over the expert files as they are now: if
+    // they changed since the run started, say so and record the new ones.
+    let now = trainer.env().task().recorded_provenance();
+    let experts_changed = drive.resume && now.is_some() && now != settings.experts_provenance;
+    if experts_changed {
+        settings.changes.push(format!(
+            "iteration {}: experts now {}",
+            trainer.iteration(),
+            now.as_deref().unwrap_or_default()
+        ));
+        settings.experts_provenance = now;
+    }
     if drive.set_entropy_coef.is_some()
         || drive.set_curriculum_episodes.is_some()
         || drive.set_curriculum_level.is_some()
         || drive.set_fall_penalty.is_some()
         || drive.set_rear_fraction.is_some()
         || drive.record_change.is_some()
+        || experts_changed
     {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
@@ -1105,7 +1118,7 @@ pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> Result<(PathBu
     let summary = summarize_upto(&paths.csv(), saved.state.iteration);
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(&settings, &task, &summary);
-    let scales = scoop_toss::observation::ObservationScales::default();
+    let scales = crate::rl::training_scales();
     let out = export_models(T::ROLE, &saved.actor_dense(), &scales, &prov, &paths.models)?;
     write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
     write_card(&paths.models, &settings, &task, &summary).map_err(|e| e.to_string())?;

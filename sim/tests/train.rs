@@ -211,11 +211,18 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let recorded = scoop_sim::train::load_settings(&pm).unwrap().experts_provenance.unwrap();
     let approach_hash = Model::load(models.join("approach.int8.safetensors")).unwrap().content_hash().unwrap();
     assert!(recorded.contains(&approach_hash), "{recorded}");
-    std::fs::copy(models.join("scoop_toss.int8.safetensors"), models.join("approach.int8.safetensors")).unwrap();
+    // One more approach iteration: new expert files.
+    let before = std::fs::read(models.join("approach.int8.safetensors")).unwrap();
+    train::<Approach>(&tiny(), &pa, &drive(3, true)).unwrap();
+    assert_ne!(std::fs::read(models.join("approach.int8.safetensors")).unwrap(), before);
     scoop_sim::train::export_from_checkpoint::<Meta>(&pm).unwrap();
     let prov = Model::load(models.join("meta.f32.safetensors")).unwrap().meta.provenance;
     assert!(prov.contains(&recorded), "{prov}");
-    train::<Approach>(&tiny(), &pa, &drive(2, true)).unwrap();
+    // Resumed over the changed files, the run says so and records them.
+    train::<Meta>(&meta_settings, &pm, &drive(2, true)).unwrap();
+    let saved = scoop_sim::train::load_settings(&pm).unwrap();
+    assert!(saved.changes.last().unwrap().starts_with("iteration 1: experts now"), "{:?}", saved.changes);
+    assert_ne!(saved.experts_provenance.unwrap(), recorded);
     // STI: approach fine-tuning from the scoop_toss expert's states. The
     // source is copied beside the checkpoint, every world starts in a state
     // of the buffer, and a resume rebuilds the same buffer.
