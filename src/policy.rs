@@ -151,7 +151,7 @@ impl PolicyNetwork {
             (p, _) => Err(ModelError::Incompatible(format!(
                 "{} precision needs {} weights, the model holds {stored}",
                 p.name(),
-                p.file_name(role).split('.').nth(1).unwrap_or("?")
+                if p == Precision::Int8 { "int8" } else { "f32" }
             ))),
         }
     }

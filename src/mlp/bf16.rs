@@ -158,7 +158,13 @@ impl MlpBf16 {
 
     /// Scratch buffers sized for this network.
     pub fn scratch(&self) -> Scratch {
-        Scratch::with_width(self.layers.iter().map(|l| l.out_pad.max(2 * l.in_pairs)).max().unwrap_or(0))
+        Scratch::with_width(self.scratch_width())
+    }
+
+    /// The width [`MlpBf16::scratch`] allocates and `forward` checks: the
+    /// activations (`a`) and the input pairs (`acc`) of the widest layer.
+    fn scratch_width(&self) -> usize {
+        self.layers.iter().map(|l| l.out_pad.max(l.in_pairs)).max().unwrap_or(0)
     }
 
     /// Runs the network on `input`, writing `out_dim` values to `out`.
@@ -168,7 +174,7 @@ impl MlpBf16 {
     /// If a buffer is smaller than the network needs (checked once per call).
     pub fn forward(&self, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
         assert!(input.len() >= self.in_dim() && out.len() >= self.out_dim(), "buffer too small");
-        let need = self.layers.iter().map(|l| l.out_pad.max(l.in_pairs)).max().unwrap_or(0);
+        let need = self.scratch_width();
         assert!(scratch.a.len() >= need && scratch.acc.len() >= need, "scratch too small");
         #[cfg(target_arch = "x86_64")]
         if self.native {

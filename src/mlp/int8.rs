@@ -408,6 +408,7 @@ fn dot_run_portable(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [
 unsafe fn dot_run_vnni(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
     let groups = l.in_pad / 4;
     debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1);
+    debug_assert!(matches!(run.1, 8 | 4 | 1) && run.0 + run.1 <= l.out_pad / 16, "{run:?}");
     // SAFETY: the run `first..first + count` owns lines `first * groups ..
     // (first + count) * groups` of `weight` (the packing order of
     // `block_runs`), which has `blocks * groups` lines.
