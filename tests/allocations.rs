@@ -127,6 +127,7 @@ fn controller_ticks_and_recording_allocate_nothing() {
         mode: "auto".into(),
         auto_start: true,
         models: Default::default(),
+        precision: "int8".into(),
     };
     let mut rec = Recorder::create(dir.path().join("r.rec"), &header).unwrap();
     let mut objects = ObjectsMsg::EMPTY;

@@ -233,7 +233,13 @@ fn record_and_replay_are_bit_identical() {
         mode: "auto".into(),
         auto_start: true,
         models: Default::default(),
+        precision: "int8".into(),
     };
+    // A header written before the precision field still reads (empty).
+    let old: Header =
+        serde_json::from_str(r#"{"layout_version":1,"record_size":8,"mode":"auto","auto_start":true,"models":{}}"#)
+            .unwrap();
+    assert_eq!(old.precision, "");
     let mut rec = Recorder::create(&path, &header).unwrap();
     let mut c = controller(RunMode::Auto);
     let o = objects();

@@ -49,6 +49,11 @@ pub struct Header {
     pub auto_start: bool,
     /// Content hashes of the models, by role name.
     pub models: std::collections::BTreeMap<String, String>,
+    /// Kernels the models ran on (`f32`, `int8`, `bf16`): bf16 runs the f32
+    /// files, so the hashes alone do not tell. Empty in recordings made
+    /// before the field existed.
+    #[serde(default)]
+    pub precision: String,
 }
 
 /// Message types stored as raw bytes.

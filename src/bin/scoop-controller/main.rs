@@ -189,6 +189,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         mode: format!("{mode:?}"),
         auto_start: config.auto_start,
         models,
+        precision: precision.name().to_string(),
     };
     Ok((controller, header))
 }
@@ -267,6 +268,13 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 return Err(format!(
                     "the recording was made with other models: {:?}, loaded {:?}",
                     header.models, ours.models
+                )
+                .into());
+            }
+            if !header.precision.is_empty() && header.precision != ours.precision {
+                return Err(format!(
+                    "the recording ran {} kernels; pass --precision {} to replay it",
+                    header.precision, header.precision
                 )
                 .into());
             }
