@@ -274,3 +274,20 @@ fn record_and_replay_are_bit_identical() {
     std::fs::write(&path, b"hello world, not a recording").unwrap();
     assert!(matches!(recorder::read(&path), Err(recorder::RecordingError::Format(_))));
 }
+
+#[test]
+fn loading_says_which_kernels_run() {
+    use scoop_toss::policy::Precision;
+    let dir = tempfile::tempdir().unwrap();
+    for (role, seed) in [(Role::Meta, 1), (Role::Approach, 2), (Role::ScoopToss, 3)] {
+        model(role, seed).save(dir.path().join(Precision::F32.file_name(role))).unwrap();
+    }
+    let cfg = ControllerConfig::default();
+    let (_, hashes, lines) = scoop_toss::controller::load(dir.path(), Precision::Bf16, cfg).unwrap();
+    assert_eq!(hashes.len(), 3);
+    assert!(lines.iter().any(|l| l.starts_with("approach: bf16 kernels")), "{lines:?}");
+    assert!(lines.iter().any(|l| l.contains("as bf16")), "{lines:?}");
+    // No int8 files there: a clear error naming the file.
+    let e = scoop_toss::controller::load(dir.path(), Precision::Int8, cfg).err().unwrap().to_string();
+    assert!(e.contains("meta.int8.safetensors"), "{e}");
+}

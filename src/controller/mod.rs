@@ -144,6 +144,12 @@ pub fn load(
         loaded.push(m);
     }
     let policy = HierarchicalPolicy::with_precision(&loaded[0], &loaded[1], &loaded[2], precision)?;
+    // Which kernels really run: a CPU without VNNI or AVX512-BF16 falls back
+    // to the portable loops, and that should be visible at start-up.
+    for role in [Role::Meta, Role::Approach, Role::ScoopToss] {
+        let (p, isa) = policy.network(role).describe();
+        lines.push(format!("{}: {p} kernels, {isa}", role.name()));
+    }
     Ok((Controller::new(policy, config), hashes, lines))
 }
 
