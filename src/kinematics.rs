@@ -127,7 +127,7 @@ mod tests {
         let q = [DEFAULT_POSE[j], DEFAULT_POSE[j + 1], DEFAULT_POSE[j + 2]];
         let c = scoop_center(q);
         // Hand-computed in the leg plane (hip angle 0): knee at thigh 0.8,
-        // floor midpoint 0.17 m down the calf then 0.0825 m along the floor.
+        // floor midpoint 0.21 m down the calf then 0.0825 m along the floor.
         let q0 = [0.0, q[1], q[2]];
         let c0 = scoop_center(q0);
         let pitch = q[1] + q[2];

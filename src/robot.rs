@@ -153,10 +153,16 @@ pub mod geometry {
 /// -z to the foot, and rotates about y with the knee. The scoop floor leaves
 /// the calf at `MOUNT` and runs along `FLOOR_DIR`, which makes 135 deg with
 /// the calf link pointing back to the knee (+z): at the default pose the
-/// floor is nearly level, just above the ground, mouth forward.
+/// floor is nearly level, its lip about 5 cm above the ground, mouth
+/// forward.
 pub mod scoop {
-    /// Where the scoop floor meets the calf, in the calf frame, m.
-    pub const MOUNT: [f32; 3] = [0.0, 0.0, -0.17];
+    /// Where the scoop floor meets the calf, in the calf frame, m: near the
+    /// foot (the calf is 0.213 m), so the lip can rest on the ground with
+    /// the floor sloped about 8 deg. Mounted 0.17 m down, the lip reached
+    /// the ground only at 17-19 deg mouth-down, too steep to slide under a
+    /// cube (`sim/examples/ground_scoop_search.rs -- geometry`); at 0.21 m
+    /// the lip, 5 cm above the ground at stance, tripped the approach gait.
+    pub const MOUNT: [f32; 3] = [0.0, 0.0, -0.20];
     /// Unit direction of the scoop floor in the calf frame (135 deg from +z).
     pub const FLOOR_DIR: [f32; 3] = [core::f32::consts::FRAC_1_SQRT_2, 0.0, -core::f32::consts::FRAC_1_SQRT_2];
     /// Unit normal of the scoop floor, into the scoop (the side objects rest on).

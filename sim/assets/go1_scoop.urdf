@@ -279,28 +279,28 @@
   </joint>
   <link name="scoop">
     <inertial>
-      <origin xyz="0.18756053 0 -0.09849358" rpy="0 0 0"/>
+      <origin xyz="0.20877373 0 -0.119706795" rpy="0 0 0"/>
       <mass value="0.19999999"/>
-      <inertia ixx="0.0007484203" ixy="0" ixz="0" iyy="0.0007220715" iyz="0" izz="0.0011995528"/>
+      <inertia ixx="0.00074842037" ixy="0" ixz="0" iyy="0.0007220716" iyz="0" izz="0.0011995528"/>
     </inertial>
     <collision>
-      <origin xyz="0.20270814 0 -0.12320815" rpy="0 0 0"/>
+      <origin xyz="0.22392136 0 -0.14442137" rpy="0 0 0"/>
       <geometry><box size="0.165 0.135 0.006"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.20270815 0.0705 -0.08270815" rpy="0 0 0"/>
+      <origin xyz="0.22392136 0.0705 -0.103921354" rpy="0 0 0"/>
       <geometry><box size="0.165 0.006 0.075"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.20270815 -0.0705 -0.08270815" rpy="0 0 0"/>
+      <origin xyz="0.22392136 -0.0705 -0.103921354" rpy="0 0 0"/>
       <geometry><box size="0.165 0.006 0.075"/></geometry>
     </collision>
     <collision>
-      <origin xyz="0.11720815 0 -0.08270815" rpy="0 0 0"/>
+      <origin xyz="0.13842136 0 -0.103921354" rpy="0 0 0"/>
       <geometry><box size="0.006 0.147 0.075"/></geometry>
     </collision>
   </link>
-  <!-- scoop: floor 0.165 x 0.135 m, walls 0.075 m, 0.2 kg; centre in the calf frame [0.05833631, 0.0, -0.2283363] -->
+  <!-- scoop: floor 0.165 x 0.135 m, walls 0.075 m, 0.2 kg; centre in the calf frame [0.05833631, 0.0, -0.2583363] -->
   <joint name="scoop_fixed" type="fixed">
     <origin xyz="0 0 0" rpy="0 0.7853982 0"/>
     <parent link="FR_calf"/>

@@ -31,9 +31,12 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
-use scoop_sim::scripted::{action_for_targets, settle};
+use scoop_sim::scripted::{
+    KEY, NK, NP, action_for_targets, keyframe_targets as targets, object_in_scoop as in_scoop,
+    object_in_scoop_coords as in_scoop_coords, settle, world_with_cube_in_front,
+};
 use scoop_sim::{ObjectKind, SceneConfig, World};
-use scoop_toss::robot::{DEFAULT_POSE, Leg, NUM_JOINTS, Q_MAX, Q_MIN, geometry, scoop};
+use scoop_toss::robot::{DEFAULT_POSE, Q_MAX, Q_MIN, geometry, scoop};
 
 /// FR joint indices.
 const FR: usize = 3;
@@ -142,24 +145,6 @@ fn scoop_on_ground(w: &World) -> bool {
     h.scoop
         .iter()
         .any(|&c| w.physics().narrow_phase.contact_pair(h.ground, c).is_some_and(|p| p.total_impulse_magnitude() > 0.0))
-}
-
-/// Object `i`'s centre in the scoop floor frame: (along the floor from the
-/// mount towards the mouth, across, above the floor's top face), m.
-fn in_scoop_coords(w: &World, i: usize) -> Vec3 {
-    let calf = calf_pose(w);
-    let p = calf.inverse_transform_point(Vec3::from(w.object_position(i))) - Vec3::from(scoop::MOUNT);
-    Vec3::new(p.dot(Vec3::from(scoop::FLOOR_DIR)), p.y, p.dot(Vec3::from(scoop::FLOOR_NORMAL)))
-}
-
-/// The cube is in the scoop: centre over the floor footprint, above the
-/// floor and below the wall tops, and off the ground.
-fn in_scoop(w: &World, i: usize) -> bool {
-    let c = in_scoop_coords(w, i);
-    (0.0..scoop::SIDE_WIDTH).contains(&c.x)
-        && c.y.abs() < scoop::FRONT_WIDTH * 0.5
-        && (0.0..scoop::HEIGHT).contains(&c.z)
-        && w.object_position(i)[2] > ObjectKind::Cube.rest_height() + 0.01
 }
 
 /// Lowest point of a 4 cm cube with pose `pose` (negative: in the ground),
@@ -373,14 +358,6 @@ fn geometry_report() {
     );
 }
 
-/// Values per keyframe: FR hip, FR thigh, FR calf, FL thigh, FL calf, rear
-/// thighs, rear calves (rear legs move together: a lunge or a crouch).
-const KEY: usize = 7;
-/// Keyframes per motion.
-const NK: usize = 4;
-/// Motion parameters: `NK` keyframes of `KEY` targets, then the `NK`
-/// durations (policy steps) of the ramps into them.
-const NP: usize = NK * KEY + NK;
 /// Policy steps per trial (2.6 s), the last `HOLD` judged.
 const STEPS: usize = 130;
 const HOLD: usize = 25;
@@ -390,52 +367,6 @@ const LO: [f32; KEY] = [-0.5, -0.68, -2.7, 0.2, -2.4, 0.4, -2.4];
 const HI: [f32; KEY] = [0.5, 1.8, -0.9, 1.5, -0.9, 1.6, -0.9];
 /// Range of the ramp durations, steps.
 const DUR: (f32, f32) = (2.0, 30.0);
-
-/// The default pose as a keyframe.
-fn default_key() -> [f32; KEY] {
-    let (fl, rl) = (Leg::FrontLeft.first_joint(), Leg::RearLeft.first_joint());
-    [
-        DEFAULT_POSE[FR],
-        DEFAULT_POSE[FR + 1],
-        DEFAULT_POSE[FR + 2],
-        DEFAULT_POSE[fl + 1],
-        DEFAULT_POSE[fl + 2],
-        DEFAULT_POSE[rl + 1],
-        DEFAULT_POSE[rl + 2],
-    ]
-}
-
-/// Joint targets at step `k` of the motion `p`: from the default pose a
-/// linear ramp into each keyframe in turn, then the last one held.
-fn targets(p: &[f32; NP], k: usize) -> [f32; NUM_JOINTS] {
-    let key = |i: usize| -> [f32; KEY] {
-        if i == 0 { default_key() } else { core::array::from_fn(|j| p[(i - 1) * KEY + j]) }
-    };
-    let mut v = key(NK);
-    let mut start = 0.0;
-    for i in 0..NK {
-        let dur = p[NK * KEY + i];
-        let kf = k as f32;
-        if kf < start + dur {
-            let s = (kf - start) / dur.max(1.0);
-            let (a, b) = (key(i), key(i + 1));
-            v = core::array::from_fn(|j| a[j] + (b[j] - a[j]) * s);
-            break;
-        }
-        start += dur;
-    }
-    let mut q = DEFAULT_POSE;
-    q[FR] = v[0];
-    q[FR + 1] = v[1];
-    q[FR + 2] = v[2];
-    q[Leg::FrontLeft.first_joint() + 1] = v[3];
-    q[Leg::FrontLeft.first_joint() + 2] = v[4];
-    for leg in [Leg::RearLeft, Leg::RearRight] {
-        q[leg.first_joint() + 1] = v[5];
-        q[leg.first_joint() + 2] = v[6];
-    }
-    core::array::from_fn(|j| q[j].clamp(Q_MIN[j], Q_MAX[j]))
-}
 
 fn clamp_params(p: &mut [f32; NP]) {
     for i in 0..NK * KEY {
@@ -455,21 +386,6 @@ fn random_params(rng: &mut Xoshiro256PlusPlus) -> [f32; NP] {
         *t = rng.random_range(DUR.0..DUR.1);
     }
     p
-}
-
-/// A world with the settled robot and the cube at rest on the ground, its
-/// centre `d` in front of the scoop tip (along the trunk heading).
-fn world_with_cube_in_front(d: f32) -> World {
-    let mut w = World::new(SceneConfig::fixed(vec![(ObjectKind::Cube, [2.0, 2.0, 0.021])]), 0);
-    settle(&mut w, 25);
-    let lip = Vec3::from(scoop::MOUNT) + Vec3::from(scoop::FLOOR_DIR) * scoop::SIDE_WIDTH;
-    let tip = calf_pose(&w).transform_point(lip);
-    let f = w.trunk_pose().rotation * Vec3::X;
-    let f = Vec3::new(f.x, f.y, 0.0).normalize();
-    let c = tip + f * d;
-    w.set_object(0, [c.x, c.y, ObjectKind::Cube.rest_height() + 0.001], [0.0; 3]);
-    settle(&mut w, 25);
-    w
 }
 
 /// Outcome of one trial.
@@ -536,7 +452,12 @@ fn search(samples: usize, d: f32) {
     let snap = base.snapshot();
     let mut w = base;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    let mut best = (SEED, run(&mut w, &SEED));
+    // `SCOOP_SEED`: the start motion, NP numbers separated by spaces.
+    let seed: [f32; NP] = std::env::var("SCOOP_SEED").ok().map_or(SEED, |s| {
+        let v: Vec<f32> = s.split_whitespace().map(|x| x.parse().expect("a number")).collect();
+        v.try_into().expect("NP numbers")
+    });
+    let mut best = (seed, run(&mut w, &seed));
     println!("seed: score {:.3} success {}", best.1.score, best.1.success);
     let (mut successes, mut falls) = (best.1.success as usize, best.1.fell as usize);
     let mut first_success = best.1.success.then_some(0);

@@ -124,6 +124,47 @@ pub fn to_pose(iso: &nalgebra::Isometry3<f32>) -> Pose {
     Pose::from_parts(Vec3::new(t.x, t.y, t.z), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
 }
 
+/// Contact prediction distance of the scoop floor plate's pairs, m. The
+/// global one (rapier's 2 cm) made contacts between the plate's edge and a
+/// cube on the ground before they touched, with a sideways normal, so the
+/// lip pushed the cube instead of sliding under it
+/// (`examples/ground_scoop_search.rs`).
+pub const SCOOP_FLOOR_PREDICTION: f32 = 0.002;
+
+/// Length of the ramp cut into the top face of the scoop floor at the
+/// mouth, m: the floor thins from 6 mm to 0.5 mm there, a wedge the cube can
+/// ride up instead of a square edge it is pushed by.
+pub const SCOOP_LIP_RAMP: f32 = 0.02;
+
+/// Physics hooks: the pairs of colliders flagged with
+/// `ActiveHooks::MODIFY_SOLVER_CONTACTS` (the scoop floor) keep only the
+/// solver contacts within `prediction` (or that would be within it after one
+/// step at the current relative normal velocity: rapier's own rule), a
+/// per-pair prediction distance smaller than the global one.
+pub struct ScoopHooks {
+    /// Prediction distance of the hooked pairs, m.
+    pub prediction: f32,
+    /// Physics step, s.
+    pub dt: f32,
+}
+
+impl PhysicsHooks for ScoopHooks {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        let ModifiableContacts::Rigid(m) = &mut ctx.contacts else { return };
+        let n = *m.normal;
+        let (b1, b2) = (ctx.rigid_body1.map(|h| &ctx.bodies[h]), ctx.rigid_body2.map(|h| &ctx.bodies[h]));
+        let (p, dt) = (self.prediction, self.dt);
+        m.solver_contacts.retain(|c| {
+            if c.dist < p {
+                return true;
+            }
+            let v1 = b1.map(|b| b.velocity_at_point(c.anchor1)).unwrap_or_default();
+            let v2 = b2.map(|b| b.velocity_at_point(c.anchor2)).unwrap_or_default();
+            c.dist + (v2 - v1).dot(n) * dt < p
+        });
+    }
+}
+
 fn groups(member: Group) -> InteractionGroups {
     let filter = match member {
         m if m == GROUP_GROUND => GROUP_ROBOT | GROUP_OBJECT,
@@ -261,17 +302,44 @@ pub fn build(spec: &BuildSpec) -> (Physics, Handles) {
         if leg == Leg::FrontRight {
             let rot = Rotation::from_rotation_y(model::scoop_rotation_angle());
             let plates = model::scoop_plates();
-            scoop = core::array::from_fn(|i| {
-                let p = plates[i];
-                colliders.insert_with_parent(
-                    with_material(ColliderBuilder::cuboid(p.half[0], p.half[1], p.half[2]), model::SCOOP)
+            scoop =
+                core::array::from_fn(|i| {
+                    let p = plates[i];
+                    // Plate 0 is the floor: ramped at the mouth, its contacts
+                    // predicted over 2 mm only, and it does not collide with
+                    // the ground, so the lip can dip a few mm into it (the
+                    // walls' bottoms still rest on it) as a real, thin lip
+                    // presses flat on the floor.
+                    let shape = if i == 0 {
+                        // Floor frame: x along the floor to the mouth, z its normal.
+                        let (hx, hy, hz) = (p.half[0], p.half[1], p.half[2]);
+                        let pts: Vec<Vec3> = [-hy, hy]
+                            .iter()
+                            .flat_map(|&y| {
+                                [
+                                    Vec3::new(-hx, y, hz),
+                                    Vec3::new(-hx, y, -hz),
+                                    Vec3::new(hx - SCOOP_LIP_RAMP, y, hz),
+                                    Vec3::new(hx, y, -hz + 0.0005),
+                                    Vec3::new(hx, y, -hz),
+                                ]
+                            })
+                            .collect();
+                        ColliderBuilder::convex_hull(&pts).expect("a ramped plate")
+                    } else {
+                        ColliderBuilder::cuboid(p.half[0], p.half[1], p.half[2])
+                    };
+                    let mut c = with_material(shape, model::SCOOP)
                         .position(Pose::from_parts(Vec3::from(p.center), rot))
                         .mass(p.mass)
-                        .collision_groups(robot),
-                    calf,
-                    &mut bodies,
-                )
-            });
+                        .collision_groups(robot);
+                    if i == 0 {
+                        c = c.active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS).collision_groups(
+                            InteractionGroups::new(GROUP_ROBOT, GROUP_OBJECT, InteractionTestMode::And),
+                        );
+                    }
+                    colliders.insert_with_parent(c, calf, &mut bodies)
+                });
         }
         let anchors = [
             hip_origin(leg),

@@ -64,6 +64,11 @@ pub struct SceneConfig {
     /// instead of where `placement` says: an option of the scoop_toss task
     /// (paper: 0), so the toss can be learned before the scoop is.
     pub in_scoop_fraction: f32,
+    /// Fraction of resets that start from a state of the scripted ground
+    /// scoop ([`crate::scripted::ground_scoop_starts`]: robot and cube
+    /// mid-motion) instead of the placement: an option of the scoop_toss
+    /// task (paper: 0), a reverse curriculum toward the ground scoop.
+    pub ground_scoop_fraction: f32,
     /// Fraction of `Placement::AroundBase` targets drawn behind the robot
     /// (within 30 deg of straight back, same radius law): an option of the
     /// approach task (paper: 0) for the turn-around its falls come from.
@@ -85,6 +90,7 @@ impl Default for SceneConfig {
             armature: crate::model::LINK_ARMATURE,
             start_height: 0.33,
             in_scoop_fraction: 0.0,
+            ground_scoop_fraction: 0.0,
             rear_fraction: 0.0,
             sti: None,
         }

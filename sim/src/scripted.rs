@@ -3,7 +3,7 @@
 //! the viewer and as smoke checks of the physics.
 
 use rapier3d::prelude::*;
-use scoop_toss::robot::{ACTION_SCALE, DEFAULT_POSE, Leg, NUM_JOINTS, scoop, tray};
+use scoop_toss::robot::{ACTION_SCALE, DEFAULT_POSE, Leg, NUM_JOINTS, Q_MAX, Q_MIN, scoop, tray};
 
 use crate::config::SceneConfig;
 use crate::objects::ObjectKind;
@@ -94,16 +94,168 @@ pub fn shake_action(k: usize) -> [f32; NUM_JOINTS] {
 pub fn load_toss_action(k: usize) -> [f32; NUM_JOINTS] {
     let mut q = DEFAULT_POSE;
     let j = Leg::FrontRight.first_joint();
-    if k < 17 {
-        q[j] = -0.126;
-        q[j + 1] = 0.656;
-        q[j + 2] = -2.565;
+    if k < 14 {
+        q[j] = -0.142;
+        q[j + 1] = -0.101;
+        q[j + 2] = -1.137;
     } else {
-        q[j] = 0.350;
-        q[j + 1] = -0.549;
-        q[j + 2] = -1.529;
+        q[j] = -0.011;
+        q[j + 1] = -0.571;
+        q[j + 2] = -1.776;
     }
-    q[Leg::RearLeft.first_joint() + 1] = 0.624;
-    q[Leg::RearRight.first_joint() + 1] = 0.624;
+    q[Leg::RearLeft.first_joint() + 1] = 0.972;
+    q[Leg::RearRight.first_joint() + 1] = 0.972;
     action_for_targets(&q)
+}
+
+/// Values per keyframe of a [`keyframe_targets`] motion: FR hip, FR thigh,
+/// FR calf, FL thigh, FL calf, rear thighs, rear calves (the rear legs move
+/// together: a lunge or a crouch).
+pub const KEY: usize = 7;
+/// Keyframes per motion.
+pub const NK: usize = 4;
+/// Motion parameters: `NK` keyframes of `KEY` targets, then the `NK`
+/// durations (policy steps) of the ramps into them.
+pub const NP: usize = NK * KEY + NK;
+
+/// The default pose as a keyframe.
+fn default_key() -> [f32; KEY] {
+    let (fr, fl, rl) = (Leg::FrontRight.first_joint(), Leg::FrontLeft.first_joint(), Leg::RearLeft.first_joint());
+    [
+        DEFAULT_POSE[fr],
+        DEFAULT_POSE[fr + 1],
+        DEFAULT_POSE[fr + 2],
+        DEFAULT_POSE[fl + 1],
+        DEFAULT_POSE[fl + 2],
+        DEFAULT_POSE[rl + 1],
+        DEFAULT_POSE[rl + 2],
+    ]
+}
+
+/// Joint targets at policy step `k` of the motion `p`: from the default pose
+/// a linear ramp into each keyframe in turn, then the last one held.
+pub fn keyframe_targets(p: &[f32; NP], k: usize) -> [f32; NUM_JOINTS] {
+    let key = |i: usize| -> [f32; KEY] {
+        if i == 0 { default_key() } else { core::array::from_fn(|j| p[(i - 1) * KEY + j]) }
+    };
+    let mut v = key(NK);
+    let mut start = 0.0;
+    for i in 0..NK {
+        let dur = p[NK * KEY + i];
+        let kf = k as f32;
+        if kf < start + dur {
+            let s = (kf - start) / dur.max(1.0);
+            let (a, b) = (key(i), key(i + 1));
+            v = core::array::from_fn(|j| a[j] + (b[j] - a[j]) * s);
+            break;
+        }
+        start += dur;
+    }
+    let fr = Leg::FrontRight.first_joint();
+    let mut q = DEFAULT_POSE;
+    q[fr] = v[0];
+    q[fr + 1] = v[1];
+    q[fr + 2] = v[2];
+    q[Leg::FrontLeft.first_joint() + 1] = v[3];
+    q[Leg::FrontLeft.first_joint() + 2] = v[4];
+    for leg in [Leg::RearLeft, Leg::RearRight] {
+        q[leg.first_joint() + 1] = v[5];
+        q[leg.first_joint() + 2] = v[6];
+    }
+    core::array::from_fn(|j| q[j].clamp(Q_MIN[j], Q_MAX[j]))
+}
+
+/// An open-loop scoop of a cube lying 5 cm in front of the scoop tip
+/// ([`world_with_cube_in_front`]), found by `examples/ground_scoop_search.rs`
+/// (seeded from a motion found with the scoop 1 cm lower, 123 of 1500
+/// samples of its evolution strategy scooped). The trunk drops and the lip
+/// flips the cube up over the ramp into the scoop. An open-loop motion for
+/// one cube position (the first one found failed with the cube 1 cm nearer
+/// or farther): a proof that the scene allows a ground scoop, not a
+/// controller.
+pub const GROUND_SCOOP: [f32; NP] = [
+    -0.487_979,
+    -0.549_746_5,
+    -2.497_309_2,
+    1.205_396,
+    -2.064_884_2,
+    1.560_184_8,
+    -2.110_055, // key 1
+    0.326_739_2,
+    1.661_661_1,
+    -1.151_399_6,
+    0.617_608_4,
+    -1.981_500_5,
+    0.988_076_03,
+    -0.923_272_67, // key 2
+    0.394_334_05,
+    -0.542_950_3,
+    -2.221_845,
+    0.2,
+    -1.248_568_3,
+    0.838_574_2,
+    -1.481_997_1, // key 3
+    0.439_504_1,
+    0.490_511_75,
+    -1.156_274_4,
+    0.526_116_5,
+    -2.398_176_4,
+    0.649_649_2,
+    -2.236_187_7, // key 4
+    3.525_509_8,
+    26.018_364,
+    2.114_779,
+    11.537_229, // ramp durations, steps
+];
+
+/// A world with the settled robot and a cube at rest on the ground, its
+/// centre `d` in front of the scoop tip (along the trunk heading).
+pub fn world_with_cube_in_front(d: f32) -> World {
+    let mut w = World::new(SceneConfig::fixed(vec![(ObjectKind::Cube, [2.0, 2.0, 0.021])]), 0);
+    settle(&mut w, 25);
+    let calf = *w.physics().bodies[w.handles().scoop_body()].position();
+    let lip = Vec3::from(scoop::MOUNT) + Vec3::from(scoop::FLOOR_DIR) * scoop::SIDE_WIDTH;
+    let tip = calf.transform_point(lip);
+    let f = w.trunk_pose().rotation * Vec3::X;
+    let f = Vec3::new(f.x, f.y, 0.0).normalize();
+    let c = tip + f * d;
+    w.set_object(0, [c.x, c.y, ObjectKind::Cube.rest_height() + 0.001], [0.0; 3]);
+    settle(&mut w, 25);
+    w
+}
+
+/// Object `i`'s centre in the scoop floor frame: (along the floor from the
+/// mount towards the mouth, across, above the floor's top face), m.
+pub fn object_in_scoop_coords(w: &World, i: usize) -> Vec3 {
+    let calf = *w.physics().bodies[w.handles().scoop_body()].position();
+    let p = calf.inverse_transform_point(Vec3::from(w.object_position(i))) - Vec3::from(scoop::MOUNT);
+    Vec3::new(p.dot(Vec3::from(scoop::FLOOR_DIR)), p.y, p.dot(Vec3::from(scoop::FLOOR_NORMAL)))
+}
+
+/// Object `i` is in the scoop: its centre over the floor's footprint, above
+/// the floor and below the wall tops, and off the ground.
+pub fn object_in_scoop(w: &World, i: usize) -> bool {
+    let c = object_in_scoop_coords(w, i);
+    (0.0..scoop::SIDE_WIDTH).contains(&c.x)
+        && c.y.abs() < scoop::FRONT_WIDTH * 0.5
+        && (0.0..scoop::HEIGHT).contains(&c.z)
+        && w.object_position(i)[2] > ObjectKind::Cube.rest_height() + 0.01
+}
+
+/// States along [`GROUND_SCOOP`] (every second policy step of its first
+/// 30, from the cube on the ground to the cube in the scoop), computed once
+/// per process: the starts of `SceneConfig::ground_scoop_fraction`.
+pub fn ground_scoop_starts() -> &'static [crate::world::Snapshot] {
+    static STARTS: std::sync::OnceLock<Vec<crate::world::Snapshot>> = std::sync::OnceLock::new();
+    STARTS.get_or_init(|| {
+        let mut w = world_with_cube_in_front(0.05);
+        let mut out = Vec::new();
+        for k in 0..30 {
+            if k % 2 == 0 {
+                out.push(w.snapshot());
+            }
+            w.step(&action_for_targets(&keyframe_targets(&GROUND_SCOOP, k)));
+        }
+        out
+    })
 }

@@ -157,6 +157,11 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub in_scoop_fraction: f32,
+    /// Option (scoop_toss): fraction of episodes that start mid-way through
+    /// the scripted ground scoop (paper: 0).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub ground_scoop_fraction: f32,
     /// Option (approach): fraction of targets drawn behind the robot, within
     /// 30 deg of straight back (paper: 0, uniform).
     #[arg(long, default_value_t = 0.0)]
@@ -239,6 +244,7 @@ impl RunSettings {
             reg_scale: self.reg_scale,
             dt_scale: self.dt_scale,
             in_scoop_fraction: self.in_scoop_fraction,
+            ground_scoop_fraction: self.ground_scoop_fraction,
             ablation: self.ablation,
             curriculum: Curriculum {
                 radius_step: self.curriculum_step.unwrap_or(p.radius_step),

@@ -163,7 +163,33 @@ impl World {
         let (core, params) = Self::fresh(&config, seed);
         let mut w = Self { config, params, pipeline: PhysicsPipeline::new(), core };
         w.apply_sti(seed);
+        w.apply_ground_scoop_start(seed);
         w
+    }
+
+    /// With the configuration's `ground_scoop_fraction`, starts the episode
+    /// from a state of the scripted ground scoop instead (drawn from `seed`
+    /// on a stream of its own, so the placement's draws are unchanged).
+    fn apply_ground_scoop_start(&mut self, seed: u64) {
+        let f = self.config.ground_scoop_fraction;
+        if f <= 0.0 {
+            return;
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x6a09_e667_f3bc_c908);
+        if rng.random_range(0.0..1.0f32) >= f {
+            return;
+        }
+        let starts = crate::scripted::ground_scoop_starts();
+        let pick = &starts[rng.random_range(0..starts.len())];
+        self.restore(pick);
+        // A fresh episode from that state: full time, no metrics yet.
+        let e = &mut self.core.episode;
+        e.steps = 0;
+        e.metrics = EpisodeMetrics::default();
+        e.loaded_since = None;
+        e.done = None;
+        e.collected.iter_mut().for_each(|c| *c = false);
+        self.core.episode.metrics.toss_height = self.core.target().map(|i| self.core.object_pos(i)[2]).unwrap_or(0.0);
     }
 
     /// The scene configuration.
@@ -187,6 +213,7 @@ impl World {
         self.params = params;
         self.pipeline = PhysicsPipeline::new();
         self.apply_sti(seed);
+        self.apply_ground_scoop_start(seed);
         self.info(false)
     }
 
@@ -329,7 +356,7 @@ impl World {
             &mut p.multibody_joints,
             &mut p.soft_bodies,
             &mut p.ccd,
-            &(),
+            &build::ScoopHooks { prediction: build::SCOOP_FLOOR_PREDICTION, dt: self.params.dt },
             &(),
         );
     }

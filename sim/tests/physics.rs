@@ -357,3 +357,49 @@ fn in_scoop_start_rests_the_cube_on_the_scoop_floor() {
     let heights: Vec<bool> = (0..16).map(|s| World::new(half.clone(), s).reset(s).object_height > 0.04).collect();
     assert!(heights.iter().any(|&h| h) && heights.iter().any(|&h| !h), "{heights:?}");
 }
+
+#[test]
+fn scripted_motion_scoops_a_cube_from_the_ground() {
+    // The scene allows a ground scoop: the found open-loop motion gets the
+    // cube from the ground into the scoop and keeps it there, no fall.
+    let mut w = scripted::world_with_cube_in_front(0.05);
+    assert!(!scripted::object_in_scoop(&w, 0), "starts on the ground");
+    let mut held = 0;
+    for k in 0..130 {
+        let info = w.step(&action_for_targets(&scripted::keyframe_targets(&scripted::GROUND_SCOOP, k)));
+        assert!(!info.fallen, "fell at step {k}");
+        if k >= 105 {
+            held += scripted::object_in_scoop(&w, 0) as usize;
+        }
+    }
+    assert_eq!(held, 25, "in the scoop for the last 0.5 s");
+    // The cube really rests on the floor (no solver artefact): its centre
+    // half an edge above the floor's top face, give or take its tilt.
+    let c = scripted::object_in_scoop_coords(&w, 0);
+    assert!((0.01..0.04).contains(&c.z), "{c:?}");
+}
+
+#[test]
+fn ground_scoop_starts_begin_mid_motion_with_full_time() {
+    let starts = scripted::ground_scoop_starts();
+    assert_eq!(starts.len(), 15);
+    let scene = SceneConfig { ground_scoop_fraction: 1.0, ..SceneConfig::default() };
+    let plain = World::new(SceneConfig::default(), 5);
+    let mut w = World::new(scene.clone(), 5);
+    let mut moved = 0;
+    for seed in 0..12 {
+        let info = w.reset(seed);
+        let m = info.metrics;
+        assert!(m.approach.is_none() && m.scoop.is_none() && m.toss.is_none() && m.load.is_none(), "{m:?}");
+        assert!(info.done.is_none());
+        // Not the placement's cube: the demo's, near the scoop.
+        moved += (w.object_position(0) != plain.object_position(0)) as usize;
+        assert!(horiz(w.scoop_center_fk(), w.object_position(0)) < 0.3, "the cube is at the scoop");
+    }
+    assert!(moved >= 11, "{moved}");
+    // Off: the placement's stream is untouched.
+    let mut a = World::new(SceneConfig { ground_scoop_fraction: 0.0, ..scene }, 9);
+    let mut b = World::new(SceneConfig::default(), 9);
+    assert_eq!(a.reset(3).target, b.reset(3).target);
+    assert_eq!(a.object_position(0), b.object_position(0));
+}

@@ -103,6 +103,7 @@ fn tiny() -> RunSettings {
         curriculum_episodes: Some(2),
         in_scoop_fraction: 0.0,
         experts_provenance: None,
+        ground_scoop_fraction: 0.0,
         rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,

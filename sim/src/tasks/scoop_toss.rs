@@ -217,6 +217,9 @@ pub struct ScoopTossOptions {
     /// (paper: 0). The toss half of the task then has a reward signal from
     /// the first iteration instead of only after a scoop was found.
     pub in_scoop_fraction: f32,
+    /// Fraction of episodes that start mid-way through the scripted ground
+    /// scoop (paper: 0; [`SceneConfig::ground_scoop_fraction`]).
+    pub ground_scoop_fraction: f32,
     /// Solver iterations (default the sim's).
     pub solver_iterations: usize,
     /// Reward ablation (Table 3; default none).
@@ -235,6 +238,7 @@ impl Default for ScoopTossOptions {
             reg_scale: 1.0,
             dt_scale: false,
             in_scoop_fraction: 0.0,
+            ground_scoop_fraction: 0.0,
             solver_iterations: crate::model::SOLVER_ITERATIONS,
             ablation: Ablation::None,
         }
@@ -285,6 +289,7 @@ impl ScoopToss {
             },
             solver_iterations: self.options.solver_iterations,
             in_scoop_fraction,
+            ground_scoop_fraction: self.options.ground_scoop_fraction,
             ..SceneConfig::default()
         }
     }
@@ -377,7 +382,7 @@ impl Task for ScoopToss {
         let o = &self.options;
         let c = &o.curriculum;
         format!(
-            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at success > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, solver_iterations {}, ablation {:?}",
+            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at success > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, ground_scoop_fraction {}, solver_iterations {}, ablation {:?}",
             o.weights,
             c.radius_step,
             c.radius_max,
@@ -392,6 +397,7 @@ impl Task for ScoopToss {
             o.reg_scale,
             o.dt_scale,
             o.in_scoop_fraction,
+            o.ground_scoop_fraction,
             o.solver_iterations,
             o.ablation
         )
