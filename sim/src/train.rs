@@ -859,6 +859,7 @@ Options in force (the paper's value in brackets):
 | r_reg scale | {rs} [1] | the paper's joint-acceleration term on 0.02 s finite differences dwarfs the task terms under exploration noise (see the approach card) |
 | reward x 0.02 s | {dts} [not stated] | legged_gym's convention; keeps values O(1) for the shared gradient-norm clip |
 | episodes starting in the scoop | {isf} [0] | the toss earns reward from the first iteration instead of only after a scoop was found |
+| episodes starting along the scripted ground scoop | {gsf} [0] | states from the cube on the ground to the cube in the scoop (`scripted::GROUND_SCOOP`): the scoop is seen before the policy finds one |
 | solver iterations | {si} [n/a] | the sim's default |
 | warm start | {ws} [none] | |
 | reward ablation | {abl:?} [none] | Table 3 |
@@ -878,6 +879,7 @@ Options in force (the paper's value in brackets):
             rs = o.reg_scale,
             dts = o.dt_scale,
             isf = o.in_scoop_fraction,
+            gsf = o.ground_scoop_fraction,
             abl = o.ablation,
             si = o.solver_iterations,
             ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
