@@ -111,47 +111,38 @@ impl PolicyNetwork {
     pub fn with_isa(model: &Model, role: Role, isa: Isa) -> Result<Self, ModelError> {
         model.check_compatible(role)?;
         let unsupported = |e: crate::mlp::f32_kernel::UnsupportedIsa| ModelError::Incompatible(e.to_string());
-        let (kernel, scratch) = match &model.weights {
-            Weights::F32(n) => {
-                let k = MlpF32::with_isa(n, isa).map_err(unsupported)?;
-                let s = k.scratch();
-                (Kernel::F32(k), s)
-            }
-            Weights::Int8(n) => {
-                let k = MlpInt8::with_isa(n, isa).map_err(unsupported)?;
-                let s = k.scratch();
-                (Kernel::Int8(k), s)
-            }
+        let kernel = match &model.weights {
+            Weights::F32(n) => Kernel::F32(MlpF32::with_isa(n, isa).map_err(unsupported)?),
+            Weights::Int8(n) => Kernel::Int8(MlpInt8::with_isa(n, isa).map_err(unsupported)?),
         };
-        Ok(Self { kernel, scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role })
+        Ok(Self::assemble(model, role, kernel))
+    }
+
+    /// The network around a packed `kernel` of `model` (checked already).
+    fn assemble(model: &Model, role: Role, kernel: Kernel) -> Self {
+        let scratch = match &kernel {
+            Kernel::F32(k) => k.scratch(),
+            Kernel::Int8(k) => k.scratch(),
+            Kernel::Bf16(k) => k.scratch(),
+        };
+        Self { kernel, scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role }
     }
 
     /// Packs `model` in `precision`: `F32` and `Int8` run the file's own
     /// weights (and refuse a file of the other precision), `Bf16` rounds an
     /// f32 file's weights to bf16 (see [`crate::mlp::bf16`]).
     pub fn with_precision(model: &Model, role: Role, precision: Precision) -> Result<Self, ModelError> {
-        let stored = match model.weights {
-            Weights::F32(_) => "f32",
-            Weights::Int8(_) => "int8",
-        };
         match (precision, &model.weights) {
             (Precision::F32, Weights::F32(_)) | (Precision::Int8, Weights::Int8(_)) => Self::new(model, role),
             (Precision::Bf16, Weights::F32(n)) => {
                 model.check_compatible(role)?;
-                let k = MlpBf16::new(n);
-                let scratch = k.scratch();
-                Ok(Self {
-                    kernel: Kernel::Bf16(k),
-                    scales: model.meta.obs.clone(),
-                    input: [0.0; OBS_DIM],
-                    scratch,
-                    role,
-                })
+                Ok(Self::assemble(model, role, Kernel::Bf16(MlpBf16::new(n))))
             }
-            (p, _) => Err(ModelError::Incompatible(format!(
-                "{} precision needs {} weights, the model holds {stored}",
+            (p, w) => Err(ModelError::Incompatible(format!(
+                "{} precision needs {} weights, the model holds {}",
                 p.name(),
-                if p == Precision::Int8 { "int8" } else { "f32" }
+                p.file_weights(),
+                w.precision()
             ))),
         }
     }
@@ -223,11 +214,16 @@ impl Precision {
     /// The file name of `role`'s model in this precision
     /// (`approach.f32.safetensors`, ...).
     pub fn file_name(self, role: Role) -> String {
-        let p = match self {
+        format!("{}.{}.safetensors", role.name(), self.file_weights())
+    }
+
+    /// The weights its files hold ([`crate::model::Weights::precision`]):
+    /// `"f32"` (f32 and bf16) or `"int8"`.
+    pub fn file_weights(self) -> &'static str {
+        match self {
             Precision::F32 | Precision::Bf16 => "f32",
             Precision::Int8 => "int8",
-        };
-        format!("{}.{p}.safetensors", role.name())
+        }
     }
 
     /// `"f32"`, `"int8"` or `"bf16"`.
