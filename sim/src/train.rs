@@ -345,6 +345,23 @@ pub struct Drive {
     pub record_change: Option<String>,
 }
 
+impl Drive {
+    /// The resume-only changes asked for, by flag.
+    fn resume_changes(&self) -> Vec<&'static str> {
+        [
+            ("--set-entropy-coef", self.set_entropy_coef.is_some()),
+            ("--set-curriculum-episodes", self.set_curriculum_episodes.is_some()),
+            ("--set-curriculum-level", self.set_curriculum_level.is_some()),
+            ("--set-fall-penalty", self.set_fall_penalty.is_some()),
+            ("--set-rear-fraction", self.set_rear_fraction.is_some()),
+            ("--record-change", self.record_change.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, asked)| asked.then_some(flag))
+        .collect()
+    }
+}
+
 /// CSV columns.
 pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate,loaded_per_episode,scoop_toss_share";
 
@@ -959,18 +976,33 @@ pub fn train<T: PolicyTask>(
             paths.checkpoint().display()
         ));
     }
+    // Every check before `open_trainer`, which writes run.json and the CSV.
+    let asked = drive.resume_changes();
+    if !drive.resume && !asked.is_empty() {
+        return Err(format!(
+            "{} change a resumed run (pass --resume); a new run takes the plain options",
+            asked.join(", ")
+        ));
+    }
+    if let Some(p) = drive.set_fall_penalty
+        && !p.is_finite()
+    {
+        return Err(format!("--set-fall-penalty {p}: a finite number"));
+    }
+    let fraction = |flag: &str, f: f32| {
+        if (0.0..=1.0).contains(&f) { Ok(()) } else { Err(format!("{flag} {f}: a fraction in [0, 1]")) }
+    };
+    if let Some(f) = drive.set_rear_fraction {
+        fraction("--set-rear-fraction", f)?;
+    }
     if !drive.resume && settings.rear_fraction != 0.0 {
-        if !(0.0..=1.0).contains(&settings.rear_fraction) {
-            return Err(format!("--rear-fraction {}: a fraction in [0, 1]", settings.rear_fraction));
-        }
+        fraction("--rear-fraction", settings.rear_fraction)?;
         // Refused by tasks without the option, rather than recorded unused.
         T::from_settings(settings).set_rear_fraction(settings.rear_fraction)?;
     }
     let (mut trainer, mut settings) = open_trainer::<T>(settings, paths, drive.resume, drive.update_threads)?;
+    let changes_before = settings.changes.len();
     if let Some(c) = drive.set_entropy_coef {
-        if !drive.resume {
-            return Err("--set-entropy-coef changes a resumed run; a new run takes --entropy-coef".into());
-        }
         trainer.set_entropy_coef(c);
         settings.changes.push(format!(
             "iteration {}: entropy coef {} -> {c}",
@@ -980,9 +1012,6 @@ pub fn train<T: PolicyTask>(
         settings.entropy_coef = c;
     }
     if drive.set_curriculum_episodes.is_some() || drive.set_curriculum_level.is_some() {
-        if !drive.resume {
-            return Err("--set-curriculum-* change a resumed run; a new run takes --curriculum-episodes".into());
-        }
         let (e, l) = (drive.set_curriculum_episodes, drive.set_curriculum_level);
         let mut result = Ok(());
         trainer.env_mut().update_task(|t| result = t.change_curriculum(e, l));
@@ -996,12 +1025,6 @@ pub fn train<T: PolicyTask>(
         }
     }
     if let Some(p) = drive.set_fall_penalty {
-        if !p.is_finite() {
-            return Err(format!("--set-fall-penalty {p}: a finite number"));
-        }
-        if !drive.resume {
-            return Err("--set-fall-penalty changes a resumed run; a new run takes --fall-penalty".into());
-        }
         trainer.env_mut().update_task(|t| t.set_fall_penalty(p));
         settings.changes.push(format!(
             "iteration {}: fall penalty {} -> {p}",
@@ -1011,12 +1034,6 @@ pub fn train<T: PolicyTask>(
         settings.fall_penalty = p;
     }
     if let Some(f) = drive.set_rear_fraction {
-        if !drive.resume {
-            return Err("--set-rear-fraction changes a resumed run; a new run takes --rear-fraction".into());
-        }
-        if !(0.0..=1.0).contains(&f) {
-            return Err(format!("--set-rear-fraction {f}: a fraction in [0, 1]"));
-        }
         let mut result = Ok(());
         trainer.env_mut().update_task(|t| result = t.set_rear_fraction(f));
         result?;
@@ -1028,16 +1045,12 @@ pub fn train<T: PolicyTask>(
         settings.rear_fraction = f;
     }
     if let Some(what) = &drive.record_change {
-        if !drive.resume {
-            return Err("--record-change records a change to a resumed run".into());
-        }
         settings.changes.push(format!("iteration {}: {what}", trainer.iteration()));
     }
     // A resumed meta run trains over the expert files as they are now: if
     // they changed since the run started, say so and record the new ones.
     let now = trainer.env().task().recorded_provenance();
-    let experts_changed = drive.resume && now.is_some() && now != settings.experts_provenance;
-    if experts_changed {
+    if drive.resume && now.is_some() && now != settings.experts_provenance {
         settings.changes.push(format!(
             "iteration {}: experts now {}",
             trainer.iteration(),
@@ -1045,14 +1058,7 @@ pub fn train<T: PolicyTask>(
         ));
         settings.experts_provenance = now;
     }
-    if drive.set_entropy_coef.is_some()
-        || drive.set_curriculum_episodes.is_some()
-        || drive.set_curriculum_level.is_some()
-        || drive.set_fall_penalty.is_some()
-        || drive.set_rear_fraction.is_some()
-        || drive.record_change.is_some()
-        || experts_changed
-    {
+    if settings.changes.len() != changes_before {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
     }

@@ -323,6 +323,7 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     let p = RunPaths { dir: tmp.path().join("ckpt"), models: tmp.path().to_path_buf() };
     let s = RunSettings { fall_penalty: -50.0, ..tiny() };
     assert!(train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-1.0), ..drive(1, false) }).is_err());
+    assert!(!p.settings().exists(), "a refused start writes nothing");
     let rear = |f| RunSettings { rear_fraction: f, ..tiny() };
     let other = RunPaths { dir: tmp.path().join("other"), ..p.clone() };
     assert!(train::<Approach>(&rear(1.5), &other, &drive(1, false)).is_err(), "a fraction");
