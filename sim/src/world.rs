@@ -162,9 +162,15 @@ impl World {
     pub fn new(config: SceneConfig, seed: u64) -> Self {
         let (core, params) = Self::fresh(&config, seed);
         let mut w = Self { config, params, pipeline: PhysicsPipeline::new(), core };
-        w.apply_sti(seed);
-        w.apply_ground_scoop_start(seed);
+        w.apply_starts(seed);
         w
+    }
+
+    /// The configuration's start options, after the world was built from
+    /// scratch: an STI state, then (possibly) a ground-scoop state.
+    fn apply_starts(&mut self, seed: u64) {
+        self.apply_sti(seed);
+        self.apply_ground_scoop_start(seed);
     }
 
     /// With the configuration's `ground_scoop_fraction`, starts the episode
@@ -185,11 +191,10 @@ impl World {
         // A fresh episode from that state: full time, no metrics yet.
         let e = &mut self.core.episode;
         e.steps = 0;
-        e.metrics = EpisodeMetrics::default();
         e.loaded_since = None;
         e.done = None;
         e.collected.iter_mut().for_each(|c| *c = false);
-        self.core.episode.metrics.toss_height = self.core.target().map(|i| self.core.object_pos(i)[2]).unwrap_or(0.0);
+        self.core.start_metrics();
     }
 
     /// The scene configuration.
@@ -212,8 +217,7 @@ impl World {
         self.core = core;
         self.params = params;
         self.pipeline = PhysicsPipeline::new();
-        self.apply_sti(seed);
-        self.apply_ground_scoop_start(seed);
+        self.apply_starts(seed);
         self.info(false)
     }
 
@@ -254,7 +258,7 @@ impl World {
             done: None,
         };
         let mut core = Core { physics, handles, episode };
-        core.episode.metrics.toss_height = core.target().map(|i| core.object_pos(i)[2]).unwrap_or(0.0);
+        core.start_metrics();
         (core, build::integration_parameters(config.solver_iterations))
     }
 
@@ -614,6 +618,12 @@ impl World {
 }
 
 impl Core {
+    /// Fresh episode metrics; the toss height starts at the target's height.
+    fn start_metrics(&mut self) {
+        self.episode.metrics = EpisodeMetrics::default();
+        self.episode.metrics.toss_height = self.target().map(|i| self.object_pos(i)[2]).unwrap_or(0.0);
+    }
+
     fn trunk(&self) -> &Pose {
         self.physics.bodies[self.handles.trunk].position()
     }
