@@ -25,14 +25,26 @@ fn exp_neg(x: f32) -> f32 {
     let p = p * r + 0.5;
     let p = p * r + 1.0;
     let p = p * r + 1.0;
+    p * exp2_of_rounded(t)
+}
+
+/// `2^n` for the integer `n` that `t = x * LOG2E + ROUND_MAGIC` holds in its
+/// low mantissa bits (the range reduction of both `exp`s).
+#[inline(always)]
+fn exp2_of_rounded(t: f32) -> f32 {
     let bits = (t.to_bits() as i32).wrapping_sub(ROUND_MAGIC.to_bits() as i32);
-    let scale = f32::from_bits(((bits + 127) << 23) as u32);
-    p * scale
+    f32::from_bits(((bits + 127) << 23) as u32)
 }
 
 /// ELU (alpha 1) of one value.
 #[inline(always)]
 pub fn elu(x: f32) -> f32 {
+    elu_with(x, exp_neg)
+}
+
+/// ELU of `x` with `exp_neg` for the negative side.
+#[inline(always)]
+fn elu_with(x: f32, exp_neg: impl Fn(f32) -> f32) -> f32 {
     let e = exp_neg(x.min(0.0)) - 1.0;
     // Two selects so a NaN input stays NaN (the caller's finiteness check
     // must see it) while the whole thing still vectorizes.
@@ -68,8 +80,7 @@ fn exp_neg_coarse(x: f32) -> f32 {
     let p = p * r + 0.5;
     let p = p * r + 1.0;
     let p = p * r + 1.0;
-    let bits = (t.to_bits() as i32).wrapping_sub(ROUND_MAGIC.to_bits() as i32);
-    p * f32::from_bits(((bits + 127) << 23) as u32)
+    p * exp2_of_rounded(t)
 }
 
 /// ELU with an `exp` good to 5e-5, for the int8 and bf16 kernels: their
@@ -78,15 +89,7 @@ fn exp_neg_coarse(x: f32) -> f32 {
 /// and ELU was a fifth of an int8 forward.
 #[inline(always)]
 pub fn elu_coarse(x: f32) -> f32 {
-    let e = exp_neg_coarse(x.min(0.0)) - 1.0;
-    // As in `elu`: a NaN input stays NaN.
-    if x > 0.0 {
-        x
-    } else if x <= 0.0 {
-        e
-    } else {
-        x
-    }
+    elu_with(x, exp_neg_coarse)
 }
 
 /// [`elu_coarse`] in place over a slice.
