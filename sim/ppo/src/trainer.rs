@@ -325,8 +325,7 @@ impl<E: VecEnv> Trainer<E> {
     /// saved). The environment's state is restored when the checkpoint has
     /// one; otherwise every world is reset and running episodes start over.
     pub fn load(path: impl AsRef<Path>, mut env: E) -> Result<Self, TrainerError> {
-        let (cfg, mut state, env_state) = checkpoint::load(path.as_ref())?;
-        cfg.validate().map_err(TrainerError::Config)?;
+        let SavedRun { config: cfg, mut state, env_state } = SavedRun::read(path)?;
         check_env(&env)?;
         let (n, od, ad) = (env.num_envs(), env.obs_dim(), env.act_dim());
         if state.ac.obs_dim() != od || state.ac.act_dim() != ad || state.obs.len() != n * od {
