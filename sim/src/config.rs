@@ -69,6 +69,10 @@ pub struct SceneConfig {
     /// mid-motion) instead of the placement: an option of the scoop_toss
     /// task (paper: 0), a reverse curriculum toward the ground scoop.
     pub ground_scoop_fraction: f32,
+    /// First demonstration state a ground-scoop start may draw (backplay:
+    /// the scoop_toss task lowers it as the later states are mastered;
+    /// 0 = all of them).
+    pub demo_first_state: usize,
     /// Fraction of `Placement::AroundBase` targets drawn behind the robot
     /// (within 30 deg of straight back, same radius law): an option of the
     /// approach task (paper: 0) for the turn-around its falls come from.
@@ -91,6 +95,7 @@ impl Default for SceneConfig {
             start_height: 0.33,
             in_scoop_fraction: 0.0,
             ground_scoop_fraction: 0.0,
+            demo_first_state: 0,
             rear_fraction: 0.0,
             sti: None,
         }

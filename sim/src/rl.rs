@@ -25,7 +25,77 @@ use scoop_toss::robot::{ACTION_CLIP, CONTROL_DT, NUM_JOINTS};
 
 use crate::tasks::{Outcome, StepContext, Task};
 use crate::vec_env::VecEnv;
-use crate::world::{DoneReason, StepInfo, World};
+use crate::world::{DoneReason, StartKind, StepInfo, World};
+
+/// Most demonstration states tallied one by one (later ones share the last
+/// slot).
+pub const MAX_DEMO_STATES: usize = 32;
+
+/// Ended episodes of one start kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StartTally {
+    /// Episodes that ended.
+    pub episodes: u64,
+    /// Of them, episodes in which the target entered the tray.
+    pub loads: u64,
+    /// Of them, episodes in which the robot fell.
+    pub falls: u64,
+}
+
+impl StartTally {
+    /// Load rate, if any episode ended.
+    pub fn load_rate(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.loads as f32 / self.episodes as f32)
+    }
+
+    /// Fall rate, if any episode ended.
+    pub fn fall_rate(&self) -> Option<f32> {
+        (self.episodes > 0).then(|| self.falls as f32 / self.episodes as f32)
+    }
+
+    /// Adds one ended episode.
+    pub fn add(&mut self, loaded: bool, fell: bool) {
+        self.episodes += 1;
+        self.loads += loaded as u64;
+        self.falls += fell as u64;
+    }
+
+    /// The sum of two tallies.
+    pub fn plus(self, o: StartTally) -> StartTally {
+        StartTally { episodes: self.episodes + o.episodes, loads: self.loads + o.loads, falls: self.falls + o.falls }
+    }
+}
+
+/// Ended episodes by where they started ([`StartKind`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ByStart {
+    /// The cube on the ground (the placement).
+    pub ground: StartTally,
+    /// The cube in the scoop.
+    pub in_scoop: StartTally,
+    /// State k of the demonstration.
+    pub demo: [StartTally; MAX_DEMO_STATES],
+    /// An STI state (e.g. where approach arrived).
+    pub sti: StartTally,
+}
+
+impl ByStart {
+    /// The tally of `kind`.
+    pub fn get_mut(&mut self, kind: StartKind) -> &mut StartTally {
+        match kind {
+            StartKind::Ground => &mut self.ground,
+            StartKind::InScoop => &mut self.in_scoop,
+            StartKind::Demo(k) => &mut self.demo[(k as usize).min(MAX_DEMO_STATES - 1)],
+            StartKind::Sti => &mut self.sti,
+        }
+    }
+
+    /// Demonstration states `first..end`, pooled.
+    pub fn demo_range(&self, first: usize, end: usize) -> StartTally {
+        let end = end.min(MAX_DEMO_STATES);
+        self.demo[first.min(end)..end].iter().fold(StartTally::default(), |a, t| a.plus(*t))
+    }
+}
 
 /// Counts of the episodes that ended since the last [`TaskEnv::take_stats`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -52,6 +122,8 @@ pub struct EpisodeCounts {
     pub scoops: u64,
     /// Of them, episodes in which the target entered the tray.
     pub loads: u64,
+    /// The same episodes by start kind.
+    pub by_start: ByStart,
 }
 
 impl EpisodeCounts {
@@ -204,11 +276,14 @@ impl<T: Task> TaskEnv<T> {
         &self.scales
     }
 
-    /// Curriculum update between iterations; applies a changed scene to
-    /// every world (from its next reset).
+    /// Curriculum update between iterations (the task's curriculum, then
+    /// its start states); applies a changed scene to every world (from its
+    /// next reset).
     pub fn update_curriculum(&mut self, counts: &EpisodeCounts) -> bool {
         let successes = self.task.curriculum_successes(counts);
-        let changed = self.task.update_curriculum(counts.episodes, successes);
+        let episodes = self.task.curriculum_episodes(counts);
+        let level = self.task.update_curriculum(episodes, successes);
+        let changed = self.task.update_starts(counts) || level;
         if changed {
             let scene = self.scene();
             self.vec.set_config(&scene);
@@ -309,7 +384,12 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for i in 0..n {
             let (info, o) = (&infos[i], outcomes[i]);
             out.rewards[i] = o.reward;
-            let time_out = !o.success && matches!(info.done, Some(DoneReason::Timeout | DoneReason::LoadTimeLimit));
+            let time_out = !o.success
+                && match info.done {
+                    Some(DoneReason::Timeout) => true,
+                    Some(DoneReason::LoadTimeLimit) => !self.task.load_limit_terminal(),
+                    _ => false,
+                };
             let done = o.success || info.done.is_some();
             out.dones[i] = done;
             out.time_outs[i] = time_out;
@@ -335,6 +415,8 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             self.counts.scoops += info.metrics.scoop.is_some() as u64;
             self.counts.loads += info.metrics.load.is_some() as u64;
             self.counts.loaded_objects += info.metrics.loaded_objects as u64;
+            let kind = self.vec.worlds()[i].start_kind();
+            self.counts.by_start.get_mut(kind).add(info.metrics.load.is_some(), fell);
             if o.success {
                 self.counts.success_time_s += t as f64;
             }

@@ -108,6 +108,54 @@ pub fn load_toss_action(k: usize) -> [f32; NUM_JOINTS] {
     action_for_targets(&q)
 }
 
+/// An open-loop toss of the cube lying in the scoop, in 8 numbers: the FR
+/// leg tucks (thigh, calf, hip: values 0-2) until step `t1` (value 3), then
+/// flings (thigh, calf, hip: 4, 5, 7) while the rear thighs crouch to value
+/// 6; every other joint holds the default pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TossParams(pub [f32; 8]);
+
+impl TossParams {
+    /// [`load_toss_action`] in this form.
+    pub const LOAD_TOSS: Self = Self([-0.101, -1.137, -0.142, 14.0, -0.571, -1.776, 0.972, -0.011]);
+
+    /// The range each value is searched in.
+    pub const RANGE: [(f32, f32); 8] =
+        [(-0.6, 0.8), (-2.7, -1.0), (-0.4, 0.4), (3.0, 30.0), (-0.68, 2.0), (-2.7, -0.9), (0.6, 1.6), (-0.4, 0.4)];
+
+    /// Joint targets at policy step `k`.
+    pub fn targets(&self, k: usize) -> [f32; NUM_JOINTS] {
+        let p = &self.0;
+        let mut q = DEFAULT_POSE;
+        let j = Leg::FrontRight.first_joint();
+        let (thigh, calf, hip) = if (k as f32) < p[3] { (p[0], p[1], p[2]) } else { (p[4], p[5], p[7]) };
+        q[j] = hip;
+        q[j + 1] = thigh;
+        q[j + 2] = calf;
+        q[Leg::RearLeft.first_joint() + 1] = p[6];
+        q[Leg::RearRight.first_joint() + 1] = p[6];
+        core::array::from_fn(|i| q[i].clamp(Q_MIN[i], Q_MAX[i]))
+    }
+
+    /// Uniform in [`TossParams::RANGE`].
+    pub fn random(rng: &mut impl rand::Rng) -> Self {
+        use rand::RngExt as _;
+        Self(core::array::from_fn(|i| rng.random_range(Self::RANGE[i].0..Self::RANGE[i].1)))
+    }
+
+    /// Gaussian step of `sigma` times each range, clamped into it.
+    pub fn perturbed(&self, rng: &mut impl rand::Rng, sigma: f32) -> Self {
+        use rand::RngExt as _;
+        Self(core::array::from_fn(|i| {
+            let (lo, hi) = Self::RANGE[i];
+            // Box-Muller from two uniforms (no extra dependency).
+            let (u, v): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
+            let n = (-2.0 * u.ln()).sqrt() * (core::f32::consts::TAU * v).cos();
+            (self.0[i] + n * sigma * (hi - lo)).clamp(lo, hi)
+        }))
+    }
+}
+
 /// Values per keyframe of a [`keyframe_targets`] motion: FR hip, FR thigh,
 /// FR calf, FL thigh, FL calf, rear thighs, rear calves (the rear legs move
 /// together: a lunge or a crouch).
@@ -211,6 +259,12 @@ pub const GROUND_SCOOP: [f32; NP] = [
 /// A world with the settled robot and a cube at rest on the ground, its
 /// centre `d` in front of the scoop tip (along the trunk heading).
 pub fn world_with_cube_in_front(d: f32) -> World {
+    world_with_cube_at(d, 0.0, 0.0)
+}
+
+/// [`world_with_cube_in_front`] with the cube also `lateral` m to the left
+/// (trunk frame) and turned `yaw` rad about the vertical.
+pub fn world_with_cube_at(ahead: f32, lateral: f32, yaw: f32) -> World {
     let mut w = World::new(SceneConfig::fixed(vec![(ObjectKind::Cube, [2.0, 2.0, 0.021])]), 0);
     settle(&mut w, 25);
     let calf = *w.physics().bodies[w.handles().scoop_body()].position();
@@ -218,8 +272,12 @@ pub fn world_with_cube_in_front(d: f32) -> World {
     let tip = calf.transform_point(lip);
     let f = w.trunk_pose().rotation * Vec3::X;
     let f = Vec3::new(f.x, f.y, 0.0).normalize();
-    let c = tip + f * d;
+    let left = Vec3::new(-f.y, f.x, 0.0);
+    let c = tip + f * ahead + left * lateral;
     w.set_object(0, [c.x, c.y, ObjectKind::Cube.rest_height() + 0.001], [0.0; 3]);
+    if yaw != 0.0 {
+        w.set_object_yaw(0, yaw);
+    }
     settle(&mut w, 25);
     w
 }
@@ -242,19 +300,73 @@ pub fn object_in_scoop(w: &World, i: usize) -> bool {
         && w.object_position(i)[2] > ObjectKind::Cube.rest_height() + 0.01
 }
 
-/// States along [`GROUND_SCOOP`] (every second policy step of its first
-/// 30, from the cube on the ground to the cube in the scoop), computed once
-/// per process: the starts of `SceneConfig::ground_scoop_fraction`.
+/// Policy steps of [`GROUND_SCOOP`] before [`DEMO_TOSS`] takes over (its
+/// ramps end at step 43; the cube lies in the scoop).
+pub const SCOOP_STEPS: usize = 44;
+
+/// The toss that continues [`GROUND_SCOOP`] into the tray, found by
+/// `examples/demo_toss_search.rs` from the state after [`SCOOP_STEPS`]
+/// steps (the in-scoop [`TossParams::LOAD_TOSS`] drops the cube from
+/// there): tuck for 21 steps, fling, rear legs crouched.
+pub const DEMO_TOSS: TossParams =
+    TossParams([0.301_993_07, -2.7, -0.213_064_79, 21.407_284, 1.334_331_5, -1.170_115_1, 1.477_102_2, -0.051_045_09]);
+
+/// Policy steps of the demonstration's motion ([`demo_targets`]); from
+/// there on it stands at the default pose, the cube held in the tray.
+pub const DEMO_STEPS: usize = SCOOP_STEPS + 36;
+
+/// An open-loop scoop-and-toss: a [`keyframe_targets`] scoop for
+/// [`SCOOP_STEPS`] steps, then a toss until [`DEMO_STEPS`], then the default
+/// pose.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Motion {
+    /// The scoop's keyframes and ramp durations.
+    pub scoop: [f32; NP],
+    /// The toss.
+    pub toss: TossParams,
+}
+
+impl Motion {
+    /// The demonstration: [`GROUND_SCOOP`] then [`DEMO_TOSS`].
+    pub const DEMO: Self = Self { scoop: GROUND_SCOOP, toss: DEMO_TOSS };
+
+    /// Joint targets at policy step `k`.
+    pub fn targets(&self, k: usize) -> [f32; NUM_JOINTS] {
+        match k {
+            k if k < SCOOP_STEPS => keyframe_targets(&self.scoop, k),
+            k if k < DEMO_STEPS => self.toss.targets(k - SCOOP_STEPS),
+            _ => DEFAULT_POSE,
+        }
+    }
+}
+
+/// The scripted demonstration of the whole task, as joint targets at policy
+/// step `k`: the ground scoop of a cube 5 cm in front of the scoop tip
+/// ([`world_with_cube_in_front`]), then the toss into the tray.
+pub fn demo_targets(k: usize) -> [f32; NUM_JOINTS] {
+    Motion::DEMO.targets(k)
+}
+
+/// States taken along the demonstration ([`demo_targets`]), one every
+/// [`DEMO_STRIDE`] policy steps: from the cube on the ground (state 0)
+/// through the cube entering the scoop (about state 15) and the tuck to the
+/// fling (the last state, before the cube reaches the tray).
+pub const DEMO_STATES: usize = 30;
+/// Policy steps between two demonstration states.
+pub const DEMO_STRIDE: usize = 2;
+
+/// The demonstration's states ([`DEMO_STATES`] of them), computed once per
+/// process: the starts of `SceneConfig::ground_scoop_fraction`.
 pub fn ground_scoop_starts() -> &'static [crate::world::Snapshot] {
     static STARTS: std::sync::OnceLock<Vec<crate::world::Snapshot>> = std::sync::OnceLock::new();
     STARTS.get_or_init(|| {
         let mut w = world_with_cube_in_front(0.05);
-        let mut out = Vec::new();
-        for k in 0..30 {
-            if k % 2 == 0 {
+        let mut out = Vec::with_capacity(DEMO_STATES);
+        for k in 0..DEMO_STATES * DEMO_STRIDE {
+            if k % DEMO_STRIDE == 0 {
                 out.push(w.snapshot());
             }
-            w.step(&action_for_targets(&keyframe_targets(&GROUND_SCOOP, k)));
+            w.step(&action_for_targets(&demo_targets(k)));
         }
         out
     })

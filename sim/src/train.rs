@@ -162,6 +162,45 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub ground_scoop_fraction: f32,
+    /// Iterations at the start of the run whose updates train the critic
+    /// alone (for a warm start: the actor waits for a critic that knows the
+    /// task; default 0).
+    #[arg(long)]
+    #[serde(default)]
+    pub critic_warmup: Option<u64>,
+    /// Option (scoop_toss): load time limit at curriculum level 0, s
+    /// (paper: 1; it grows by the curriculum's 0.5 s per level).
+    #[arg(long)]
+    #[serde(default)]
+    pub load_time_limit: Option<f32>,
+    /// Option (scoop_toss): how long the cube must stay in the tray to end
+    /// the episode as a success, s (paper: 5). Shorter spends fewer samples
+    /// standing with a loaded cube, more on loading.
+    #[arg(long)]
+    #[serde(default)]
+    pub retain: Option<f32>,
+    /// Option (scoop_toss): an episode cut by the load time limit ends as a
+    /// failure (no bootstrap; default: a time-out, bootstrapped).
+    #[arg(long)]
+    #[serde(default)]
+    pub load_limit_terminal: bool,
+    /// Option (scoop_toss): backplay over the demonstration's states: the
+    /// window of states ground-scoop starts draw grows back towards the cube
+    /// on the ground once its newest states load above this rate (paper:
+    /// no demonstrations; off when absent).
+    #[arg(long)]
+    #[serde(default)]
+    pub backplay_threshold: Option<f32>,
+    /// Option (scoop_toss): episodes from the newest backplay states pooled
+    /// per decision (default 256).
+    #[arg(long)]
+    #[serde(default)]
+    pub backplay_episodes: Option<u64>,
+    /// Option (scoop_toss): demonstration states added per backplay
+    /// decision (default 2).
+    #[arg(long)]
+    #[serde(default)]
+    pub backplay_step: Option<usize>,
     /// Option (approach): fraction of targets drawn behind the robot, within
     /// 30 deg of straight back (paper: 0, uniform).
     #[arg(long, default_value_t = 0.0)]
@@ -246,7 +285,15 @@ impl RunSettings {
             in_scoop_fraction: self.in_scoop_fraction,
             ground_scoop_fraction: self.ground_scoop_fraction,
             ablation: self.ablation,
+            retain: self.retain.unwrap_or(ScoopTossOptions::default().retain),
+            load_limit_terminal: self.load_limit_terminal,
+            backplay: self.backplay_threshold.map(|threshold| crate::tasks::scoop_toss::Backplay {
+                threshold,
+                min_episodes: self.backplay_episodes.unwrap_or(256),
+                step: self.backplay_step.unwrap_or(2),
+            }),
             curriculum: Curriculum {
+                time_limit_start: self.load_time_limit.unwrap_or(p.time_limit_start),
                 radius_step: self.curriculum_step.unwrap_or(p.radius_step),
                 threshold: self.curriculum_threshold.unwrap_or(p.threshold),
                 min_episodes: self.curriculum_episodes.unwrap_or(p.min_episodes),
@@ -363,16 +410,20 @@ impl Drive {
 }
 
 /// CSV columns.
-pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate,loaded_per_episode,scoop_toss_share";
+pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate,loaded_per_episode,scoop_toss_share,curriculum_level,load_time_limit_s,demo_first_state,ground_episodes,load_rate_ground,fall_rate_ground,load_rate_in_scoop,load_rate_demo,load_rate_sti,load_rate_by_demo_state";
 
 fn opt(v: Option<f32>) -> String {
     v.map_or(String::new(), |x| format!("{x}"))
 }
 
-fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius: f32) -> String {
+fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, p: &crate::tasks::ProgressFields) -> String {
     let timeouts = (c.episodes > 0).then(|| c.time_outs as f32 / c.episodes as f32);
+    let b = &c.by_start;
+    // Per demonstration state: "loads/episodes", ';'-separated (one CSV cell).
+    let by_demo = b.demo.iter().map(|t| format!("{}/{}", t.loads, t.episodes)).collect::<Vec<_>>().join(";");
+    let by_demo = if b.demo.iter().all(|t| t.episodes == 0) { String::new() } else { by_demo };
     format!(
-        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{radius},{},{},{},{},{},{},{},{},{},{},{}",
+        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         s.iteration,
         s.steps_per_s,
         s.collect_s,
@@ -385,6 +436,7 @@ fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius:
         opt(c.fall_rate()),
         opt(timeouts),
         opt(c.mean_success_time()),
+        p.radius,
         s.value_loss,
         s.surrogate_loss,
         s.entropy,
@@ -395,7 +447,17 @@ fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, radius:
         opt(c.scoop_rate()),
         opt(c.load_rate()),
         opt(c.loaded_per_episode()),
-        opt(c.scoop_toss_share())
+        opt(c.scoop_toss_share()),
+        p.level,
+        p.load_time_limit,
+        p.demo_first_state.map_or(String::new(), |k| k.to_string()),
+        b.ground.episodes,
+        opt(b.ground.load_rate()),
+        opt(b.ground.fall_rate()),
+        opt(b.in_scoop.load_rate()),
+        opt(b.demo_range(0, crate::rl::MAX_DEMO_STATES).load_rate()),
+        opt(b.sti.load_rate()),
+        by_demo
     )
 }
 
@@ -864,9 +926,10 @@ weights -1e-3 (joint acc), -1e-4 (action rate), -3e-5 (torque); success when
 the cube has stayed in the tray for {retain} s; the episode also ends at a
 fall, when the cube is not loaded within the load time limit, or at {timeout} s.
 Curriculum (the paper's): the disc radius grows by {rstep} m and the load time
-limit by {tstep} s (from {tstart} s) whenever the fraction of >= {mine}
-episodes with a load exceeds {thr}, up to {rmax} m; reached: level {level}, radius
-{radius:.2} m, load time limit {tl:.1} s.
+limit by {tstep} s (from {tstart} s [1]) whenever the fraction of >= {mine}
+episodes with a load exceeds {thr}, up to {rmax} m; only episodes that start
+as the paper's do (the cube on the ground) count; reached: level {level},
+radius {radius:.2} m, load time limit {tl:.1} s.
 
 Options in force (the paper's value in brackets):
 
@@ -876,7 +939,11 @@ Options in force (the paper's value in brackets):
 | r_reg scale | {rs} [1] | the paper's joint-acceleration term on 0.02 s finite differences dwarfs the task terms under exploration noise (see the approach card) |
 | reward x 0.02 s | {dts} [not stated] | legged_gym's convention; keeps values O(1) for the shared gradient-norm clip |
 | episodes starting in the scoop | {isf} [0] | the toss earns reward from the first iteration instead of only after a scoop was found |
-| episodes starting along the scripted ground scoop | {gsf} [0] | states from the cube on the ground to the cube in the scoop (`scripted::GROUND_SCOOP`): the scoop is seen before the policy finds one |
+| episodes starting along the scripted demonstration | {gsf} [0] | states of `scripted::demo_targets` (ground scoop of a cube 5 cm ahead, then the toss): the scoop and the toss are seen before the policy finds them |
+| backplay over the demonstration's states | {bp} [none] | a reverse curriculum: the demonstration starts first come from its end (the fling), then move back towards the cube on the ground as the newest states load; now from state {first} of {nstates} |
+| load retained for success | {retain} s [5] | fewer samples spent standing with the cube in the tray |
+| load time limit ends as a failure | {llt} [not said] | bootstrapped as a time-out, holding the cube in the scoop until the limit was worth as much as tossing it (backplay states 21-22 fell from ~60% to 0% loads, measured) |
+| critic-only updates at the start | {cw} iterations [0] | a warm-started actor meets a random critic: its first updates undid the warm start (KL 631 on the first actor update, measured) |
 | solver iterations | {si} [n/a] | the sim's default |
 | warm start | {ws} [none] | |
 | reward ablation | {abl:?} [none] | Table 3 |
@@ -897,6 +964,14 @@ Options in force (the paper's value in brackets):
             dts = o.dt_scale,
             isf = o.in_scoop_fraction,
             gsf = o.ground_scoop_fraction,
+            bp = o.backplay.map_or("off".into(), |b| format!(
+                "grow by {} states when their load rate > {} over >= {} episodes",
+                b.step, b.threshold, b.min_episodes
+            )),
+            first = self.demo_first,
+            nstates = crate::scripted::DEMO_STATES,
+            cw = settings.critic_warmup.unwrap_or(0),
+            llt = o.load_limit_terminal,
             abl = o.ablation,
             si = o.solver_iterations,
             ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
@@ -940,6 +1015,7 @@ pub fn open_trainer<T: PolicyTask>(
     if resume {
         let saved = load_settings(paths)?;
         let mut t = Trainer::load(paths.checkpoint(), saved.env::<T>()?).map_err(|e| e.to_string())?;
+        t.freeze_actor_until(saved.critic_warmup.unwrap_or(0));
         t.set_num_threads(update_threads);
         Ok((t, saved))
     } else {
@@ -952,6 +1028,7 @@ pub fn open_trainer<T: PolicyTask>(
             settings.sti_from = Some(copy);
         }
         let mut t = Trainer::new(settings.env::<T>()?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
+        t.freeze_actor_until(settings.critic_warmup.unwrap_or(0));
         if let Some(p) = &settings.warm_start {
             let m = Model::load(p).map_err(|e| e.to_string())?;
             t.warm_start_from_model(&m).map_err(|e| e.to_string())?;
@@ -1089,20 +1166,36 @@ pub fn train<T: PolicyTask>(
     while trainer.iteration() < drive.iterations {
         let stats = trainer.iterate();
         let counts = trainer.env_mut().take_stats();
-        let radius = trainer.env().task().curriculum_level();
+        let fields = trainer.env().task().progress_fields();
+        let radius = fields.radius;
         let wall = base_wall + t0.elapsed().as_secs_f64();
         let steps = trainer.state().total_steps;
-        writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, radius)).map_err(|e| e.to_string())?;
+        writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, &fields)).map_err(|e| e.to_string())?;
         trainer.env_mut().update_curriculum(&counts);
         let pct = |v: Option<f32>| v.map_or("-".into(), |s| format!("{:.1}%", 100.0 * s));
+        let b = &counts.by_start;
+        // Load rate by start kind, where a kind ran this iteration.
+        let mut by_start = String::new();
+        for (name, t) in [
+            ("ground", b.ground),
+            ("in-scoop", b.in_scoop),
+            ("demo", b.demo_range(0, crate::rl::MAX_DEMO_STATES)),
+            ("sti", b.sti),
+        ] {
+            if t.episodes > 0 && t.episodes != counts.episodes {
+                by_start.push_str(&format!(", {name} {}", pct(t.load_rate())));
+            }
+        }
+        let demo_first = fields.demo_first_state.map_or(String::new(), |k| format!(", demo from {k}"));
         let msg = format!(
-            "{:.0} steps/s, reward {:.3}, success {}, falls {}, scoop {}, load {}, radius {radius:.2}",
+            "{:.0} steps/s, reward {:.3}, success {}, falls {}, scoop {}, load {}{by_start}, radius {radius:.2}, level {}{demo_first}",
             stats.steps_per_s,
             stats.mean_reward,
             pct(counts.success_rate()),
             pct(counts.fall_rate()),
             pct(counts.scoop_rate()),
             pct(counts.load_rate()),
+            fields.level,
         );
         bar.set_position(trainer.iteration());
         bar.set_message(msg.clone());

@@ -30,6 +30,37 @@ pub enum DoneReason {
     Timeout,
 }
 
+/// Where an episode started (diagnostics: load rates by start; the
+/// curriculum gate counts only the start it gates).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum StartKind {
+    /// The robot at the default pose, the objects where the placement puts
+    /// them (for scoop_toss: the cube on the ground in front of the scoop).
+    #[default]
+    Ground,
+    /// The cube resting in the scoop of the standing robot
+    /// (`SceneConfig::in_scoop_fraction`).
+    InScoop,
+    /// State `k` of the scripted ground-scoop demonstration
+    /// ([`crate::scripted::ground_scoop_starts`]).
+    Demo(u8),
+    /// A robot state from an STI buffer (the other expert's rollouts, e.g.
+    /// where approach arrived), objects placed anew.
+    Sti,
+}
+
+impl StartKind {
+    /// Short name for logs (`ground`, `in_scoop`, `demo_3`, `sti`).
+    pub fn name(&self) -> String {
+        match self {
+            StartKind::Ground => "ground".into(),
+            StartKind::InScoop => "in_scoop".into(),
+            StartKind::Demo(k) => format!("demo_{k}"),
+            StartKind::Sti => "sti".into(),
+        }
+    }
+}
+
 /// What one policy step produced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepInfo {
@@ -87,6 +118,7 @@ struct Episode {
     collected: Vec<bool>,
     loaded_since: Option<f32>,
     done: Option<DoneReason>,
+    start: StartKind,
 }
 
 /// Everything that defines a world's future: cloning it is a snapshot.
@@ -185,15 +217,24 @@ impl World {
         if rng.random_range(0.0..1.0f32) >= f {
             return;
         }
+        let n = crate::scripted::DEMO_STATES;
+        // Backplay: only the states from `demo_first_state` on.
+        let k = rng.random_range(self.config.demo_first_state.min(n - 1)..n);
+        self.start_from_demo(k);
+    }
+
+    /// Starts a fresh episode from state `k` (clamped to the last) of the
+    /// scripted ground-scoop demonstration: full time, no metrics yet.
+    pub fn start_from_demo(&mut self, k: usize) {
         let starts = crate::scripted::ground_scoop_starts();
-        let pick = &starts[rng.random_range(0..starts.len())];
-        self.restore(pick);
-        // A fresh episode from that state: full time, no metrics yet.
+        let k = k.min(starts.len() - 1);
+        self.restore(&starts[k]);
         let e = &mut self.core.episode;
         e.steps = 0;
         e.loaded_since = None;
         e.done = None;
         e.collected.iter_mut().for_each(|c| *c = false);
+        e.start = StartKind::Demo(k as u8);
         self.core.start_metrics();
     }
 
@@ -227,6 +268,7 @@ impl World {
             && let Some(robot) = buf.pick(seed)
         {
             self.place_robot(robot);
+            self.core.episode.start = StartKind::Sti;
         }
     }
 
@@ -234,11 +276,13 @@ impl World {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let trunk = Pose::from_translation(Vec3::new(0.0, 0.0, config.start_height));
         let mut objects = place_objects(config, &trunk, &mut rng);
+        let mut start = StartKind::Ground;
         if config.in_scoop_fraction > 0.0
             && rng.random_range(0.0..1.0f32) < config.in_scoop_fraction
             && let Some((kind, pose)) = objects.first_mut()
         {
             *pose = Pose::from_translation(trunk.transform_point(v3(default_in_scoop_position(*kind))));
+            start = StartKind::InScoop;
         }
         let spec = BuildSpec { trunk, q: DEFAULT_POSE, objects, armature: config.armature };
         let (physics, handles) = build::build(&spec);
@@ -256,6 +300,7 @@ impl World {
             collected: vec![false; n],
             loaded_since: None,
             done: None,
+            start,
         };
         let mut core = Core { physics, handles, episode };
         core.start_metrics();
@@ -518,6 +563,15 @@ impl World {
         b.set_angvel(Vec3::ZERO, true);
     }
 
+    /// Turns object `i` to `yaw` rad about the vertical (world frame), in
+    /// place.
+    pub fn set_object_yaw(&mut self, i: usize, yaw: f32) {
+        let h = self.core.handles.objects[i].body;
+        let b = &mut self.core.physics.bodies[h];
+        let p = b.translation();
+        b.set_position(Pose::from_parts(p, Rotation::from_rotation_z(yaw)), true);
+    }
+
     /// Index of the target object: the nearest uncollected one to the base.
     pub fn target(&self) -> Option<usize> {
         self.core.target()
@@ -546,6 +600,17 @@ impl World {
     /// The integration parameters in use.
     pub fn integration_parameters(&self) -> &IntegrationParameters {
         &self.params
+    }
+
+    /// What the robot senses now, without stepping (the observation a
+    /// policy acts on after a start was set up by hand).
+    pub fn current_info(&self) -> StepInfo {
+        self.info(false)
+    }
+
+    /// Where this episode started.
+    pub fn start_kind(&self) -> StartKind {
+        self.core.episode.start
     }
 
     /// Full snapshot (see [`Snapshot`]).

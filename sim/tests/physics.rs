@@ -380,9 +380,29 @@ fn scripted_motion_scoops_a_cube_from_the_ground() {
 }
 
 #[test]
+fn scripted_demonstration_loads_a_cube_from_the_ground() {
+    // The whole demonstration (ground scoop, then toss) loads the cube and
+    // keeps it in the tray, no fall; the demonstration states all come
+    // before the load.
+    let mut w = scripted::world_with_cube_in_front(0.05);
+    let mut loaded_at = None;
+    for k in 0..scripted::DEMO_STEPS + 100 {
+        let info = w.step(&action_for_targets(&scripted::demo_targets(k)));
+        assert!(!info.fallen, "fell at step {k}");
+        if info.loaded && loaded_at.is_none() {
+            loaded_at = Some(k);
+        }
+    }
+    let k = loaded_at.expect("loaded");
+    assert!(k > scripted::DEMO_STATES * scripted::DEMO_STRIDE, "loaded at step {k}, inside the start states");
+    let info = w.current_info();
+    assert!(info.loaded, "still in the tray at the end");
+}
+
+#[test]
 fn ground_scoop_starts_begin_mid_motion_with_full_time() {
     let starts = scripted::ground_scoop_starts();
-    assert_eq!(starts.len(), 15);
+    assert_eq!(starts.len(), scripted::DEMO_STATES);
     let scene = SceneConfig { ground_scoop_fraction: 1.0, ..SceneConfig::default() };
     let plain = World::new(SceneConfig::default(), 5);
     let mut w = World::new(scene.clone(), 5);
@@ -391,12 +411,23 @@ fn ground_scoop_starts_begin_mid_motion_with_full_time() {
         let info = w.reset(seed);
         let m = info.metrics;
         assert!(m.approach.is_none() && m.scoop.is_none() && m.toss.is_none() && m.load.is_none(), "{m:?}");
-        assert!(info.done.is_none());
-        // Not the placement's cube: the demo's, near the scoop.
+        assert!(info.done.is_none() && !info.loaded);
+        let scoop_sim::StartKind::Demo(k) = w.start_kind() else { panic!("{:?}", w.start_kind()) };
+        // Not the placement's cube: the demo's, near the scoop until the
+        // toss throws it.
         moved += (w.object_position(0) != plain.object_position(0)) as usize;
-        assert!(horiz(w.scoop_center_fk(), w.object_position(0)) < 0.3, "the cube is at the scoop");
+        if (k as usize) < scripted::SCOOP_STEPS / scripted::DEMO_STRIDE {
+            assert!(horiz(w.scoop_center_fk(), w.object_position(0)) < 0.3, "state {k}: the cube is at the scoop");
+        }
     }
     assert!(moved >= 11, "{moved}");
+    // Backplay: only the states from the first one asked for.
+    let late = SceneConfig { demo_first_state: 20, ..scene.clone() };
+    let mut w = World::new(late, 1);
+    for seed in 0..12 {
+        w.reset(seed);
+        assert!(matches!(w.start_kind(), scoop_sim::StartKind::Demo(k) if k >= 20), "{:?}", w.start_kind());
+    }
     // Off: the placement's stream is untouched.
     let mut a = World::new(SceneConfig { ground_scoop_fraction: 0.0, ..scene }, 9);
     let mut b = World::new(SceneConfig::default(), 9);

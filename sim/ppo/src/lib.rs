@@ -80,6 +80,7 @@ pub mod loss;
 mod matmul;
 pub mod mlp;
 pub mod point_mass;
+pub mod regression;
 pub mod storage;
 pub mod trainer;
 

@@ -142,6 +142,8 @@ pub struct Trainer<E: VecEnv> {
     grads: Grads,
     mb: MiniBatch,
     perm: Vec<usize>,
+    /// Updates before this iteration train the critic alone.
+    actor_frozen_until: u64,
 }
 
 impl<E: VecEnv> Trainer<E> {
@@ -191,10 +193,20 @@ impl<E: VecEnv> Trainer<E> {
             grads: Grads::zeros(&state.ac),
             mb: MiniBatch::default(),
             perm: Vec::new(),
+            actor_frozen_until: 0,
             env,
             cfg,
             state,
         }
+    }
+
+    /// Critic warm-up: the updates of iterations before `iteration` train
+    /// the critic alone (actor, log-std and learning rate stay as they are).
+    /// A warm-started actor meets a random critic whose advantages are
+    /// noise; without this the first updates can undo what the actor knew.
+    /// Not part of the checkpoint: the caller sets it on every start.
+    pub fn freeze_actor_until(&mut self, iteration: u64) {
+        self.actor_frozen_until = iteration;
     }
 
     /// Changes the matmul thread count (e.g. after [`Trainer::load`] on
@@ -482,6 +494,7 @@ impl<E: VecEnv> Trainer<E> {
         assert!(mb_size > 0, "fewer transitions than mini-batches");
         let mut sum = [0.0f64; 5];
         let mut updates = 0usize;
+        let frozen = st.iteration < self.actor_frozen_until;
         for _epoch in 0..cfg.num_learning_epochs {
             for b in 0..cfg.num_mini_batches {
                 let idx = &self.perm[b * mb_size..(b + 1) * mb_size];
@@ -507,7 +520,7 @@ impl<E: VecEnv> Trainer<E> {
 
                 // KL-adaptive learning rate, decided on this mini-batch
                 // before its step (rsl_rl).
-                if cfg.schedule == Schedule::Adaptive {
+                if cfg.schedule == Schedule::Adaptive && !frozen {
                     if loss.kl > cfg.desired_kl * 2.0 {
                         st.learning_rate = (st.learning_rate / 1.5).max(cfg.lr_min);
                     } else if loss.kl < cfg.desired_kl / 2.0 && loss.kl > 0.0 {
@@ -516,12 +529,20 @@ impl<E: VecEnv> Trainer<E> {
                 }
 
                 let g = &mut self.grads;
+                if frozen {
+                    g.actor.fill(0.0);
+                    g.log_std.fill(0.0);
+                }
                 let norm = clip_grad_norm(&mut [&mut g.actor, &mut g.critic, &mut g.log_std], cfg.max_grad_norm);
                 let scale = st.adam.begin_step(st.learning_rate);
                 let (na, nc) = (g.actor.len(), g.critic.len());
-                st.adam.update(scale, 0, st.ac.actor.params_mut(), &g.actor);
+                if !frozen {
+                    st.adam.update(scale, 0, st.ac.actor.params_mut(), &g.actor);
+                }
                 st.adam.update(scale, na, st.ac.critic.params_mut(), &g.critic);
-                st.adam.update(scale, na + nc, &mut st.ac.log_std, &g.log_std);
+                if !frozen {
+                    st.adam.update(scale, na + nc, &mut st.ac.log_std, &g.log_std);
+                }
 
                 for (acc, v) in sum.iter_mut().zip([loss.value, loss.surrogate, loss.entropy, loss.kl, norm]) {
                     *acc += v as f64;

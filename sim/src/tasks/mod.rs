@@ -37,6 +37,20 @@ pub struct Outcome {
     pub success: bool,
 }
 
+/// A task's curriculum as the training log records it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ProgressFields {
+    /// Curriculum level (0 without a curriculum).
+    pub level: u32,
+    /// Placement radius, m ([`Task::curriculum_level`]).
+    pub radius: f32,
+    /// Load time limit, s (0 when the task has none).
+    pub load_time_limit: f32,
+    /// First demonstration state starts draw (backplay), if the task uses
+    /// demonstration starts.
+    pub demo_first_state: Option<usize>,
+}
+
 /// A training task.
 pub trait Task: Sync {
     /// Short name (`approach`), used for file names.
@@ -50,6 +64,23 @@ pub trait Task: Sync {
     fn curriculum_successes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
         counts.successes
     }
+    /// How many of the ended episodes the curriculum decision pools (default
+    /// all; a task whose episodes start in several ways counts only the
+    /// start it gates).
+    fn curriculum_episodes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+        counts.episodes
+    }
+    /// Whether an episode cut by the load time limit ends as a failure
+    /// (terminal: no value beyond it) rather than as a time-out whose return
+    /// is bootstrapped (default).
+    fn load_limit_terminal(&self) -> bool {
+        false
+    }
+    /// Update of the task's start states between iterations (backplay);
+    /// returns whether the scene changed.
+    fn update_starts(&mut self, _counts: &crate::rl::EpisodeCounts) -> bool {
+        false
+    }
     /// Curriculum update between iterations from the episodes that ended
     /// in it (`episodes`, of which `successes` count, see
     /// [`Task::curriculum_successes`]); returns whether the scene changed.
@@ -60,6 +91,10 @@ pub trait Task: Sync {
     /// m).
     fn curriculum_level(&self) -> f32 {
         0.0
+    }
+    /// The curriculum's state for the training log.
+    fn progress_fields(&self) -> ProgressFields {
+        ProgressFields { radius: self.curriculum_level(), ..ProgressFields::default() }
     }
     /// Curriculum state, saved in checkpoints.
     fn curriculum_state(&self) -> Vec<f32> {

@@ -193,6 +193,21 @@ impl Curriculum {
     }
 }
 
+/// Backplay over the demonstration's states (a reverse curriculum, Salimans
+/// & Chen 2018; not in the paper): ground-scoop starts first draw only the
+/// last states of the demonstration, and the first state drawn moves back
+/// by `step` whenever episodes from the newest `step` states load at more
+/// than `threshold` (pooled over at least `min_episodes`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Backplay {
+    /// Load rate of the newest states above which the window grows.
+    pub threshold: f32,
+    /// Episodes from the newest states pooled per decision.
+    pub min_episodes: u64,
+    /// States added per decision (and the size of the first window).
+    pub step: usize,
+}
+
 /// The task's options. `Default` is the paper's task exactly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScoopTossOptions {
@@ -224,6 +239,12 @@ pub struct ScoopTossOptions {
     pub solver_iterations: usize,
     /// Reward ablation (Table 3; default none).
     pub ablation: Ablation,
+    /// Backplay over the demonstration (default off: every state drawn).
+    pub backplay: Option<Backplay>,
+    /// An episode cut by the load time limit is a failure, not bootstrapped
+    /// (paper: not said; default off, a time-out). Bootstrapped, holding the
+    /// cube in the scoop until the limit is worth as much as tossing it.
+    pub load_limit_terminal: bool,
 }
 
 impl Default for ScoopTossOptions {
@@ -241,6 +262,8 @@ impl Default for ScoopTossOptions {
             ground_scoop_fraction: 0.0,
             solver_iterations: crate::model::SOLVER_ITERATIONS,
             ablation: Ablation::None,
+            backplay: None,
+            load_limit_terminal: false,
         }
     }
 }
@@ -254,12 +277,19 @@ pub struct ScoopToss {
     pub level: u32,
     /// Episodes and successes pooled toward the next curriculum decision.
     pub pooled: (u64, u64),
+    /// First demonstration state ground-scoop starts draw (backplay).
+    pub demo_first: usize,
+    /// Episodes and loads from the newest backplay states, pooled.
+    pub backplay_pooled: (u64, u64),
 }
 
 impl ScoopToss {
-    /// The task with `options`, at curriculum level 0.
+    /// The task with `options`, at curriculum level 0 (with backplay, only
+    /// the last `step` demonstration states drawn).
     pub fn new(options: ScoopTossOptions) -> Self {
-        Self { options, level: 0, pooled: (0, 0) }
+        let n = crate::scripted::DEMO_STATES;
+        let demo_first = options.backplay.map_or(0, |b| n.saturating_sub(b.step.max(1)));
+        Self { options, level: 0, pooled: (0, 0), demo_first, backplay_pooled: (0, 0) }
     }
 
     /// Current placement radius, m.
@@ -290,6 +320,7 @@ impl ScoopToss {
             solver_iterations: self.options.solver_iterations,
             in_scoop_fraction,
             ground_scoop_fraction: self.options.ground_scoop_fraction,
+            demo_first_state: self.demo_first,
             ..SceneConfig::default()
         }
     }
@@ -342,8 +373,39 @@ impl Task for ScoopToss {
     /// Load success drives the curriculum (the paper, section 4.2: the
     /// "curriculum progression, structured around load outcomes"), not the
     /// 5 s retention that ends an episode as a success.
+    /// Only the episodes that start as the paper's do (the cube on the
+    /// ground where the curriculum placed it) count: in-scoop and
+    /// demonstration starts would pass the gate for a policy that never
+    /// scoops from the ground.
     fn curriculum_successes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
-        counts.loads
+        counts.by_start.ground.loads
+    }
+
+    fn curriculum_episodes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+        counts.by_start.ground.episodes
+    }
+
+    fn load_limit_terminal(&self) -> bool {
+        self.options.load_limit_terminal
+    }
+
+    fn update_starts(&mut self, counts: &crate::rl::EpisodeCounts) -> bool {
+        let Some(b) = self.options.backplay else { return false };
+        if self.demo_first == 0 || self.options.ground_scoop_fraction <= 0.0 {
+            return false;
+        }
+        let step = b.step.max(1);
+        let newest = counts.by_start.demo_range(self.demo_first, self.demo_first + step);
+        let Some(rate) = super::pooled_rate(&mut self.backplay_pooled, newest.episodes, newest.loads, b.min_episodes)
+        else {
+            return false;
+        };
+        if rate > b.threshold {
+            self.demo_first = self.demo_first.saturating_sub(step);
+            true
+        } else {
+            false
+        }
     }
 
     fn update_curriculum(&mut self, episodes: u64, successes: u64) -> bool {
@@ -363,26 +425,49 @@ impl Task for ScoopToss {
         self.radius()
     }
 
-    fn curriculum_state(&self) -> Vec<f32> {
-        vec![self.level as f32, self.pooled.0 as f32, self.pooled.1 as f32]
+    fn progress_fields(&self) -> super::ProgressFields {
+        super::ProgressFields {
+            level: self.level,
+            radius: self.radius(),
+            load_time_limit: self.load_time_limit(),
+            demo_first_state: (self.options.ground_scoop_fraction > 0.0).then_some(self.demo_first),
+        }
     }
 
+    fn curriculum_state(&self) -> Vec<f32> {
+        vec![
+            self.level as f32,
+            self.pooled.0 as f32,
+            self.pooled.1 as f32,
+            self.demo_first as f32,
+            self.backplay_pooled.0 as f32,
+            self.backplay_pooled.1 as f32,
+        ]
+    }
+
+    /// Accepts the six values of [`Task::curriculum_state`], or the first
+    /// three alone (checkpoints written before backplay existed).
     fn set_curriculum_state(&mut self, state: &[f32]) -> Result<(), String> {
-        match state {
-            [l, e, s] if l.is_finite() && *l >= 0.0 && *e >= 0.0 && *s >= 0.0 => {
-                self.level = (*l as u32).min(self.options.curriculum.max_level());
-                self.pooled = (*e as u64, *s as u64);
-                Ok(())
-            }
-            _ => Err(format!("scoop_toss curriculum state {state:?}: expected level, episodes, successes")),
+        let ok = |v: &[f32]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
+        if !(state.len() == 3 || state.len() == 6) || !ok(state) {
+            return Err(format!(
+                "scoop_toss curriculum state {state:?}: expected level, episodes, successes[, first demonstration state, episodes, loads]"
+            ));
         }
+        self.level = (state[0] as u32).min(self.options.curriculum.max_level());
+        self.pooled = (state[1] as u64, state[2] as u64);
+        if state.len() == 6 {
+            self.demo_first = (state[3] as usize).min(crate::scripted::DEMO_STATES - 1);
+            self.backplay_pooled = (state[4] as u64, state[5] as u64);
+        }
+        Ok(())
     }
 
     fn describe(&self) -> String {
         let o = &self.options;
         let c = &o.curriculum;
         format!(
-            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at success > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, ground_scoop_fraction {}, solver_iterations {}, ablation {:?}",
+            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at ground-start load rate > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, ground_scoop_fraction {}, solver_iterations {}, ablation {:?}, backplay {:?} (first demonstration state {}), load limit terminal {}",
             o.weights,
             c.radius_step,
             c.radius_max,
@@ -399,7 +484,10 @@ impl Task for ScoopToss {
             o.in_scoop_fraction,
             o.ground_scoop_fraction,
             o.solver_iterations,
-            o.ablation
+            o.ablation,
+            o.backplay,
+            self.demo_first,
+            o.load_limit_terminal
         )
     }
 }
@@ -511,5 +599,60 @@ mod tests {
         assert!(close(s.radius(), 1.5));
         assert_eq!(s.load_time_limit(), 16.0);
         assert!(b.set_curriculum_state(&[f32::NAN, 0.0, 0.0]).is_err());
+    }
+
+    fn counts_with(f: impl FnOnce(&mut crate::rl::ByStart)) -> crate::rl::EpisodeCounts {
+        let mut c = crate::rl::EpisodeCounts::default();
+        f(&mut c.by_start);
+        c
+    }
+
+    #[test]
+    fn curriculum_gate_counts_only_ground_starts() {
+        let s = ScoopToss::new(ScoopTossOptions::default());
+        let c = counts_with(|b| {
+            b.in_scoop = crate::rl::StartTally { episodes: 100, loads: 100, falls: 0 };
+            b.demo[3] = crate::rl::StartTally { episodes: 50, loads: 50, falls: 0 };
+            b.ground = crate::rl::StartTally { episodes: 20, loads: 1, falls: 2 };
+        });
+        assert_eq!((s.curriculum_episodes(&c), s.curriculum_successes(&c)), (20, 1));
+    }
+
+    #[test]
+    fn backplay_moves_back_when_the_newest_states_load() {
+        let n = crate::scripted::DEMO_STATES;
+        let o = ScoopTossOptions {
+            ground_scoop_fraction: 0.8,
+            backplay: Some(Backplay { threshold: 0.5, min_episodes: 100, step: 2 }),
+            ..Default::default()
+        };
+        let mut s = ScoopToss::new(o);
+        assert_eq!(s.demo_first, n - 2);
+        assert_eq!(s.scene().demo_first_state, n - 2);
+        let tally = |e, l| crate::rl::StartTally { episodes: e, loads: l, falls: 0 };
+        // Loads from older states do not count, too few episodes pool.
+        let c = counts_with(|b| {
+            b.demo[n - 1] = tally(60, 50);
+            b.demo[3] = tally(500, 500);
+        });
+        assert!(!s.update_starts(&c));
+        assert_eq!(s.backplay_pooled, (60, 50));
+        // Pooled 120 episodes at 83%: the window grows by two states.
+        assert!(s.update_starts(&counts_with(|b| b.demo[n - 2] = tally(60, 50))));
+        assert_eq!((s.demo_first, s.scene().demo_first_state), (n - 4, n - 4));
+        // At or under the threshold it stays.
+        assert!(!s.update_starts(&counts_with(|b| b.demo[n - 4] = tally(100, 50))));
+        assert_eq!(s.demo_first, n - 4);
+        // Saved and restored with the curriculum; a three-value state of an
+        // older checkpoint still loads.
+        let mut r = ScoopToss::new(o);
+        r.set_curriculum_state(&s.curriculum_state()).unwrap();
+        assert_eq!(r, s);
+        r.set_curriculum_state(&[2.0, 0.0, 0.0]).unwrap();
+        assert_eq!((r.level, r.demo_first), (2, n - 4));
+        assert!(r.set_curriculum_state(&[0.0, 0.0, 0.0, -1.0, 0.0, 0.0]).is_err());
+        // Without demonstration starts backplay does nothing.
+        let mut off = ScoopToss::new(ScoopTossOptions { ground_scoop_fraction: 0.0, ..o });
+        assert!(!off.update_starts(&counts_with(|b| b.demo[n - 1] = tally(500, 500))));
     }
 }

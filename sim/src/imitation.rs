@@ -1,0 +1,162 @@
+//! Learning from the scripted demonstration ([`crate::scripted::demo_targets`]:
+//! the ground scoop and the toss): recording (observation, action) pairs with
+//! noise injected into the executed actions (DART, Laskey et al. 2017: the
+//! recorded states then include the drift a learned policy will meet, each
+//! labelled with the demonstration's action at that time), and behaviour
+//! cloning of the contract's 49-input actor on them, a warm start for PPO.
+
+use rand::SeedableRng;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use scoop_toss::observation::OBS_DIM;
+use scoop_toss::robot::{ACTION_CLIP, NUM_JOINTS};
+
+use crate::config::SceneConfig;
+use crate::scripted::{DEMO_STEPS, action_for_targets, demo_targets};
+use crate::world::World;
+
+/// Recorded pairs: network inputs (scaled as in training) and the
+/// demonstration's actions.
+#[derive(Clone, Debug, Default)]
+pub struct DemoData {
+    /// `[n][OBS_DIM]`, scaled by [`crate::rl::training_scales`].
+    pub obs: Vec<f32>,
+    /// `[n][NUM_JOINTS]`: the demonstration's action at each step.
+    pub actions: Vec<f32>,
+    /// Rollouts recorded.
+    pub rollouts: usize,
+    /// Of them, rollouts in which the robot fell (recording stops there).
+    pub falls: usize,
+    /// Of them, rollouts that loaded the cube despite the noise.
+    pub loads: usize,
+}
+
+impl DemoData {
+    /// Number of pairs.
+    pub fn len(&self) -> usize {
+        self.actions.len() / NUM_JOINTS
+    }
+
+    /// Whether nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+}
+
+/// Records `rollouts` runs of the demonstration from its first state (the
+/// cube on the ground), each `DEMO_STEPS + hold` policy steps long, with
+/// Gaussian noise of `noise_std` (action units) added to the executed action
+/// (rollout 0 is noise-free).
+pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoData {
+    let scales = crate::rl::training_scales();
+    let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..rollouts)
+        .into_par_iter()
+        .map(|r| {
+            let mut w = World::new(SceneConfig::default(), 0);
+            w.start_from_demo(0);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            let noise = Normal::new(0.0f32, noise_std.max(1e-12)).expect("finite std");
+            let (mut obs, mut act) = (Vec::new(), Vec::new());
+            let mut info = w.current_info();
+            let (mut fell, mut loaded) = (false, false);
+            for k in 0..DEMO_STEPS + hold {
+                let label = action_for_targets(&demo_targets(k));
+                let mut x = [0.0; OBS_DIM];
+                scales.apply(&info.observation, &mut x);
+                obs.extend_from_slice(&x);
+                act.extend_from_slice(&label);
+                let mut a = label;
+                if r > 0 && noise_std > 0.0 {
+                    for v in &mut a {
+                        *v = (*v + noise.sample(&mut rng)).clamp(-ACTION_CLIP, ACTION_CLIP);
+                    }
+                }
+                info = w.step(&a);
+                loaded |= info.metrics.load.is_some();
+                if info.fallen {
+                    fell = true;
+                    break;
+                }
+            }
+            (obs, act, fell, loaded)
+        })
+        .collect();
+    let mut d = DemoData { rollouts, ..DemoData::default() };
+    for (o, a, fell, loaded) in runs {
+        d.obs.extend(o);
+        d.actions.extend(a);
+        d.falls += fell as usize;
+        d.loads += loaded as usize;
+    }
+    d
+}
+
+/// Behaviour cloning: a fresh actor of the given hidden widths (seeded)
+/// fitted to `data`; returns it and the per-epoch mean squared error.
+pub fn clone_actor(
+    data: &DemoData,
+    hidden: &[usize],
+    options: &scoop_ppo::regression::FitOptions,
+    seed: u64,
+) -> (scoop_toss::mlp::DenseMlp, Vec<f32>) {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let dims: Vec<usize> = core::iter::once(OBS_DIM).chain(hidden.iter().copied()).chain([NUM_JOINTS]).collect();
+    let mut net = scoop_ppo::mlp::Mlp::new(&dims, &mut rng);
+    let curve = scoop_ppo::regression::fit(&mut net, &data.obs, &data.actions, options, &mut rng);
+    (net.to_dense(), curve)
+}
+
+/// Loads of `net` from each demonstration state: `trials` episodes per
+/// state with Gaussian action noise `noise` (0: deterministic), `limit` s to
+/// load; `(loads, trials)` per state.
+pub fn load_rates_by_demo_state(
+    net: &scoop_toss::policy::PolicyNetwork,
+    noise: f32,
+    trials: u64,
+    limit: f32,
+) -> Vec<(u64, u64)> {
+    let mut cfg = SceneConfig::default();
+    cfg.episode.load_time_limit = limit;
+    (0..crate::scripted::DEMO_STATES)
+        .map(|k| {
+            let loads = (0..trials)
+                .into_par_iter()
+                .map_init(
+                    || net.clone(),
+                    |net, t| {
+                        let mut w = World::new(cfg.clone(), t);
+                        w.start_from_demo(k);
+                        let mut rng = Xoshiro256PlusPlus::seed_from_u64(t ^ ((k as u64) << 32));
+                        let normal = Normal::new(0.0f32, noise.max(1e-12)).expect("finite std");
+                        let mut info = w.current_info();
+                        let mut a = [0.0; NUM_JOINTS];
+                        while info.done.is_none() && info.metrics.load.is_none() {
+                            net.run(&info.observation, &mut a);
+                            if noise > 0.0 {
+                                a.iter_mut().for_each(|v| *v += normal.sample(&mut rng));
+                            }
+                            info = w.step(&a);
+                        }
+                        info.metrics.load.is_some() as u64
+                    },
+                )
+                .sum();
+            (loads, trials)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_free_recording_is_the_demonstration_and_loads() {
+        let d = record(0.0, 1, 10, 1);
+        assert_eq!(d.len(), DEMO_STEPS + 10);
+        assert_eq!((d.falls, d.loads), (0, 1));
+        assert_eq!(&d.actions[..NUM_JOINTS], &action_for_targets(&demo_targets(0)));
+        assert!(d.obs.iter().all(|x| x.is_finite()));
+    }
+}
