@@ -2,8 +2,9 @@
 //! (`scripted::GROUND_SCOOP`) into the tray: from the demonstration's state
 //! after `k` policy steps (the cube in the scoop), an FR-leg tuck then fling
 //! with the rear legs crouched and the other joints at the default pose
-//! (`scripted::scoop_toss_action` form: 8 parameters). Prints every
-//! improvement; a loaded cube scores above 10.
+//! (`scripted::TossParams`: 8 parameters) until the demonstration's end, then
+//! the default pose. Prints every improvement; a cube loaded and still in
+//! the tray of the standing robot 3 s after the scoop scores above 10.
 //!
 //! With `noise` > 0, a candidate's score is instead the number of loads over
 //! `trials` runs with Gaussian noise of that std on every action (the
@@ -15,7 +16,9 @@
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use scoop_sim::scripted::{GROUND_SCOOP, TossParams, action_for_targets, keyframe_targets, world_with_cube_in_front};
+use scoop_sim::scripted::{
+    DEMO_STEPS, GROUND_SCOOP, SCOOP_STEPS, TossParams, action_for_targets, keyframe_targets, world_with_cube_in_front,
+};
 
 fn main() {
     let samples: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(2000);
@@ -32,18 +35,16 @@ fn main() {
         let mut w = w_from(&snap);
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
         let normal = rand_distr::Normal::new(0.0f32, noise.max(1e-9)).expect("std");
-        for k in 0..120usize {
-            let mut a = action_for_targets(&p.targets(k));
+        for k in 0..150usize {
+            let mut a = action_for_targets(&after_scoop(p, k));
             a.iter_mut().for_each(|v| *v += rand_distr::Distribution::sample(&normal, &mut rng));
             let info = w.step(&a);
             if info.fallen {
                 return false;
             }
-            if info.metrics.load.is_some() {
-                return true;
-            }
         }
-        false
+        // Loaded, still in the tray, and standing at the end.
+        w.current_info().loaded
     };
     let score = |p: &TossParams| -> (f32, bool) {
         if noise > 0.0 {
@@ -53,8 +54,8 @@ fn main() {
         let mut w = w_from(&snap);
         let mut best = f32::MIN;
         let mut loaded_steps = 0;
-        for k in 0..120usize {
-            let info = w.step(&action_for_targets(&p.targets(k)));
+        for k in 0..150usize {
+            let info = w.step(&action_for_targets(&after_scoop(p, k)));
             if info.fallen {
                 return (best - 5.0, false);
             }
@@ -92,6 +93,12 @@ fn main() {
             }
         }
     }
+}
+
+/// The demonstration's targets `k` steps after the scoop with toss `p`: the
+/// toss, then the default pose.
+fn after_scoop(p: &TossParams, k: usize) -> [f32; 12] {
+    if k < DEMO_STEPS - SCOOP_STEPS { p.targets(k) } else { scoop_toss::robot::DEFAULT_POSE }
 }
 
 fn w_from(s: &scoop_sim::Snapshot) -> scoop_sim::World {

@@ -305,11 +305,23 @@ pub fn object_in_scoop(w: &World, i: usize) -> bool {
 pub const SCOOP_STEPS: usize = 44;
 
 /// The toss that continues [`GROUND_SCOOP`] into the tray, found by
-/// `examples/demo_toss_search.rs` from the state after [`SCOOP_STEPS`]
-/// steps (the in-scoop [`TossParams::LOAD_TOSS`] drops the cube from
-/// there): tuck for 21 steps, fling, rear legs crouched.
-pub const DEMO_TOSS: TossParams =
-    TossParams([0.301_993_07, -2.7, -0.213_064_79, 21.407_284, 1.334_331_5, -1.170_115_1, 1.477_102_2, -0.051_045_09]);
+/// `examples/demo_toss_search.rs -- 2560 44 0.2 8` from the state after
+/// [`SCOOP_STEPS`] steps (the cube in the scoop): the candidate that left
+/// the cube in the tray of the standing robot in 8 of 8 runs with Gaussian
+/// noise of std 0.2 on every action (the first toss found, which loaded
+/// without noise, did in 2 of 8; the in-scoop [`TossParams::LOAD_TOSS`]
+/// drops the cube from there). Tuck for 18 steps, fling, rear legs
+/// crouched.
+pub const DEMO_TOSS: TossParams = TossParams([
+    -0.492_170_54,
+    -1.439_544_7,
+    -0.019_143_663,
+    18.466_171,
+    -0.259_093_7,
+    -1.546_220_5,
+    1.100_827,
+    0.028_940_741,
+]);
 
 /// Policy steps of the demonstration's motion ([`demo_targets`]); from
 /// there on it stands at the default pose, the cube held in the tray.

@@ -104,6 +104,13 @@ fn tiny() -> RunSettings {
         in_scoop_fraction: 0.0,
         experts_provenance: None,
         ground_scoop_fraction: 0.0,
+        load_time_limit: None,
+        retain: None,
+        load_limit_terminal: false,
+        backplay_threshold: None,
+        backplay_episodes: None,
+        backplay_step: None,
+        critic_warmup: None,
         rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
@@ -371,4 +378,40 @@ fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
     let bad = Drive { set_curriculum_level: Some(99), ..drive(4, true) };
     assert!(train::<ScoopToss>(&s, &p, &bad).is_err());
     assert!(train::<Approach>(&tiny(), &RunPaths { dir: tmp.path().join("a"), ..p.clone() }, &drive(1, false)).is_ok());
+}
+
+#[test]
+fn scoop_toss_demonstration_options_reach_the_task_the_log_and_a_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let ps = RunPaths { dir: tmp.path().join("checkpoints/scoop_toss"), models: tmp.path().to_path_buf() };
+    let settings = RunSettings {
+        curriculum_start: None,
+        ground_scoop_fraction: 0.75,
+        load_time_limit: Some(2.0),
+        retain: Some(1.0),
+        load_limit_terminal: true,
+        backplay_threshold: Some(0.5),
+        backplay_episodes: Some(4),
+        backplay_step: Some(3),
+        critic_warmup: Some(1),
+        ..tiny()
+    };
+    let t = train::<ScoopToss>(&settings, &ps, &drive(2, false)).unwrap();
+    let task = t.env().task();
+    let o = task.options;
+    assert_eq!((o.curriculum.time_limit_start, o.retain, o.load_limit_terminal), (2.0, 1.0, true));
+    let b = o.backplay.expect("backplay on");
+    assert_eq!((b.threshold, b.min_episodes, b.step), (0.5, 4, 3));
+    assert!(task.demo_first <= scoop_sim::scripted::DEMO_STATES - 3);
+    // The log has the start-kind columns, filled.
+    let csv = std::fs::read_to_string(ps.csv()).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|c| *c == n).unwrap_or_else(|| panic!("{n} in {header:?}"));
+    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+    assert_eq!(last.len(), header.len());
+    assert_eq!(last[col("load_time_limit_s")], "2");
+    assert!(last[col("demo_first_state")].parse::<usize>().is_ok());
+    // Resumed, the options come from run.json.
+    let r = train::<ScoopToss>(&tiny(), &ps, &drive(3, true)).unwrap();
+    assert_eq!(r.env().task().options, o);
 }

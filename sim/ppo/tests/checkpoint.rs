@@ -73,3 +73,18 @@ fn bad_files_are_refused_with_a_clear_error() {
     let e = Trainer::load(&path, PointMass::new(5, 1)).err().unwrap().to_string();
     assert!(e.contains("worlds"), "{e}");
 }
+
+#[test]
+fn critic_warm_up_keeps_the_actor_and_trains_the_critic() {
+    let mut t = Trainer::new(PointMass::new(8, 3), cfg()).unwrap();
+    t.freeze_actor_until(2);
+    let (actor0, critic0, std0) =
+        (t.state().ac.actor.params().to_vec(), t.state().ac.critic.params().to_vec(), t.state().ac.log_std.clone());
+    t.iterate();
+    t.iterate();
+    assert_eq!(t.state().ac.actor.params(), &actor0[..], "actor frozen for two iterations");
+    assert_eq!(t.state().ac.log_std, std0);
+    assert_ne!(t.state().ac.critic.params(), &critic0[..], "the critic learns meanwhile");
+    t.iterate();
+    assert_ne!(t.state().ac.actor.params(), &actor0[..], "the actor trains from iteration 2 on");
+}
