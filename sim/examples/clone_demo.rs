@@ -47,8 +47,8 @@ fn main() {
     println!("wrote {out}");
     let net = PolicyNetwork::new(&model, Role::ScoopToss).expect("a scoop_toss model");
     for (label, n) in [("deterministic", 0.0f32), ("noise 0.5", 0.5)] {
-        let r = scoop_sim::imitation::load_rates_by_demo_state(&net, n, if n > 0.0 { 8 } else { 1 }, 3.0);
-        let cells: Vec<String> = r.iter().map(|(l, t)| format!("{l}/{t}")).collect();
-        println!("{label}: loads by demonstration state 0..{DEMO_STATES}: {}", cells.join(" "));
+        let r = scoop_sim::imitation::outcomes_by_start(&net, n, if n > 0.0 { 8 } else { 1 }, 3.0);
+        let cells: Vec<String> = r.iter().map(|o| format!("{}/{}", o.loads, o.trials)).collect();
+        println!("{label}: loads by demonstration state 0..{DEMO_STATES}, then ground: {}", cells.join(" "));
     }
 }

@@ -107,26 +107,41 @@ pub fn clone_actor(
     (net.to_dense(), curve)
 }
 
-/// Loads of `net` from each demonstration state: `trials` episodes per
-/// state with Gaussian action noise `noise` (0: deterministic), `limit` s to
-/// load; `(loads, trials)` per state.
-pub fn load_rates_by_demo_state(
+/// Outcomes of episodes from one start.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StartOutcome {
+    /// Episodes run.
+    pub trials: u64,
+    /// Of them, episodes that loaded the cube.
+    pub loads: u64,
+    /// Of them, episodes in which the robot fell.
+    pub falls: u64,
+}
+
+/// Outcomes of `net` from each demonstration state, then (the last entry)
+/// from the cube on the ground at curriculum level 0: `trials` episodes per
+/// start with Gaussian action noise `noise` (0: deterministic), `limit` s to
+/// load.
+pub fn outcomes_by_start(
     net: &scoop_toss::policy::PolicyNetwork,
     noise: f32,
     trials: u64,
     limit: f32,
-) -> Vec<(u64, u64)> {
+) -> Vec<StartOutcome> {
     let mut cfg = SceneConfig::default();
     cfg.episode.load_time_limit = limit;
-    (0..crate::scripted::DEMO_STATES)
+    let n = crate::scripted::DEMO_STATES;
+    (0..=n)
         .map(|k| {
-            let loads = (0..trials)
+            let r: Vec<(bool, bool)> = (0..trials)
                 .into_par_iter()
                 .map_init(
                     || net.clone(),
                     |net, t| {
                         let mut w = World::new(cfg.clone(), t);
-                        w.start_from_demo(k);
+                        if k < n {
+                            w.start_from_demo(k);
+                        }
                         let mut rng = Xoshiro256PlusPlus::seed_from_u64(t ^ ((k as u64) << 32));
                         let normal = Normal::new(0.0f32, noise.max(1e-12)).expect("finite std");
                         let mut info = w.current_info();
@@ -138,11 +153,15 @@ pub fn load_rates_by_demo_state(
                             }
                             info = w.step(&a);
                         }
-                        info.metrics.load.is_some() as u64
+                        (info.metrics.load.is_some(), info.metrics.fell)
                     },
                 )
-                .sum();
-            (loads, trials)
+                .collect();
+            StartOutcome {
+                trials,
+                loads: r.iter().filter(|x| x.0).count() as u64,
+                falls: r.iter().filter(|x| x.1).count() as u64,
+            }
         })
         .collect()
 }

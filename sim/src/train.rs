@@ -93,6 +93,24 @@ pub trait PolicyTask: Task + Sized {
     }
     /// The card's task and options part.
     fn card_task(&self, settings: &RunSettings) -> String;
+    /// Demonstration pairs (network inputs, actions) for the auxiliary
+    /// imitation loss; `Err` if the task has none.
+    fn demonstration() -> Result<(Vec<f32>, Vec<f32>), String> {
+        Err(format!("{}: no demonstration to imitate", Self::NAME))
+    }
+}
+
+/// Puts the run's imitation loss (if any) on a new or resumed trainer.
+fn apply_imitation<T: PolicyTask>(t: &mut Trainer<TaskEnv<T>>, settings: &RunSettings) -> Result<(), String> {
+    let Some(coef) = settings.imitation_coef else { return Ok(()) };
+    let decay = settings.imitation_decay.unwrap_or(0.998);
+    if !(coef.is_finite() && coef >= 0.0 && (0.0..=1.0).contains(&decay)) {
+        return Err(format!(
+            "--imitation-coef {coef} / --imitation-decay {decay}: a weight >= 0 and a factor in [0, 1]"
+        ));
+    }
+    let (obs, actions) = T::demonstration()?;
+    t.set_imitation(scoop_ppo::Imitation { obs, actions, coef, decay }).map_err(|e| e.to_string())
 }
 
 /// The run's settings: everything that defines it, saved as `run.json`.
@@ -168,6 +186,17 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub critic_warmup: Option<u64>,
+    /// Option (scoop_toss): weight of an auxiliary imitation loss on the
+    /// scripted demonstration (DAPG-style: the squared error of the actor's
+    /// mean to the demonstrated action, on DART-noised recordings), decaying
+    /// by `--imitation-decay` per iteration (paper: none; off when absent).
+    #[arg(long)]
+    #[serde(default)]
+    pub imitation_coef: Option<f32>,
+    /// Factor per iteration on the imitation weight (default 0.998).
+    #[arg(long)]
+    #[serde(default)]
+    pub imitation_decay: Option<f32>,
     /// Option (scoop_toss): load time limit at curriculum level 0, s
     /// (paper: 1; it grows by the curriculum's 0.5 s per level).
     #[arg(long)]
@@ -908,6 +937,13 @@ impl PolicyTask for ScoopToss {
         ScoopToss::new(settings.scoop_toss_options())
     }
 
+    /// The scripted demonstration, recorded with DART noise 0.3 (256
+    /// rollouts, the same on every start of the run).
+    fn demonstration() -> Result<(Vec<f32>, Vec<f32>), String> {
+        let d = crate::imitation::record(0.3, 256, 100, 11);
+        Ok((d.obs, d.actions))
+    }
+
     fn card_what(&self) -> String {
         "`pi_scoop_toss` of the paper (section 3.2): scoops the target cube
 with the passive scoop on the front-right calf and tosses it into the tray on
@@ -943,6 +979,7 @@ Options in force (the paper's value in brackets):
 | backplay over the demonstration's states | {bp} [none] | a reverse curriculum: the demonstration starts first come from its end (the fling), then move back towards the cube on the ground as the newest states load; now from state {first} of {nstates} |
 | load retained for success | {retain} s [5] | fewer samples spent standing with the cube in the tray |
 | load time limit ends as a failure | {llt} [not said] | bootstrapped as a time-out, holding the cube in the scoop until the limit was worth as much as tossing it (backplay states 21-22 fell from ~60% to 0% loads, measured) |
+| auxiliary imitation loss on the demonstration | {im} [none] | DAPG-style: keeps the actor near the demonstrated scoop and toss while PPO corrects it |
 | critic-only updates at the start | {cw} iterations [0] | a warm-started actor meets a random critic: its first updates undid the warm start (KL 631 on the first actor update, measured) |
 | solver iterations | {si} [n/a] | the sim's default |
 | warm start | {ws} [none] | |
@@ -971,6 +1008,10 @@ Options in force (the paper's value in brackets):
             first = self.demo_first,
             nstates = crate::scripted::DEMO_STATES,
             cw = settings.critic_warmup.unwrap_or(0),
+            im = settings.imitation_coef.map_or("off".into(), |c| format!(
+                "weight {c} x {}^iteration",
+                settings.imitation_decay.unwrap_or(0.998)
+            )),
             llt = o.load_limit_terminal,
             abl = o.ablation,
             si = o.solver_iterations,
@@ -1016,6 +1057,7 @@ pub fn open_trainer<T: PolicyTask>(
         let saved = load_settings(paths)?;
         let mut t = Trainer::load(paths.checkpoint(), saved.env::<T>()?).map_err(|e| e.to_string())?;
         t.freeze_actor_until(saved.critic_warmup.unwrap_or(0));
+        apply_imitation(&mut t, &saved)?;
         t.set_num_threads(update_threads);
         Ok((t, saved))
     } else {
@@ -1029,6 +1071,7 @@ pub fn open_trainer<T: PolicyTask>(
         }
         let mut t = Trainer::new(settings.env::<T>()?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
         t.freeze_actor_until(settings.critic_warmup.unwrap_or(0));
+        apply_imitation(&mut t, &settings)?;
         if let Some(p) = &settings.warm_start {
             let m = Model::load(p).map_err(|e| e.to_string())?;
             t.warm_start_from_model(&m).map_err(|e| e.to_string())?;

@@ -111,6 +111,8 @@ fn tiny() -> RunSettings {
         backplay_episodes: None,
         backplay_step: None,
         critic_warmup: None,
+        imitation_coef: None,
+        imitation_decay: None,
         rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
@@ -394,6 +396,7 @@ fn scoop_toss_demonstration_options_reach_the_task_the_log_and_a_resume() {
         backplay_episodes: Some(4),
         backplay_step: Some(3),
         critic_warmup: Some(1),
+        imitation_coef: Some(0.5),
         ..tiny()
     };
     let t = train::<ScoopToss>(&settings, &ps, &drive(2, false)).unwrap();

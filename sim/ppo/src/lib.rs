@@ -86,4 +86,4 @@ pub mod trainer;
 
 pub use config::{PpoConfig, Schedule};
 pub use env::{EpisodeEnd, StepOut, VecEnv};
-pub use trainer::{IterationStats, SavedRun, Trainer, TrainerError, TrainerState};
+pub use trainer::{Imitation, IterationStats, SavedRun, Trainer, TrainerError, TrainerState};

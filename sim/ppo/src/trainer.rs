@@ -127,6 +127,29 @@ struct MiniBatch {
     returns: Vec<f32>,
 }
 
+/// An auxiliary imitation loss (DAPG-style, Rajeswaran et al. 2018): each
+/// mini-batch step adds `coef * decay^iteration` times the gradient of the
+/// mean squared error between the actor's mean and demonstrated actions, on
+/// as many demonstration rows as the PPO mini-batch has.
+#[derive(Clone, Debug, Default)]
+pub struct Imitation {
+    /// Network inputs `[n][obs_dim]`.
+    pub obs: Vec<f32>,
+    /// Demonstrated actions `[n][act_dim]`.
+    pub actions: Vec<f32>,
+    /// Weight at iteration 0.
+    pub coef: f32,
+    /// Factor per iteration.
+    pub decay: f32,
+}
+
+impl Imitation {
+    /// The weight at `iteration`.
+    pub fn coef_at(&self, iteration: u64) -> f32 {
+        self.coef * self.decay.powf(iteration as f32)
+    }
+}
+
 /// PPO over a [`VecEnv`].
 pub struct Trainer<E: VecEnv> {
     env: E,
@@ -144,6 +167,9 @@ pub struct Trainer<E: VecEnv> {
     perm: Vec<usize>,
     /// Updates before this iteration train the critic alone.
     actor_frozen_until: u64,
+    /// The auxiliary imitation loss, if any, and its scratch.
+    imitation: Option<Imitation>,
+    im_batch: (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>),
 }
 
 impl<E: VecEnv> Trainer<E> {
@@ -194,6 +220,8 @@ impl<E: VecEnv> Trainer<E> {
             mb: MiniBatch::default(),
             perm: Vec::new(),
             actor_frozen_until: 0,
+            imitation: None,
+            im_batch: Default::default(),
             env,
             cfg,
             state,
@@ -207,6 +235,32 @@ impl<E: VecEnv> Trainer<E> {
     /// Not part of the checkpoint: the caller sets it on every start.
     pub fn freeze_actor_until(&mut self, iteration: u64) {
         self.actor_frozen_until = iteration;
+    }
+
+    /// Adds the auxiliary imitation loss to every update from now on (not
+    /// part of the checkpoint: the caller sets it on every start; its
+    /// mini-batches are drawn from a stream of their own, so the PPO stream
+    /// is unchanged).
+    ///
+    /// # Errors
+    /// If the rows do not match the actor's widths.
+    pub fn set_imitation(&mut self, im: Imitation) -> Result<(), TrainerError> {
+        let (od, ad) = (self.env.obs_dim(), self.env.act_dim());
+        let n = im.actions.len() / ad.max(1);
+        if n == 0
+            || im.actions.len() != n * ad
+            || im.obs.len() != n * od
+            || !im.coef.is_finite()
+            || !im.decay.is_finite()
+        {
+            return Err(TrainerError::WarmStart(format!(
+                "imitation data: {} inputs and {} actions do not form rows of {od} and {ad}",
+                im.obs.len(),
+                im.actions.len()
+            )));
+        }
+        self.imitation = Some(im);
+        Ok(())
     }
 
     /// Changes the matmul thread count (e.g. after [`Trainer::load`] on
@@ -528,6 +582,32 @@ impl<E: VecEnv> Trainer<E> {
                     }
                 }
 
+                if !frozen && let Some(im) = &self.imitation {
+                    let coef = im.coef_at(st.iteration);
+                    if coef > 0.0 {
+                        let (x, y, d, g) = &mut self.im_batch;
+                        let rows = im.actions.len() / ad;
+                        let mut rng = Xoshiro256PlusPlus::seed_from_u64(
+                            cfg.seed ^ st.iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (updates as u64) << 48,
+                        );
+                        x.clear();
+                        y.clear();
+                        for _ in 0..mb_size {
+                            let i = rand::RngExt::random_range(&mut rng, 0..rows);
+                            x.extend_from_slice(&im.obs[i * od..(i + 1) * od]);
+                            y.extend_from_slice(&im.actions[i * ad..(i + 1) * ad]);
+                        }
+                        let out = st.ac.actor.forward(x, mb_size, &mut self.actor_cache);
+                        let scale = 2.0 * coef / (mb_size * ad) as f32;
+                        d.clear();
+                        d.extend(out.iter().zip(y.iter()).map(|(p, t)| scale * (p - t)));
+                        g.resize(st.ac.actor.num_params(), 0.0);
+                        st.ac.actor.backward(&mut self.actor_cache, d, g);
+                        for (a, b) in self.grads.actor.iter_mut().zip(g.iter()) {
+                            *a += b;
+                        }
+                    }
+                }
                 let g = &mut self.grads;
                 if frozen {
                     g.actor.fill(0.0);
