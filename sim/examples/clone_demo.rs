@@ -47,8 +47,11 @@ fn main() {
     println!("wrote {out}");
     let net = PolicyNetwork::new(&model, Role::ScoopToss).expect("a scoop_toss model");
     for (label, n) in [("deterministic", 0.0f32), ("noise 0.5", 0.5)] {
-        let r = scoop_sim::imitation::outcomes_by_start(&net, n, if n > 0.0 { 8 } else { 1 }, 3.0);
+        let r = scoop_sim::imitation::outcomes_by_start(&net, n, if n > 0.0 { 8 } else { 1 }, 3.0, 0.02, 50, true);
         let cells: Vec<String> = r.iter().map(|o| format!("{}/{}", o.loads, o.trials)).collect();
-        println!("{label}: loads by demonstration state 0..{DEMO_STATES}, then ground: {}", cells.join(" "));
+        println!(
+            "{label}: loads by demonstration state 0..{DEMO_STATES}, then of 50 cubes on the ground within 2 cm: {}",
+            cells.join(" ")
+        );
     }
 }

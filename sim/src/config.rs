@@ -69,6 +69,13 @@ pub struct SceneConfig {
     /// mid-motion) instead of the placement: an option of the scoop_toss
     /// task (paper: 0), a reverse curriculum toward the ground scoop.
     pub ground_scoop_fraction: f32,
+    /// Start scoop-front placements from the settled robot (the
+    /// demonstration's first state: the robot after 1 s at the default
+    /// pose) with the cube placed relative to the settled scoop tip, instead
+    /// of dropping the robot from `start_height` with the cube placed from
+    /// the default pose's kinematics (an option of the scoop_toss task;
+    /// paper: not said).
+    pub settled_start: bool,
     /// First demonstration state a ground-scoop start may draw (backplay:
     /// the scoop_toss task lowers it as the later states are mastered;
     /// 0 = all of them).
@@ -95,6 +102,7 @@ impl Default for SceneConfig {
             start_height: 0.33,
             in_scoop_fraction: 0.0,
             ground_scoop_fraction: 0.0,
+            settled_start: false,
             demo_first_state: 0,
             rear_fraction: 0.0,
             sti: None,

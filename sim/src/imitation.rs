@@ -118,21 +118,28 @@ pub struct StartOutcome {
     pub falls: u64,
 }
 
-/// Outcomes of `net` from each demonstration state, then (the last entry)
-/// from the cube on the ground at curriculum level 0: `trials` episodes per
-/// start with Gaussian action noise `noise` (0: deterministic), `limit` s to
-/// load.
+/// Outcomes of `net` from each demonstration state (`trials` episodes
+/// each), then (the last entry) from `ground_trials` episodes with the cube
+/// on the ground in the curriculum's disc of `ground_radius` m (0: level 0)
+/// and the robot dropped at the default pose as training starts it (or
+/// with `settled_start` from the settled robot, the cube at a random yaw);
+/// Gaussian action noise `noise` (0: deterministic), `limit` s to load.
 pub fn outcomes_by_start(
     net: &scoop_toss::policy::PolicyNetwork,
     noise: f32,
     trials: u64,
     limit: f32,
+    ground_radius: f32,
+    ground_trials: u64,
+    settled_start: bool,
 ) -> Vec<StartOutcome> {
-    let mut cfg = SceneConfig::default();
+    let mut cfg = SceneConfig { settled_start, ..SceneConfig::default() };
     cfg.episode.load_time_limit = limit;
+    cfg.placement = crate::config::Placement::ScoopFront { radius: ground_radius };
     let n = crate::scripted::DEMO_STATES;
     (0..=n)
         .map(|k| {
+            let trials = if k < n { trials } else { ground_trials };
             let r: Vec<(bool, bool)> = (0..trials)
                 .into_par_iter()
                 .map_init(

@@ -208,6 +208,13 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub retain: Option<f32>,
+    /// Option (scoop_toss): ground starts from the settled robot with the
+    /// cube placed relative to the settled scoop tip, at a random yaw
+    /// (default: the robot dropped from the start height, the cube placed
+    /// from the default pose's kinematics).
+    #[arg(long)]
+    #[serde(default)]
+    pub settled_start: bool,
     /// Option (scoop_toss): an episode cut by the load time limit ends as a
     /// failure (no bootstrap; default: a time-out, bootstrapped).
     #[arg(long)]
@@ -316,6 +323,7 @@ impl RunSettings {
             ablation: self.ablation,
             retain: self.retain.unwrap_or(ScoopTossOptions::default().retain),
             load_limit_terminal: self.load_limit_terminal,
+            settled_start: self.settled_start,
             backplay: self.backplay_threshold.map(|threshold| crate::tasks::scoop_toss::Backplay {
                 threshold,
                 min_episodes: self.backplay_episodes.unwrap_or(256),
@@ -580,6 +588,35 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
         ],
     );
     std::fs::write(models.join(format!("{name}_learning_curve.svg")), svg)?;
+    // Where the episodes started: load rate by start kind and how far back
+    // the demonstration's starts reach (20-iteration moving means).
+    let smooth = |v: Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+        (0..v.len())
+            .map(|i| {
+                let w = &v[i.saturating_sub(19)..=i];
+                (v[i].0, w.iter().map(|p| p.1).sum::<f64>() / w.len() as f64)
+            })
+            .collect()
+    };
+    let reach: Vec<(f64, f64)> = series("demo_first_state")
+        .into_iter()
+        .map(|(x, k)| (x, 1.0 - k / crate::scripted::DEMO_STATES as f64))
+        .collect();
+    let starts_file = models.join(format!("{name}_starts.svg"));
+    if !reach.is_empty() || !series("load_rate_ground").is_empty() {
+        let svg = crate::plot::line_chart(
+            &format!("{name}: load rate by start (20-iteration means)"),
+            "environment steps (millions)",
+            "fraction",
+            &[
+                ("cube on the ground", smooth(series("load_rate_ground"))),
+                ("demonstration states", smooth(series("load_rate_demo"))),
+                ("cube in the scoop", smooth(series("load_rate_in_scoop"))),
+                ("demonstration reached back (1 = all)", reach),
+            ],
+        );
+        std::fs::write(&starts_file, svg)?;
+    }
     let title = format!("{name}: mean reward per step");
     let svg = crate::plot::line_chart(
         &title,
@@ -695,7 +732,7 @@ semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
 {task_part}
 Learning curves (training episodes; CSV: `checkpoints/{name}/progress.csv`):
 
-![success]({name}_learning_curve.svg) ![reward]({name}_reward.svg)
+![success]({name}_learning_curve.svg) ![reward]({name}_reward.svg){starts}
 
 ### Evaluation
 
@@ -725,6 +762,11 @@ Provenance string in the files: `{prov}`
             format!("| changed when resumed | {} |\n", settings.changes.join("; "))
         },
         prov = provenance(settings, task, s),
+        starts = if models.join(format!("{name}_starts.svg")).exists() {
+            format!(" ![load rate by start]({name}_starts.svg)")
+        } else {
+            String::new()
+        },
     );
     let path = models.join("README.md");
     let old = std::fs::read_to_string(&path)
@@ -978,6 +1020,7 @@ Options in force (the paper's value in brackets):
 | episodes starting along the scripted demonstration | {gsf} [0] | states of `scripted::demo_targets` (ground scoop of a cube 5 cm ahead, then the toss): the scoop and the toss are seen before the policy finds them |
 | backplay over the demonstration's states | {bp} [none] | a reverse curriculum: the demonstration starts first come from its end (the fling), then move back towards the cube on the ground as the newest states load; now from state {first} of {nstates} |
 | load retained for success | {retain} s [5] | fewer samples spent standing with the cube in the tray |
+| ground starts from the settled robot | {ss} [not said] | the demonstration starts there; dropped from 0.33 m with the cube placed from the default pose's kinematics, the behaviour clone loaded 0 of 50 ground cubes (it loads from the demonstration's own first state) |
 | load time limit ends as a failure | {llt} [not said] | bootstrapped as a time-out, holding the cube in the scoop until the limit was worth as much as tossing it (backplay states 21-22 fell from ~60% to 0% loads, measured) |
 | auxiliary imitation loss on the demonstration | {im} [none] | DAPG-style: keeps the actor near the demonstrated scoop and toss while PPO corrects it |
 | critic-only updates at the start | {cw} iterations [0] | a warm-started actor meets a random critic: its first updates undid the warm start (KL 631 on the first actor update, measured) |
@@ -1013,6 +1056,7 @@ Options in force (the paper's value in brackets):
                 settings.imitation_decay.unwrap_or(0.998)
             )),
             llt = o.load_limit_terminal,
+            ss = o.settled_start,
             abl = o.ablation,
             si = o.solver_iterations,
             ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),

@@ -202,7 +202,29 @@ impl World {
     /// scratch: an STI state, then (possibly) a ground-scoop state.
     fn apply_starts(&mut self, seed: u64) {
         self.apply_sti(seed);
+        self.apply_settled_start(seed);
         self.apply_ground_scoop_start(seed);
+    }
+
+    /// With the configuration's `settled_start` and a scoop-front
+    /// placement: the demonstration's first state (the settled robot), the
+    /// cube moved to a uniform point of the placement's disc around its
+    /// place there (5 cm in front of the settled scoop tip), at a uniform
+    /// yaw.
+    fn apply_settled_start(&mut self, seed: u64) {
+        let Placement::ScoopFront { radius } = self.config.placement else { return };
+        if !self.config.settled_start || self.core.episode.start != StartKind::Ground {
+            return;
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x3c6e_f372_fe94_f82b);
+        self.start_from_demo(0);
+        let p = self.object_position(0);
+        let (u, a): (f32, f32) = (rng.random_range(0.0..1.0), rng.random_range(0.0..core::f32::consts::TAU));
+        let r = radius * u.sqrt();
+        self.set_object(0, [p[0] + r * a.cos(), p[1] + r * a.sin(), p[2]], [0.0; 3]);
+        self.set_object_yaw(0, rng.random_range(0.0..core::f32::consts::FRAC_PI_2));
+        self.core.episode.start = StartKind::Ground;
+        self.core.start_metrics();
     }
 
     /// With the configuration's `ground_scoop_fraction`, starts the episode

@@ -434,3 +434,33 @@ fn ground_scoop_starts_begin_mid_motion_with_full_time() {
     assert_eq!(a.reset(3).target, b.reset(3).target);
     assert_eq!(a.object_position(0), b.object_position(0));
 }
+
+#[test]
+fn settled_ground_starts_place_the_cube_around_the_demonstrations_first_state() {
+    let demo = {
+        let mut w = World::new(SceneConfig::default(), 0);
+        w.start_from_demo(0);
+        (w.object_position(0), w.trunk_pose().translation.z)
+    };
+    let scene = SceneConfig {
+        settled_start: true,
+        placement: Placement::ScoopFront { radius: 0.02 },
+        ..SceneConfig::default()
+    };
+    let mut w = World::new(scene.clone(), 1);
+    let mut spread = 0.0f32;
+    for seed in 0..16 {
+        let info = w.reset(seed);
+        assert_eq!(w.start_kind(), scoop_sim::StartKind::Ground);
+        assert!(info.done.is_none() && info.metrics.load.is_none());
+        assert!((w.trunk_pose().translation.z - demo.1).abs() < 1e-6, "the settled robot, not the drop");
+        let d = horiz(w.object_position(0), demo.0);
+        assert!(d <= 0.02 + 1e-4, "{d}");
+        spread = spread.max(d);
+    }
+    assert!(spread > 0.01, "the disc is sampled: {spread}");
+    // Off: the robot starts at the start height as before.
+    let mut plain = World::new(SceneConfig { settled_start: false, ..scene }, 1);
+    plain.reset(0);
+    assert!(plain.trunk_pose().translation.z > demo.1 + 0.01);
+}

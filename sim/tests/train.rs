@@ -113,6 +113,7 @@ fn tiny() -> RunSettings {
         critic_warmup: None,
         imitation_coef: None,
         imitation_decay: None,
+        settled_start: false,
         rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,

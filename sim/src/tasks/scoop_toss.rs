@@ -241,6 +241,10 @@ pub struct ScoopTossOptions {
     pub ablation: Ablation,
     /// Backplay over the demonstration (default off: every state drawn).
     pub backplay: Option<Backplay>,
+    /// Ground starts from the settled robot, the cube placed relative to
+    /// the settled scoop tip at a random yaw ([`SceneConfig::settled_start`];
+    /// paper: not said; default off).
+    pub settled_start: bool,
     /// An episode cut by the load time limit is a failure, not bootstrapped
     /// (paper: not said; default off, a time-out). Bootstrapped, holding the
     /// cube in the scoop until the limit is worth as much as tossing it.
@@ -264,6 +268,7 @@ impl Default for ScoopTossOptions {
             ablation: Ablation::None,
             backplay: None,
             load_limit_terminal: false,
+            settled_start: false,
         }
     }
 }
@@ -321,6 +326,7 @@ impl ScoopToss {
             in_scoop_fraction,
             ground_scoop_fraction: self.options.ground_scoop_fraction,
             demo_first_state: self.demo_first,
+            settled_start: self.options.settled_start,
             ..SceneConfig::default()
         }
     }
@@ -467,7 +473,7 @@ impl Task for ScoopToss {
         let o = &self.options;
         let c = &o.curriculum;
         format!(
-            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at ground-start load rate > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, ground_scoop_fraction {}, solver_iterations {}, ablation {:?}, backplay {:?} (first demonstration state {}), load limit terminal {}",
+            "scoop_toss: weights {:?}, curriculum radius +{} m to {} m and load time limit {} s +{} s per level at ground-start load rate > {} over >= {} episodes, retain {} s, timeout {} s, terminate_on_fall {}, fall_penalty {}, reg_scale {}, dt_scale {}, in_scoop_fraction {}, ground_scoop_fraction {}, solver_iterations {}, ablation {:?}, backplay {:?} (first demonstration state {}), load limit terminal {}, settled start {}",
             o.weights,
             c.radius_step,
             c.radius_max,
@@ -487,7 +493,8 @@ impl Task for ScoopToss {
             o.ablation,
             o.backplay,
             self.demo_first,
-            o.load_limit_terminal
+            o.load_limit_terminal,
+            o.settled_start
         )
     }
 }
