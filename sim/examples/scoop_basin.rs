@@ -13,7 +13,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use scoop_sim::World;
-use scoop_sim::scripted::{DEMO_STEPS, Motion, NK, NP, TossParams, action_for_targets, world_with_cube_at};
+use scoop_sim::scripted::{DEMO_STEPS, Motion, NK, NP, action_for_targets, world_with_cube_at};
 
 /// Outcome of one motion on one cube placement: loaded, or how close.
 fn run(m: &Motion, ahead: f32, lateral: f32, yaw: f32) -> (bool, f32) {
@@ -70,7 +70,6 @@ fn main() {
             }
         }
     }
-    let _ = TossParams::LOAD_TOSS;
     println!("{} cells, {samples} search samples each, basin over {perturbations} perturbations", cells.len());
     println!("ahead_cm lateral_cm yaw_deg | demo loads | found at sample | basin load rate");
     let mut loadable = 0;

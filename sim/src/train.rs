@@ -180,6 +180,12 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub ground_scoop_fraction: f32,
+    /// PPO: the KL divergence per update the adaptive learning rate aims at
+    /// (rsl_rl's 0.01 when absent). Lower keeps a warm-started actor's
+    /// updates smaller.
+    #[arg(long)]
+    #[serde(default)]
+    pub desired_kl: Option<f32>,
     /// Iterations at the start of the run whose updates train the critic
     /// alone (for a warm start: the actor waits for a critic that knows the
     /// task; default 0).
@@ -352,6 +358,7 @@ impl RunSettings {
             entropy_coef: self.entropy_coef,
             init_noise_std: self.init_noise_std,
             num_threads: update_threads,
+            desired_kl: self.desired_kl.unwrap_or(PpoConfig::default().desired_kl),
             ..PpoConfig::default()
         }
     }
@@ -727,7 +734,7 @@ semantics, GAE 0.99/0.95, clip 0.2, adaptive lr) in scoop-sim (rapier3d,
 | training success rate (last 20 iterations) | {succ} |
 | seed | {seed} |
 | envs x steps per env | {ne} x {spe} |
-| PPO | lr {lr} adaptive (KL 0.01), {ep} epochs x {mb} mini-batches, entropy {ent}, init std {std} |
+| PPO | lr {lr} adaptive (KL {kl}), {ep} epochs x {mb} mini-batches, entropy {ent}, init std {std} |
 {changes}
 {task_part}
 Learning curves (training episodes; CSV: `checkpoints/{name}/progress.csv`):
@@ -751,6 +758,7 @@ Provenance string in the files: `{prov}`
         ne = settings.num_envs,
         spe = settings.steps_per_env,
         lr = settings.learning_rate,
+        kl = settings.desired_kl.unwrap_or(PpoConfig::default().desired_kl),
         ep = settings.epochs,
         mb = settings.mini_batches,
         ent = settings.entropy_coef,

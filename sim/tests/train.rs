@@ -114,6 +114,7 @@ fn tiny() -> RunSettings {
         imitation_coef: None,
         imitation_decay: None,
         settled_start: false,
+        desired_kl: None,
         rear_fraction: 0.0,
         solver_iterations: 4,
         warm_start: None,
