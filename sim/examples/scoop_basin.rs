@@ -7,7 +7,11 @@
 //! way, +-10 deg). A cell is loadable when its motion loads at least half of
 //! its perturbations.
 //!
-//! `cargo run -p scoop-sim --release --example scoop_basin -- [samples per cell] [perturbations] [cells: all|centre]`
+//! With an output path, every found motion is written there as one JSON
+//! object a line (cell, basin, the motion's parameters): a library of
+//! demonstrations for other cube offsets.
+//!
+//! `cargo run -p scoop-sim --release --example scoop_basin -- [samples per cell] [perturbations] [cells: all|centre] [out.jsonl]`
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -57,6 +61,7 @@ fn main() {
     let samples: usize = a.first().and_then(|s| s.parse().ok()).unwrap_or(192);
     let perturbations: usize = a.get(1).and_then(|s| s.parse().ok()).unwrap_or(20);
     let centre_only = a.get(2).is_some_and(|s| s == "centre");
+    let mut library = a.get(3).map(|p| std::fs::File::create(p).unwrap_or_else(|e| panic!("{p}: {e}")));
     let aheads = [0.02f32, 0.04, 0.06, 0.08, 0.10];
     let laterals = [-0.04f32, -0.02, 0.0, 0.02, 0.04];
     let yaws = [0.0f32, 15.0, 30.0];
@@ -113,6 +118,14 @@ fn main() {
             0.0
         };
         loadable += (basin >= 0.5) as usize;
+        if let (Some(f), Some(_)) = (library.as_mut(), found) {
+            use std::io::Write as _;
+            let line = serde_json::json!({
+                "ahead_m": d, "lateral_m": l, "yaw_deg": y, "basin": basin,
+                "scoop": best.0.scoop.to_vec(), "toss": best.0.toss.0.to_vec(),
+            });
+            writeln!(f, "{line}").expect("write the library");
+        }
         println!(
             "{:>8.0} {:>10.0} {:>7.0} | {:>10} | {:>15} | {:>5.0}%",
             d * 100.0,
