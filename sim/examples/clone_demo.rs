@@ -5,10 +5,14 @@
 //! does from every demonstration state (deterministic, and with the action
 //! noise PPO will add).
 //!
-//! `cargo run -p scoop-sim --release --example clone_demo -- OUT.f32.safetensors [noise] [rollouts] [epochs]`
+//! With a library (`scoop_basin`'s JSON lines: cube offset and motion), each
+//! of its motions adds `per_motion` recorded rollouts at its own cube offset.
+//!
+//! `cargo run -p scoop-sim --release --example clone_demo -- OUT.f32.safetensors [noise] [rollouts] [epochs] [library.jsonl] [per_motion]`
 
-use scoop_sim::imitation::{clone_actor, record};
+use scoop_sim::imitation::{clone_actor, record, record_motion};
 use scoop_sim::scripted::DEMO_STATES;
+use scoop_sim::scripted::{Motion, NP, TossParams};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 
@@ -22,7 +26,27 @@ fn main() {
     let rollouts: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(256);
     let epochs: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(60);
     let t = std::time::Instant::now();
-    let data = record(noise, rollouts, 100, 11);
+    let mut data = record(noise, rollouts, 100, 11);
+    if let Some(lib) = a.get(4) {
+        let per: usize = a.get(5).and_then(|s| s.parse().ok()).unwrap_or(16);
+        let text = std::fs::read_to_string(lib).unwrap_or_else(|e| panic!("{lib}: {e}"));
+        for (i, line) in text.lines().enumerate() {
+            let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("{lib}:{}: {e}", i + 1));
+            let f = |k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{lib}:{}: no {k}", i + 1)) as f32;
+            let nums = |k: &str| -> Vec<f32> {
+                v[k].as_array()
+                    .map(|a| a.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect())
+                    .unwrap_or_default()
+            };
+            let (scoop, toss) = (nums("scoop"), nums("toss"));
+            let scoop: [f32; NP] =
+                scoop.try_into().unwrap_or_else(|_| panic!("{lib}:{}: scoop needs {NP} values", i + 1));
+            let toss: [f32; 8] = toss.try_into().unwrap_or_else(|_| panic!("{lib}:{}: toss needs 8 values", i + 1));
+            let m = Motion { scoop, toss: TossParams(toss) };
+            let cube = (f("ahead_m"), f("lateral_m"), f("yaw_deg").to_radians());
+            data.extend(record_motion(&m, Some(cube), noise, per, 100, 100 + i as u64));
+        }
+    }
     println!(
         "recorded {} pairs from {} rollouts (noise {noise}): {} fell, {} loaded, {:.1} s",
         data.len(),

@@ -13,7 +13,7 @@ use scoop_toss::observation::OBS_DIM;
 use scoop_toss::robot::{ACTION_CLIP, NUM_JOINTS};
 
 use crate::config::SceneConfig;
-use crate::scripted::{DEMO_STEPS, action_for_targets, demo_targets};
+use crate::scripted::{DEMO_STEPS, action_for_targets};
 use crate::world::World;
 
 /// Recorded pairs: network inputs (scaled as in training) and the
@@ -49,19 +49,39 @@ impl DemoData {
 /// Gaussian noise of `noise_std` (action units) added to the executed action
 /// (rollout 0 is noise-free).
 pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoData {
+    record_motion(&crate::scripted::Motion::DEMO, None, noise_std, rollouts, hold, seed)
+}
+
+/// [`record`] for any open-loop `motion`, from the settled robot with the
+/// cube at `cube` = (ahead, lateral, yaw) of the scoop tip
+/// ([`crate::scripted::world_with_cube_at`]), or from the demonstration's
+/// first state when `None`.
+pub fn record_motion(
+    motion: &crate::scripted::Motion,
+    cube: Option<(f32, f32, f32)>,
+    noise_std: f32,
+    rollouts: usize,
+    hold: usize,
+    seed: u64,
+) -> DemoData {
     let scales = crate::rl::training_scales();
+    let start = match cube {
+        Some((ahead, lateral, yaw)) => crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot(),
+        None => crate::scripted::ground_scoop_starts()[0].clone(),
+    };
     let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..rollouts)
         .into_par_iter()
         .map(|r| {
             let mut w = World::new(SceneConfig::default(), 0);
-            w.start_from_demo(0);
+            w.restore(&start);
+            w.start_fresh_episode();
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let noise = Normal::new(0.0f32, noise_std.max(1e-12)).expect("finite std");
             let (mut obs, mut act) = (Vec::new(), Vec::new());
             let mut info = w.current_info();
             let (mut fell, mut loaded) = (false, false);
             for k in 0..DEMO_STEPS + hold {
-                let label = action_for_targets(&demo_targets(k));
+                let label = action_for_targets(&motion.targets(k));
                 let mut x = [0.0; OBS_DIM];
                 scales.apply(&info.observation, &mut x);
                 obs.extend_from_slice(&x);
@@ -90,6 +110,17 @@ pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoDa
         d.loads += loaded as usize;
     }
     d
+}
+
+impl DemoData {
+    /// Appends `other`'s pairs and counts.
+    pub fn extend(&mut self, other: DemoData) {
+        self.obs.extend(other.obs);
+        self.actions.extend(other.actions);
+        self.rollouts += other.rollouts;
+        self.falls += other.falls;
+        self.loads += other.loads;
+    }
 }
 
 /// Behaviour cloning: a fresh actor of the given hidden widths (seeded)
@@ -176,6 +207,7 @@ pub fn outcomes_by_start(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scripted::demo_targets;
 
     #[test]
     fn noise_free_recording_is_the_demonstration_and_loads() {

@@ -251,12 +251,19 @@ impl World {
         let starts = crate::scripted::ground_scoop_starts();
         let k = k.min(starts.len() - 1);
         self.restore(&starts[k]);
+        self.start_fresh_episode();
+        self.core.episode.start = StartKind::Demo(k as u8);
+    }
+
+    /// Makes the current state the start of a fresh episode: full time, no
+    /// metrics yet, nothing collected (after a [`World::restore`]).
+    pub fn start_fresh_episode(&mut self) {
         let e = &mut self.core.episode;
         e.steps = 0;
         e.loaded_since = None;
         e.done = None;
         e.collected.iter_mut().for_each(|c| *c = false);
-        e.start = StartKind::Demo(k as u8);
+        e.start = StartKind::Ground;
         self.core.start_metrics();
     }
 
