@@ -17,7 +17,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use scoop_sim::World;
-use scoop_sim::scripted::{DEMO_STEPS, Motion, NK, NP, action_for_targets, world_with_cube_at};
+use scoop_sim::scripted::{DEMO_STEPS, Motion, NK, NP, action_for_targets, gauss, world_with_cube_at};
 
 /// Outcome of one motion on one cube placement: loaded, or how close.
 fn run(m: &Motion, ahead: f32, lateral: f32, yaw: f32) -> (bool, f32) {
@@ -35,11 +35,6 @@ fn run(m: &Motion, ahead: f32, lateral: f32, yaw: f32) -> (bool, f32) {
         best = best.max(in_scoop + info.object_height * 4.0 - info.object_tray_distance);
     }
     (false, best)
-}
-
-fn gauss(rng: &mut Xoshiro256PlusPlus) -> f32 {
-    let (u, v): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
-    (-2.0 * u.ln()).sqrt() * (core::f32::consts::TAU * v).cos()
 }
 
 fn perturbed(m: &Motion, rng: &mut Xoshiro256PlusPlus, sigma: f32) -> Motion {

@@ -27,10 +27,6 @@ use crate::tasks::{Outcome, StepContext, Task};
 use crate::vec_env::VecEnv;
 use crate::world::{DoneReason, StartKind, StepInfo, World};
 
-/// Most demonstration states tallied one by one (later ones share the last
-/// slot).
-pub const MAX_DEMO_STATES: usize = 32;
-
 /// Ended episodes of one start kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StartTally {
@@ -74,7 +70,7 @@ pub struct ByStart {
     /// The cube in the scoop.
     pub in_scoop: StartTally,
     /// State k of the demonstration.
-    pub demo: [StartTally; MAX_DEMO_STATES],
+    pub demo: [StartTally; crate::scripted::DEMO_STATES],
     /// An STI state (e.g. where approach arrived).
     pub sti: StartTally,
 }
@@ -85,15 +81,21 @@ impl ByStart {
         match kind {
             StartKind::Ground => &mut self.ground,
             StartKind::InScoop => &mut self.in_scoop,
-            StartKind::Demo(k) => &mut self.demo[(k as usize).min(MAX_DEMO_STATES - 1)],
+            StartKind::Demo(k) => &mut self.demo[(k as usize).min(crate::scripted::DEMO_STATES - 1)],
             StartKind::Sti => &mut self.sti,
         }
     }
 
-    /// Demonstration states `first..end`, pooled.
+    /// Demonstration states `first..end` (clamped to the states there are),
+    /// pooled.
     pub fn demo_range(&self, first: usize, end: usize) -> StartTally {
-        let end = end.min(MAX_DEMO_STATES);
+        let end = end.min(self.demo.len());
         self.demo[first.min(end)..end].iter().fold(StartTally::default(), |a, t| a.plus(*t))
+    }
+
+    /// Every demonstration state, pooled.
+    pub fn demo_all(&self) -> StartTally {
+        self.demo_range(0, self.demo.len())
     }
 }
 

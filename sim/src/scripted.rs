@@ -86,26 +86,21 @@ pub fn shake_action(k: usize) -> [f32; NUM_JOINTS] {
 }
 
 /// Open-loop toss *into the tray*, found by `examples/toss_search.rs` for
-/// the cube resting in the scoop of [`world_with_object_in_scoop`]: the FR
-/// leg tucks the scoop up under the knee (thigh 0.66, calf -2.57) for
-/// 0.34 s, then flings it forward-up (thigh -0.55, calf -1.53, hip 0.35)
-/// while the rear legs crouch (thighs 0.62) to tilt the tray towards the
-/// object. Sensitive to the model: re-run the search after model changes.
+/// the cube resting in the scoop of [`world_with_object_in_scoop`]
+/// ([`TossParams::LOAD_TOSS`]): the FR leg tucks (thigh -0.10, calf -1.14)
+/// for 0.28 s, then flings (thigh -0.57, calf -1.78) while the rear legs
+/// crouch (thighs 0.97) to tilt the tray towards the object. Sensitive to
+/// the model: re-run the search after model changes.
 pub fn load_toss_action(k: usize) -> [f32; NUM_JOINTS] {
-    let mut q = DEFAULT_POSE;
-    let j = Leg::FrontRight.first_joint();
-    if k < 14 {
-        q[j] = -0.142;
-        q[j + 1] = -0.101;
-        q[j + 2] = -1.137;
-    } else {
-        q[j] = -0.011;
-        q[j + 1] = -0.571;
-        q[j + 2] = -1.776;
-    }
-    q[Leg::RearLeft.first_joint() + 1] = 0.972;
-    q[Leg::RearRight.first_joint() + 1] = 0.972;
-    action_for_targets(&q)
+    action_for_targets(&TossParams::LOAD_TOSS.targets(k))
+}
+
+/// A standard normal draw by Box-Muller from two uniforms (the form the
+/// motion searches use, so their documented runs reproduce).
+pub fn gauss(rng: &mut impl rand::Rng) -> f32 {
+    use rand::RngExt as _;
+    let (u, v): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
+    (-2.0 * u.ln()).sqrt() * (core::f32::consts::TAU * v).cos()
 }
 
 /// An open-loop toss of the cube lying in the scoop, in 8 numbers: the FR
@@ -145,13 +140,9 @@ impl TossParams {
 
     /// Gaussian step of `sigma` times each range, clamped into it.
     pub fn perturbed(&self, rng: &mut impl rand::Rng, sigma: f32) -> Self {
-        use rand::RngExt as _;
         Self(core::array::from_fn(|i| {
             let (lo, hi) = Self::RANGE[i];
-            // Box-Muller from two uniforms (no extra dependency).
-            let (u, v): (f32, f32) = (rng.random_range(1e-7..1.0), rng.random_range(0.0..1.0));
-            let n = (-2.0 * u.ln()).sqrt() * (core::f32::consts::TAU * v).cos();
-            (self.0[i] + n * sigma * (hi - lo)).clamp(lo, hi)
+            (self.0[i] + gauss(rng) * sigma * (hi - lo)).clamp(lo, hi)
         }))
     }
 }

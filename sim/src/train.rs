@@ -499,7 +499,7 @@ fn csv_row(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, p: &cra
         opt(b.ground.load_rate()),
         opt(b.ground.fall_rate()),
         opt(b.in_scoop.load_rate()),
-        opt(b.demo_range(0, crate::rl::MAX_DEMO_STATES).load_rate()),
+        opt(b.demo_all().load_rate()),
         opt(b.sti.load_rate()),
         by_demo
     )
@@ -609,20 +609,20 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
         .into_iter()
         .map(|(x, k)| (x, 1.0 - k / crate::scripted::DEMO_STATES as f64))
         .collect();
-    let starts_file = models.join(format!("{name}_starts.svg"));
-    if !reach.is_empty() || !series("load_rate_ground").is_empty() {
+    let ground = series("load_rate_ground");
+    if !reach.is_empty() || !ground.is_empty() {
         let svg = crate::plot::line_chart(
             &format!("{name}: load rate by start (20-iteration means)"),
             "environment steps (millions)",
             "fraction",
             &[
-                ("cube on the ground", smooth(series("load_rate_ground"))),
+                ("cube on the ground", smooth(ground)),
                 ("demonstration states", smooth(series("load_rate_demo"))),
                 ("cube in the scoop", smooth(series("load_rate_in_scoop"))),
                 ("demonstration reached back (1 = all)", reach),
             ],
         );
-        std::fs::write(&starts_file, svg)?;
+        std::fs::write(models.join(format!("{name}_starts.svg")), svg)?;
     }
     let title = format!("{name}: mean reward per step");
     let svg = crate::plot::line_chart(
@@ -1271,12 +1271,7 @@ pub fn train<T: PolicyTask>(
         let b = &counts.by_start;
         // Load rate by start kind, where a kind ran this iteration.
         let mut by_start = String::new();
-        for (name, t) in [
-            ("ground", b.ground),
-            ("in-scoop", b.in_scoop),
-            ("demo", b.demo_range(0, crate::rl::MAX_DEMO_STATES)),
-            ("sti", b.sti),
-        ] {
+        for (name, t) in [("ground", b.ground), ("in-scoop", b.in_scoop), ("demo", b.demo_all()), ("sti", b.sti)] {
             if t.episodes > 0 && t.episodes != counts.episodes {
                 by_start.push_str(&format!(", {name} {}", pct(t.load_rate())));
             }

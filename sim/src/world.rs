@@ -217,14 +217,15 @@ impl World {
             return;
         }
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x3c6e_f372_fe94_f82b);
-        self.start_from_demo(0);
+        self.restore(&crate::scripted::ground_scoop_starts()[0]);
+        // A ground start; the cube keeps its height, so the metrics (toss
+        // height) are right before it moves.
+        self.start_fresh_episode();
         let p = self.object_position(0);
         let (u, a): (f32, f32) = (rng.random_range(0.0..1.0), rng.random_range(0.0..core::f32::consts::TAU));
         let r = radius * u.sqrt();
         self.set_object(0, [p[0] + r * a.cos(), p[1] + r * a.sin(), p[2]], [0.0; 3]);
         self.set_object_yaw(0, rng.random_range(0.0..core::f32::consts::FRAC_PI_2));
-        self.core.episode.start = StartKind::Ground;
-        self.core.start_metrics();
     }
 
     /// With the configuration's `ground_scoop_fraction`, starts the episode

@@ -26,6 +26,47 @@ impl Default for FitOptions {
     }
 }
 
+/// Scratch of [`mse_gradient`]: the batch's inputs and targets (filled by
+/// the caller), and the gradient it writes.
+#[derive(Clone, Debug, Default)]
+pub struct MseScratch {
+    /// Inputs `[batch][in_dim]`.
+    pub x: Vec<f32>,
+    /// Targets `[batch][out_dim]`.
+    pub y: Vec<f32>,
+    /// `weight` x dMSE/dParams after [`mse_gradient`] (flat, as
+    /// [`Mlp::params`]).
+    pub grad: Vec<f32>,
+    d_output: Vec<f32>,
+    cache: MlpCache,
+}
+
+impl MseScratch {
+    /// Scratch whose matmuls may use `threads` threads.
+    pub fn with_threads(threads: usize) -> Self {
+        Self { cache: MlpCache::with_threads(threads), ..Self::default() }
+    }
+}
+
+/// `weight` times the gradient of the mean squared error (per output value)
+/// of `net` on the `batch` rows of `s.x` against `s.y`, into `s.grad`;
+/// returns the sum of squared errors.
+pub fn mse_gradient(net: &Mlp, s: &mut MseScratch, batch: usize, weight: f32) -> f64 {
+    let dout = net.out_dim();
+    let out = net.forward(&s.x, batch, &mut s.cache);
+    let scale = 2.0 * weight / (batch * dout) as f32;
+    let mut sum = 0.0f64;
+    s.d_output.clear();
+    s.d_output.extend(out.iter().zip(&s.y).map(|(p, t)| {
+        let e = p - t;
+        sum += (e * e) as f64;
+        scale * e
+    }));
+    s.grad.resize(net.num_params(), 0.0);
+    net.backward(&mut s.cache, &s.d_output, &mut s.grad);
+    sum
+}
+
 /// Fits `net` to map rows of `x` (`[n][in_dim]`) to rows of `y`
 /// (`[n][out_dim]`); returns the mean squared error (per output value) of
 /// each epoch. The last partial batch of an epoch is dropped.
@@ -39,9 +80,7 @@ pub fn fit<R: Rng + ?Sized>(net: &mut Mlp, x: &[f32], y: &[f32], o: &FitOptions,
     assert_eq!(y.len(), n * dout, "y must be [n][out_dim]");
     assert!(n >= o.batch && o.batch > 0, "{n} rows, batch {}", o.batch);
     let mut adam = Adam::new(net.num_params(), 0.9, 0.999, 1e-8);
-    let mut cache = MlpCache::default();
-    let mut grad = vec![0.0; net.num_params()];
-    let (mut bx, mut by, mut d) = (Vec::new(), Vec::new(), vec![0.0; o.batch * dout]);
+    let mut s = MseScratch::default();
     let mut order: Vec<usize> = (0..n).collect();
     let mut curve = Vec::with_capacity(o.epochs);
     for _ in 0..o.epochs {
@@ -49,23 +88,16 @@ pub fn fit<R: Rng + ?Sized>(net: &mut Mlp, x: &[f32], y: &[f32], o: &FitOptions,
         let mut sum = 0.0f64;
         let batches = n / o.batch;
         for b in 0..batches {
-            bx.clear();
-            by.clear();
+            s.x.clear();
+            s.y.clear();
             for &i in &order[b * o.batch..(b + 1) * o.batch] {
-                bx.extend_from_slice(&x[i * di..(i + 1) * di]);
-                by.extend_from_slice(&y[i * dout..(i + 1) * dout]);
+                s.x.extend_from_slice(&x[i * di..(i + 1) * di]);
+                s.y.extend_from_slice(&y[i * dout..(i + 1) * dout]);
             }
-            let out = net.forward(&bx, o.batch, &mut cache);
-            let scale = 2.0 / (o.batch * dout) as f32;
-            for ((g, p), t) in d.iter_mut().zip(out).zip(&by) {
-                let e = p - t;
-                sum += (e * e) as f64;
-                *g = scale * e;
-            }
-            net.backward(&mut cache, &d, &mut grad);
-            clip_grad_norm(&mut [&mut grad], o.max_grad_norm);
-            let s = adam.begin_step(o.learning_rate);
-            adam.update(s, 0, net.params_mut(), &grad);
+            sum += mse_gradient(net, &mut s, o.batch, 1.0);
+            clip_grad_norm(&mut [&mut s.grad], o.max_grad_norm);
+            let step = adam.begin_step(o.learning_rate);
+            adam.update(step, 0, net.params_mut(), &s.grad);
         }
         curve.push((sum / (batches * o.batch * dout) as f64) as f32);
     }

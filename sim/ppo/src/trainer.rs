@@ -25,6 +25,7 @@ use crate::config::{PpoConfig, Schedule};
 use crate::env::{StepOut, VecEnv};
 use crate::loss::{Batch, Grads, LossStats, LossWorkspace, ppo_loss};
 use crate::mlp::{Mlp, MlpCache};
+use crate::regression::{MseScratch, mse_gradient};
 use crate::storage::RolloutStorage;
 
 /// Why a trainer could not be built or restored.
@@ -169,7 +170,7 @@ pub struct Trainer<E: VecEnv> {
     actor_frozen_until: u64,
     /// The auxiliary imitation loss, if any, and its scratch.
     imitation: Option<Imitation>,
-    im_batch: (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>),
+    im_scratch: MseScratch,
 }
 
 impl<E: VecEnv> Trainer<E> {
@@ -221,7 +222,7 @@ impl<E: VecEnv> Trainer<E> {
             perm: Vec::new(),
             actor_frozen_until: 0,
             imitation: None,
-            im_batch: Default::default(),
+            im_scratch: MseScratch::with_threads(cfg.num_threads),
             env,
             cfg,
             state,
@@ -585,25 +586,20 @@ impl<E: VecEnv> Trainer<E> {
                 if !frozen && let Some(im) = &self.imitation {
                     let coef = im.coef_at(st.iteration);
                     if coef > 0.0 {
-                        let (x, y, d, g) = &mut self.im_batch;
+                        let sc = &mut self.im_scratch;
                         let rows = im.actions.len() / ad;
                         let mut rng = Xoshiro256PlusPlus::seed_from_u64(
                             cfg.seed ^ st.iteration.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ (updates as u64) << 48,
                         );
-                        x.clear();
-                        y.clear();
+                        sc.x.clear();
+                        sc.y.clear();
                         for _ in 0..mb_size {
                             let i = rand::RngExt::random_range(&mut rng, 0..rows);
-                            x.extend_from_slice(&im.obs[i * od..(i + 1) * od]);
-                            y.extend_from_slice(&im.actions[i * ad..(i + 1) * ad]);
+                            sc.x.extend_from_slice(&im.obs[i * od..(i + 1) * od]);
+                            sc.y.extend_from_slice(&im.actions[i * ad..(i + 1) * ad]);
                         }
-                        let out = st.ac.actor.forward(x, mb_size, &mut self.actor_cache);
-                        let scale = 2.0 * coef / (mb_size * ad) as f32;
-                        d.clear();
-                        d.extend(out.iter().zip(y.iter()).map(|(p, t)| scale * (p - t)));
-                        g.resize(st.ac.actor.num_params(), 0.0);
-                        st.ac.actor.backward(&mut self.actor_cache, d, g);
-                        for (a, b) in self.grads.actor.iter_mut().zip(g.iter()) {
+                        mse_gradient(&st.ac.actor, sc, mb_size, coef);
+                        for (a, b) in self.grads.actor.iter_mut().zip(&sc.grad) {
                             *a += b;
                         }
                     }
