@@ -2,33 +2,65 @@
 //! into the scoop_toss actor (`scoop_sim::imitation`), as a warm start for
 //! PPO: records DART-noised rollouts, fits the 49 -> 256 -> 128 -> 64 -> 12
 //! actor, writes it as a scoop_toss model file, and reports how the clone
-//! does from every demonstration state (deterministic, and with the action
-//! noise PPO will add).
+//! does from every demonstration state and from settled ground starts
+//! (deterministic, and with the action noise PPO will add).
 //!
-//! With a library (`scoop_basin`'s JSON lines: cube offset and motion), each
-//! of its motions adds `per_motion` recorded rollouts at its own cube offset.
+//! Rollouts start from the demonstration's first state, or with
+//! `--settled-radius R` from settled ground starts as training draws them
+//! (the cube anywhere in the disc of R m, at any yaw). With a library
+//! (`scoop_basin`'s JSON lines: cube offset and motion), each of its motions
+//! adds `--per-motion` rollouts at its own cube offset.
 //!
-//! `cargo run -p scoop-sim --release --example clone_demo -- OUT.f32.safetensors [noise] [rollouts] [epochs] [library.jsonl] [per_motion]`
+//! `cargo run -p scoop-sim --release --example clone_demo -- OUT.f32.safetensors [--noise 0.3] [--rollouts 512] [--epochs 150] [--settled-radius 0.02]`
 
-use scoop_sim::imitation::{clone_actor, record, record_motion};
+use clap::Parser;
+use scoop_sim::imitation::{RecordStart, clone_actor, record_motion};
 use scoop_sim::scripted::DEMO_STATES;
 use scoop_sim::scripted::{Motion, NP, TossParams};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 
+#[derive(Parser)]
+struct Args {
+    /// Model file to write (f32 safetensors).
+    out: String,
+    /// DART noise std on the executed actions (action units).
+    #[arg(long, default_value_t = 0.5)]
+    noise: f32,
+    /// Rollouts of the demonstration.
+    #[arg(long, default_value_t = 256)]
+    rollouts: usize,
+    /// Epochs of the fit.
+    #[arg(long, default_value_t = 60)]
+    epochs: usize,
+    /// Start the rollouts from settled ground starts with the cube in this
+    /// disc (m) instead of the demonstration's first state.
+    #[arg(long)]
+    settled_radius: Option<f32>,
+    /// Also record as many rollouts from dropped ground starts (the paper's
+    /// placement: the robot lands first) with the cube in this disc (m).
+    #[arg(long)]
+    dropped_radius: Option<f32>,
+    /// Disc radius (m) of the settled ground starts the clone is measured on.
+    #[arg(long, default_value_t = 0.02)]
+    eval_radius: f32,
+    /// A motion library (JSON lines of `scoop_basin`).
+    #[arg(long)]
+    library: Option<String>,
+    /// Rollouts per library motion.
+    #[arg(long, default_value_t = 16)]
+    per_motion: usize,
+}
+
 fn main() {
-    let a: Vec<String> = std::env::args().skip(1).collect();
-    let Some(out) = a.first() else {
-        eprintln!("usage: clone_demo OUT.f32.safetensors [noise 0.5] [rollouts 256] [epochs 60]");
-        std::process::exit(2);
-    };
-    let noise: f32 = a.get(1).and_then(|s| s.parse().ok()).unwrap_or(0.5);
-    let rollouts: usize = a.get(2).and_then(|s| s.parse().ok()).unwrap_or(256);
-    let epochs: usize = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(60);
+    let a = Args::parse();
     let t = std::time::Instant::now();
-    let mut data = record(noise, rollouts, 100, 11);
-    if let Some(lib) = a.get(4) {
-        let per: usize = a.get(5).and_then(|s| s.parse().ok()).unwrap_or(16);
+    let start = a.settled_radius.map_or(RecordStart::Demo, RecordStart::Settled);
+    let mut data = record_motion(&Motion::DEMO, start, a.noise, a.rollouts, 100, 11);
+    if let Some(r) = a.dropped_radius {
+        data.extend(record_motion(&Motion::DEMO, RecordStart::Dropped(r), a.noise, a.rollouts, 100, 12));
+    }
+    if let Some(lib) = &a.library {
         let text = std::fs::read_to_string(lib).unwrap_or_else(|e| panic!("{lib}: {e}"));
         for (i, line) in text.lines().enumerate() {
             let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("{lib}:{}: {e}", i + 1));
@@ -43,38 +75,61 @@ fn main() {
                 scoop.try_into().unwrap_or_else(|_| panic!("{lib}:{}: scoop needs {NP} values", i + 1));
             let toss: [f32; 8] = toss.try_into().unwrap_or_else(|_| panic!("{lib}:{}: toss needs 8 values", i + 1));
             let m = Motion { scoop, toss: TossParams(toss) };
-            let cube = (f("ahead_m"), f("lateral_m"), f("yaw_deg").to_radians());
-            data.extend(record_motion(&m, Some(cube), noise, per, 100, 100 + i as u64));
+            let cube = RecordStart::Cube(f("ahead_m"), f("lateral_m"), f("yaw_deg").to_radians());
+            data.extend(record_motion(&m, cube, a.noise, a.per_motion, 100, 100 + i as u64));
         }
     }
     println!(
-        "recorded {} pairs from {} rollouts (noise {noise}): {} fell, {} loaded, {:.1} s",
+        "recorded {} pairs from {} rollouts (noise {}, start {start:?}): {} fell, {} loaded, {:.1} s",
         data.len(),
         data.rollouts,
+        a.noise,
         data.falls,
         data.loads,
         t.elapsed().as_secs_f32()
     );
-    let o = scoop_ppo::regression::FitOptions { epochs, ..Default::default() };
+    let o = scoop_ppo::regression::FitOptions { epochs: a.epochs, ..Default::default() };
     let (actor, curve) = clone_actor(&data, &[256, 128, 64], &o, 5);
-    let show: Vec<String> = curve.iter().step_by((epochs / 8).max(1)).map(|c| format!("{c:.4}")).collect();
+    let show: Vec<String> = curve.iter().step_by((a.epochs / 8).max(1)).map(|c| format!("{c:.4}")).collect();
     println!(
         "fit: mse by epoch {} ... {:.4}, {:.1} s",
         show.join(" "),
         curve.last().unwrap(),
         t.elapsed().as_secs_f32()
     );
-    let prov =
-        format!("behaviour clone of scripted::demo_targets (DART noise {noise}, {rollouts} rollouts, {epochs} epochs)");
+    let from = match start {
+        RecordStart::Settled(r) => format!("settled ground starts within {r} m"),
+        _ => "its first state".into(),
+    };
+    let from = match a.dropped_radius {
+        Some(r) => format!("{from} and dropped ground starts within {r} m"),
+        None => from,
+    };
+    let prov = format!(
+        "behaviour clone of scripted::demo_targets from {from} (DART noise {}, {} rollouts, {} epochs)",
+        a.noise, a.rollouts, a.epochs
+    );
     let model = Model { meta: ModelMeta::contract(Role::ScoopToss, prov), weights: Weights::F32(actor) };
-    model.save(out).expect("write the model");
-    println!("wrote {out}");
+    model.save(&a.out).expect("write the model");
+    println!("wrote {}", a.out);
     let net = PolicyNetwork::new(&model, Role::ScoopToss).expect("a scoop_toss model");
-    for (label, n) in [("deterministic", 0.0f32), ("noise 0.5", 0.5)] {
-        let r = scoop_sim::imitation::outcomes_by_start(&net, n, if n > 0.0 { 8 } else { 1 }, 3.0, 0.02, 50, true);
+    for (label, n, settled) in
+        [("deterministic", 0.0f32, true), ("deterministic", 0.0, false), ("noise 0.3", 0.3, true)]
+    {
+        let r = scoop_sim::imitation::outcomes_by_start(
+            &net,
+            n,
+            if n > 0.0 { 8 } else { 1 },
+            3.0,
+            a.eval_radius,
+            100,
+            settled,
+        );
         let cells: Vec<String> = r.iter().map(|o| format!("{}/{}", o.loads, o.trials)).collect();
+        let kind = if settled { "settled" } else { "dropped" };
         println!(
-            "{label}: loads by demonstration state 0..{DEMO_STATES}, then of 50 cubes on the ground within 2 cm: {}",
+            "{label}: loads by demonstration state 0..{DEMO_STATES}, then of 100 {kind} starts within {} m: {}",
+            a.eval_radius,
             cells.join(" ")
         );
     }

@@ -2,13 +2,13 @@
 //! demonstration (`scripted::ground_scoop_starts`) and from the cube on the
 //! ground (`imitation::outcomes_by_start`): `trials` episodes per
 //! demonstration state with Gaussian action noise of std `noise` (0:
-//! deterministic, one trial), `limit` s to load, and 50 cubes on the ground
+//! deterministic, one trial), `limit` s to load, and `ground` (50) cubes on the ground
 //! in a disc of `radius` m around the point 5 cm in front of the scoop tip.
 //!
 //! With `settled`, the ground cubes are placed around the demonstration's
 //! own first state (`SceneConfig::settled_start`).
 //!
-//! `cargo run -p scoop-sim --release --example demo_start_loads -- [model] [noise] [trials] [limit] [radius] [settled]`
+//! `cargo run -p scoop-sim --release --example demo_start_loads -- [model] [noise] [trials] [limit] [radius] [settled|dropped] [ground]`
 
 use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
@@ -21,6 +21,7 @@ fn main() {
     let limit: f32 = a.get(3).and_then(|s| s.parse().ok()).unwrap_or(3.0);
     let radius: f32 = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(0.02);
     let settled = a.get(5).is_some_and(|s| s == "settled");
+    let ground: u64 = a.get(6).and_then(|s| s.parse().ok()).unwrap_or(50);
     let model = match Model::load(&path) {
         Ok(m) => m,
         Err(e) => {
@@ -34,7 +35,7 @@ fn main() {
     });
     println!("{path}: noise {noise}, {trials} trials per start, load limit {limit} s");
     println!("start      loads  falls");
-    let r = scoop_sim::imitation::outcomes_by_start(&net, noise, trials, limit, radius, 50, settled);
+    let r = scoop_sim::imitation::outcomes_by_start(&net, noise, trials, limit, radius, ground, settled);
     let n = r.len() - 1;
     for (k, o) in r.iter().enumerate() {
         let name = if k < n { format!("demo_{k}") } else { format!("ground r{radius}") };

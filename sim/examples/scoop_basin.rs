@@ -1,7 +1,7 @@
 //! Is a ground scoop-and-toss physically robust, and for which cube
 //! positions? For a grid of cube offsets in front of the settled scoop tip
 //! (ahead x sideways x yaw), an evolution strategy seeded from the
-//! demonstration (`scripted::Motion::DEMO`: ground scoop, then toss)
+//! demonstration (`scripted::Motion::FIRST`: ground scoop, then toss)
 //! searches an open-loop motion that loads the cube; the motion's basin is
 //! then its load rate over random perturbations of the cube (+-1 cm each
 //! way, +-10 deg). A cell is loadable when its motion loads at least half of
@@ -76,10 +76,10 @@ fn main() {
     let t = std::time::Instant::now();
     for (ci, &(d, l, y)) in cells.iter().enumerate() {
         let yaw = y.to_radians();
-        let demo = run(&Motion::DEMO, d, l, yaw).0;
+        let demo = run(&Motion::FIRST, d, l, yaw).0;
         // (1+1)-ES in batches of 16, seeded from the demonstration.
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(ci as u64 + 1);
-        let mut best = (Motion::DEMO, run(&Motion::DEMO, d, l, yaw).1);
+        let mut best = (Motion::FIRST, run(&Motion::FIRST, d, l, yaw).1);
         let mut found = if demo { Some(0) } else { None };
         let mut n = 0;
         while found.is_none() && n < samples {

@@ -49,39 +49,82 @@ impl DemoData {
 /// Gaussian noise of `noise_std` (action units) added to the executed action
 /// (rollout 0 is noise-free).
 pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoData {
-    record_motion(&crate::scripted::Motion::DEMO, None, noise_std, rollouts, hold, seed)
+    record_motion(&crate::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed)
 }
 
-/// [`record`] for any open-loop `motion`, from the settled robot with the
-/// cube at `cube` = (ahead, lateral, yaw) of the scoop tip
-/// ([`crate::scripted::world_with_cube_at`]), or from the demonstration's
-/// first state when `None`.
+/// Where a recorded rollout starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RecordStart {
+    /// The demonstration's first state (the cube 5 cm ahead of the settled
+    /// scoop tip).
+    Demo,
+    /// The settled robot with the cube at (ahead, lateral, yaw) of the scoop
+    /// tip ([`crate::scripted::world_with_cube_at`]).
+    Cube(f32, f32, f32),
+    /// A settled ground start as training draws it (`SceneConfig::settled_start`):
+    /// the cube in the disc of this radius (m) around the demonstration's
+    /// place, at a random yaw; a new draw for every rollout.
+    Settled(f32),
+    /// A ground start as the paper's placement draws it (the robot dropped
+    /// from its start height at the default pose, the cube in the disc of
+    /// this radius, m): the default pose is held for [`DROP_SETTLE_STEPS`]
+    /// while the robot lands, then the motion runs.
+    Dropped(f32),
+}
+
+/// Policy steps a dropped robot holds the default pose before the motion:
+/// the robot of [`crate::scripted::world_with_cube_at`] (the demonstration's
+/// start) is the dropped one after as many (its cube is placed after 25 of
+/// them; the robot still sways then).
+pub const DROP_SETTLE_STEPS: usize = 50;
+
+/// [`record`] for any open-loop `motion` from `start`.
 pub fn record_motion(
     motion: &crate::scripted::Motion,
-    cube: Option<(f32, f32, f32)>,
+    start: RecordStart,
     noise_std: f32,
     rollouts: usize,
     hold: usize,
     seed: u64,
 ) -> DemoData {
     let scales = crate::rl::training_scales();
-    let start = match cube {
-        Some((ahead, lateral, yaw)) => crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot(),
-        None => crate::scripted::ground_scoop_starts()[0].clone(),
+    let fixed = match start {
+        RecordStart::Cube(ahead, lateral, yaw) => {
+            Some(crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot())
+        }
+        RecordStart::Demo => Some(crate::scripted::ground_scoop_starts()[0].clone()),
+        RecordStart::Settled(_) | RecordStart::Dropped(_) => None,
+    };
+    let (cfg, delay) = match start {
+        RecordStart::Dropped(r) => (
+            SceneConfig { placement: crate::config::Placement::ScoopFront { radius: r }, ..SceneConfig::default() },
+            DROP_SETTLE_STEPS,
+        ),
+        RecordStart::Settled(r) => (settled_config(r), 0),
+        _ => (SceneConfig::default(), 0),
     };
     let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..rollouts)
         .into_par_iter()
         .map(|r| {
-            let mut w = World::new(SceneConfig::default(), 0);
-            w.restore(&start);
-            w.start_fresh_episode();
+            let mut w = match &fixed {
+                Some(s) => {
+                    let mut w = World::new(SceneConfig::default(), 0);
+                    w.restore(s);
+                    w.start_fresh_episode();
+                    w
+                }
+                None => World::new(cfg.clone(), seed.wrapping_add(r as u64)),
+            };
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let noise = Normal::new(0.0f32, noise_std.max(1e-12)).expect("finite std");
             let (mut obs, mut act) = (Vec::new(), Vec::new());
             let mut info = w.current_info();
             let (mut fell, mut loaded) = (false, false);
-            for k in 0..DEMO_STEPS + hold {
-                let label = action_for_targets(&motion.targets(k));
+            for k in 0..delay + DEMO_STEPS + hold {
+                let label = match k.checked_sub(delay) {
+                    Some(k) => action_for_targets(&motion.targets(k)),
+                    None => [0.0; NUM_JOINTS],
+                };
                 let mut x = [0.0; OBS_DIM];
                 scales.apply(&info.observation, &mut x);
                 obs.extend_from_slice(&x);
@@ -120,6 +163,16 @@ impl DemoData {
         self.rollouts += other.rollouts;
         self.falls += other.falls;
         self.loads += other.loads;
+    }
+}
+
+/// The scene of a settled ground start with the cube in the disc of
+/// `radius` m (training's `--settled-start` at that curriculum radius).
+pub fn settled_config(radius: f32) -> SceneConfig {
+    SceneConfig {
+        settled_start: true,
+        placement: crate::config::Placement::ScoopFront { radius },
+        ..SceneConfig::default()
     }
 }
 
@@ -164,9 +217,8 @@ pub fn outcomes_by_start(
     ground_trials: u64,
     settled_start: bool,
 ) -> Vec<StartOutcome> {
-    let mut cfg = SceneConfig { settled_start, ..SceneConfig::default() };
+    let mut cfg = SceneConfig { settled_start, ..settled_config(ground_radius) };
     cfg.episode.load_time_limit = limit;
-    cfg.placement = crate::config::Placement::ScoopFront { radius: ground_radius };
     let n = crate::scripted::DEMO_STATES;
     (0..=n)
         .map(|k| {
@@ -216,5 +268,17 @@ mod tests {
         assert_eq!((d.falls, d.loads), (0, 1));
         assert_eq!(&d.actions[..NUM_JOINTS], &action_for_targets(&demo_targets(0)));
         assert!(d.obs.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn settled_recordings_draw_a_new_cube_each_rollout() {
+        let d = record_motion(&crate::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3);
+        assert_eq!(d.len(), 2 * DEMO_STEPS);
+        assert_eq!(d.falls, 0);
+        // Same robot, same first action, another cube: the first
+        // observations differ only in the object's channels.
+        let (a, b) = (&d.obs[..OBS_DIM], &d.obs[DEMO_STEPS * OBS_DIM..][..OBS_DIM]);
+        assert_eq!(&d.actions[..NUM_JOINTS], &d.actions[DEMO_STEPS * NUM_JOINTS..][..NUM_JOINTS]);
+        assert_ne!(a, b);
     }
 }

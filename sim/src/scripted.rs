@@ -314,6 +314,25 @@ pub const DEMO_TOSS: TossParams = TossParams([
     0.028_940_741,
 ]);
 
+/// The demonstration's scoop ([`Motion::DEMO`]): [`GROUND_SCOOP`] refined
+/// by `examples/robust_demo_search.rs -- 120 32 32 0.02` (cross-entropy
+/// search over the whole scoop-and-toss, each generation scored on 32 fresh
+/// cube placements 5 +- 2 cm ahead of the settled scoop tip, +- 2 cm
+/// sideways, any yaw; 1217 s on 2 cores). On 200 held-out placements it
+/// loads 182 (91%, 0 falls); [`Motion::FIRST`] loads 25 of them.
+#[rustfmt::skip]
+pub const LEVEL0_SCOOP: [f32; NP] = [
+    -0.5095934, -0.54894644, -2.5777438, 1.1875256, -2.0167303, 1.603351, -1.9960493, // key 1
+    0.33359987, 1.6935496, -1.196167, 0.519377, -1.8210441, 1.1419977, -1.0615999, // key 2
+    0.46717587, -0.6076269, -2.1247442, 0.010476418, -1.3191354, 0.83229715, -1.4555184, // key 3
+    0.3525111, 0.6613266, -1.1535408, 0.5093781, -2.2850523, 0.59437716, -2.380828, // key 4
+    3.0747056, 24.431171, 5.8645573, 8.83098, // ramp durations, steps
+];
+
+/// The toss that continues [`LEVEL0_SCOOP`], found with it.
+pub const LEVEL0_TOSS: TossParams =
+    TossParams([-0.44169524, -1.577709, -0.025234114, 15.042752, -0.35101363, -1.6849914, 1.1051952, -0.0006911234]);
+
 /// Policy steps of the demonstration's motion ([`demo_targets`]); from
 /// there on it stands at the default pose, the cube held in the tray.
 pub const DEMO_STEPS: usize = SCOOP_STEPS + 36;
@@ -330,8 +349,13 @@ pub struct Motion {
 }
 
 impl Motion {
-    /// The demonstration: [`GROUND_SCOOP`] then [`DEMO_TOSS`].
-    pub const DEMO: Self = Self { scoop: GROUND_SCOOP, toss: DEMO_TOSS };
+    /// The first demonstration: [`GROUND_SCOOP`] then [`DEMO_TOSS`], for
+    /// the one cube position it was searched at (the seed of
+    /// `examples/robust_demo_search.rs`).
+    pub const FIRST: Self = Self { scoop: GROUND_SCOOP, toss: DEMO_TOSS };
+
+    /// The demonstration: [`LEVEL0_SCOOP`] then [`LEVEL0_TOSS`].
+    pub const DEMO: Self = Self { scoop: LEVEL0_SCOOP, toss: LEVEL0_TOSS };
 
     /// Joint targets at policy step `k`.
     pub fn targets(&self, k: usize) -> [f32; NUM_JOINTS] {

@@ -400,6 +400,30 @@ fn scripted_demonstration_loads_a_cube_from_the_ground() {
 }
 
 #[test]
+fn scripted_demonstration_loads_across_the_level0_disc() {
+    // Not one lucky contact: the demonstration loads cubes placed off its
+    // own spot (+-2 cm ahead and sideways, turned), as
+    // `examples/robust_demo_search.rs` measured it (91% of 200 placements;
+    // the first demonstration, `Motion::FIRST`, loaded 12%).
+    let mut loads = Vec::new();
+    // The centre, then 8 points 1.5 cm around it, each cube turned.
+    for i in 0..9 {
+        let a = i as f32 * core::f32::consts::FRAC_PI_4;
+        let r = if i == 0 { 0.0 } else { 0.015 };
+        let (ahead, lateral, yaw) = (0.05 + r * a.cos(), r * a.sin(), ((i * 37) % 90) as f32);
+        let mut w = scripted::world_with_cube_at(ahead, lateral, yaw.to_radians());
+        let loaded = (0..scripted::DEMO_STEPS + 20).any(|k| {
+            let info = w.step(&action_for_targets(&scripted::demo_targets(k)));
+            assert!(!info.fallen, "fell at step {k} (cube {ahead} {lateral} {yaw})");
+            info.loaded
+        });
+        loads.push((ahead, lateral, yaw, loaded));
+    }
+    let n = loads.iter().filter(|l| l.3).count();
+    assert!(n >= 8, "{n} of 9 loaded: {loads:?}");
+}
+
+#[test]
 fn ground_scoop_starts_begin_mid_motion_with_full_time() {
     let starts = scripted::ground_scoop_starts();
     assert_eq!(starts.len(), scripted::DEMO_STATES);

@@ -1,0 +1,190 @@
+//! Search for a demonstration that loads the cube from anywhere in the
+//! curriculum's level-0 disc, not from one exact spot: the cross-entropy
+//! method over all 40 numbers of a `scripted::Motion` (the ground scoop's
+//! keyframes and ramps, then the toss), seeded from `Motion::FIRST`. Each
+//! generation draws fresh cube placements (ahead of the settled scoop tip
+//! `ahead` +- `jitter`, sideways +- `jitter`, any yaw) shared by all its
+//! candidates, so a candidate is scored by its load rate over the disc,
+//! not by one lucky contact. A run that is not loaded still earns partial
+//! credit for having the cube in the scoop when the scoop ends.
+//!
+//! The final motion is measured on held-out placements and printed (and,
+//! with an output path, written as one JSON object: scoop, toss, rates).
+//!
+//! With `seed.json` (a motion this tool wrote), the search starts from it
+//! instead, at a quarter of the initial std.
+//!
+//! `cargo run -p scoop-sim --release --example robust_demo_search -- [generations] [population] [placements] [jitter_m] [out.json] [seed.json]`
+
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use scoop_sim::scripted::{
+    DEMO_STEPS, Motion, NK, NP, SCOOP_STEPS, TossParams, action_for_targets, gauss, object_in_scoop, world_with_cube_at,
+};
+use scoop_sim::{Snapshot, World};
+
+/// Cube 5 cm ahead of the settled scoop tip: the demonstration's cell.
+const AHEAD: f32 = 0.05;
+/// Numbers in a motion: the scoop's, then the toss's.
+const N: usize = NP + 8;
+
+fn to_motion(x: &[f32; N]) -> Motion {
+    let mut scoop = [0.0; NP];
+    scoop.copy_from_slice(&x[..NP]);
+    for d in &mut scoop[NP - NK..] {
+        *d = d.max(1.0);
+    }
+    let toss = TossParams(core::array::from_fn(|i| {
+        let (lo, hi) = TossParams::RANGE[i];
+        x[NP + i].clamp(lo, hi)
+    }));
+    Motion { scoop, toss }
+}
+
+fn from_motion(m: &Motion) -> [f32; N] {
+    core::array::from_fn(|i| if i < NP { m.scoop[i] } else { m.toss.0[i - NP] })
+}
+
+/// Initial search std of each number: rad for keyframes, steps for ramps,
+/// 5% of the range for the toss.
+fn sigma0() -> [f32; N] {
+    core::array::from_fn(|i| match i {
+        i if i < NP - NK => 0.06,
+        i if i < NP => 1.0,
+        i => 0.04 * (TossParams::RANGE[i - NP].1 - TossParams::RANGE[i - NP].0),
+    })
+}
+
+/// (loaded, in the scoop when the scoop ended, fell).
+fn run(w: &mut World, start: &Snapshot, m: &Motion) -> (bool, bool, bool) {
+    w.restore(start);
+    let mut scooped = false;
+    for k in 0..DEMO_STEPS + 25 {
+        let info = w.step(&action_for_targets(&m.targets(k)));
+        if k + 1 == SCOOP_STEPS {
+            scooped = object_in_scoop(w, 0);
+        }
+        if info.fallen {
+            return (false, scooped, true);
+        }
+        if info.loaded {
+            return (true, scooped, false);
+        }
+    }
+    (false, scooped, false)
+}
+
+fn placements(seed: u64, n: usize, jitter: f32) -> Vec<Snapshot> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let p: Vec<(f32, f32, f32)> = (0..n)
+        .map(|_| {
+            (
+                AHEAD + rng.random_range(-jitter..=jitter),
+                rng.random_range(-jitter..=jitter),
+                rng.random_range(0.0..core::f32::consts::FRAC_PI_2),
+            )
+        })
+        .collect();
+    p.par_iter().map(|&(a, l, y)| world_with_cube_at(a, l, y).snapshot()).collect()
+}
+
+/// Per motion: (loads, scooped, falls) over the starts.
+fn score(ms: &[Motion], starts: &[Snapshot]) -> Vec<(usize, usize, usize)> {
+    let jobs: Vec<(usize, usize)> = (0..ms.len()).flat_map(|i| (0..starts.len()).map(move |j| (i, j))).collect();
+    let r: Vec<(bool, bool, bool)> = jobs
+        .par_iter()
+        .map_init(|| world_with_cube_at(AHEAD, 0.0, 0.0), |w, &(i, j)| run(w, &starts[j], &ms[i]))
+        .collect();
+    let mut out = vec![(0, 0, 0); ms.len()];
+    for (&(i, _), o) in jobs.iter().zip(r) {
+        out[i].0 += o.0 as usize;
+        out[i].1 += o.1 as usize;
+        out[i].2 += o.2 as usize;
+    }
+    out
+}
+
+fn fitness(t: (usize, usize, usize)) -> f32 {
+    t.0 as f32 + 0.3 * t.1 as f32 - 0.5 * t.2 as f32
+}
+
+/// A motion written by this tool.
+fn read_motion(path: &str) -> Motion {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let nums = |k: &str| -> Vec<f32> {
+        v[k].as_array().map(|a| a.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect()).unwrap_or_default()
+    };
+    let scoop: [f32; NP] = nums("scoop").try_into().unwrap_or_else(|_| panic!("{path}: scoop needs {NP} values"));
+    let toss: [f32; 8] = nums("toss").try_into().unwrap_or_else(|_| panic!("{path}: toss needs 8 values"));
+    Motion { scoop, toss: TossParams(toss) }
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let arg = |i: usize, d: f32| a.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
+    let (gens, pop, k, jitter) = (arg(0, 60.0) as usize, arg(1, 24.0) as usize, arg(2, 16.0) as usize, arg(3, 0.02));
+    let out = a.get(4);
+    let elite = (pop / 4).max(2);
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let (mut mean, mut sigma) = match a.get(5) {
+        Some(p) => (from_motion(&read_motion(p)), sigma0().map(|s| 0.25 * s)),
+        None => (from_motion(&Motion::FIRST), sigma0()),
+    };
+    let t = std::time::Instant::now();
+    let held = placements(999, 200, jitter);
+    let base = score(&[Motion::FIRST], &held)[0];
+    println!("Motion::FIRST on 200 held-out placements: loads {} scooped {} falls {}", base.0, base.1, base.2);
+    println!("gen | mean: loads scooped falls of {k} | best candidate | sigma (scoop rad) | s");
+    for g in 0..gens {
+        let starts = placements(g as u64 + 1, k, jitter);
+        let mut xs = vec![mean];
+        for _ in 1..pop {
+            xs.push(core::array::from_fn(|i| mean[i] + gauss(&mut rng) * sigma[i]));
+        }
+        let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
+        let sc = score(&ms, &starts);
+        let mut order: Vec<usize> = (0..pop).collect();
+        order.sort_by(|&i, &j| fitness(sc[j]).total_cmp(&fitness(sc[i])));
+        // Weighted recombination of the elite (log weights, as CMA-ES).
+        let w: Vec<f32> = (0..elite).map(|r| ((elite as f32 + 0.5).ln() - (r as f32 + 1.0).ln()).max(0.0)).collect();
+        let ws: f32 = w.iter().sum();
+        let new: [f32; N] =
+            core::array::from_fn(|i| order[..elite].iter().zip(&w).map(|(&c, wi)| xs[c][i] * wi).sum::<f32>() / ws);
+        for i in 0..N {
+            let var = order[..elite].iter().zip(&w).map(|(&c, wi)| wi * (xs[c][i] - mean[i]).powi(2)).sum::<f32>() / ws;
+            sigma[i] = (0.6 * sigma[i] + 0.4 * var.sqrt()).max(0.15 * sigma0()[i]);
+        }
+        mean = new;
+        let b = sc[order[0]];
+        println!(
+            "{g:>3} | {:>2} {:>2} {:>2} | {:>2} {:>2} {:>2} | {:.3} | {:.0}",
+            sc[0].0,
+            sc[0].1,
+            sc[0].2,
+            b.0,
+            b.1,
+            b.2,
+            sigma[..NP - NK].iter().sum::<f32>() / (NP - NK) as f32,
+            t.elapsed().as_secs_f32()
+        );
+    }
+    let m = to_motion(&mean);
+    let r = score(&[m], &held)[0];
+    println!(
+        "final mean on 200 held-out placements: loads {} scooped {} falls {} ({:.0} s)",
+        r.0,
+        r.1,
+        r.2,
+        t.elapsed().as_secs_f32()
+    );
+    println!("scoop {:?}\ntoss {:?}", m.scoop, m.toss.0);
+    if let Some(p) = out {
+        let line = serde_json::json!({
+            "scoop": m.scoop.to_vec(), "toss": m.toss.0.to_vec(), "jitter_m": jitter,
+            "held_out": {"placements": 200, "loads": r.0, "scooped": r.1, "falls": r.2},
+        });
+        std::fs::write(p, format!("{line}\n")).unwrap_or_else(|e| panic!("{p}: {e}"));
+    }
+}
