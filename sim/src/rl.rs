@@ -187,6 +187,59 @@ pub struct TaskEnv<T: Task> {
     sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
     fresh: bool,
     counts: EpisodeCounts,
+    cohort: Cohort,
+}
+
+/// The episodes the curriculum decides on: one per world, each started
+/// after the cohort opened, counted only once all of them have ended.
+/// Episodes that end within any shorter window are mostly the quick ones
+/// (a load ends an episode early, a failure runs to the time limit), so a
+/// gate fed "episodes that ended this iteration" just after a level change
+/// sees a success rate far above the true one: a scoop_toss run passed four
+/// levels in 20 iterations that way while its policy loaded 4% at the
+/// radius reached.
+#[derive(Clone, Debug, Default)]
+struct Cohort {
+    /// Per world: its current episode belongs to the cohort.
+    running: Vec<bool>,
+    /// Per world: its cohort episode has ended.
+    ended: Vec<bool>,
+    /// Worlds whose cohort episode has not ended yet.
+    pending: usize,
+    /// The cohort episodes that ended.
+    counts: EpisodeCounts,
+    /// A complete cohort not yet handed to the curriculum.
+    complete: Option<EpisodeCounts>,
+}
+
+impl Cohort {
+    /// A cohort of the episodes that start next (`started`: the worlds'
+    /// current episodes start now, and belong to it).
+    fn open(n: usize, started: bool) -> Self {
+        Self { running: vec![started; n], ended: vec![false; n], pending: n, ..Self::default() }
+    }
+
+    /// World `i` started an episode.
+    fn started(&mut self, i: usize) {
+        if !self.ended[i] {
+            self.running[i] = true;
+        }
+    }
+
+    /// World `i`'s episode ended; `add` tallies it into the cohort's counts.
+    fn ended(&mut self, i: usize, add: impl FnOnce(&mut EpisodeCounts)) {
+        if !core::mem::take(&mut self.running[i]) {
+            return;
+        }
+        add(&mut self.counts);
+        self.ended[i] = true;
+        self.pending -= 1;
+        if self.pending == 0 {
+            let done = core::mem::take(&mut self.counts);
+            // Episodes in flight now started before the new cohort: out.
+            *self = Self { complete: Some(done), ..Self::open(self.running.len(), false) };
+        }
+    }
 }
 
 /// First bytes of a saved state.
@@ -209,6 +262,7 @@ impl<T: Task> TaskEnv<T> {
             sti: None,
             fresh: false,
             counts: EpisodeCounts::default(),
+            cohort: Cohort::open(num_envs, false),
         }
     }
 
@@ -279,16 +333,20 @@ impl<T: Task> TaskEnv<T> {
     }
 
     /// Curriculum update between iterations (the task's curriculum, then
-    /// its start states); applies a changed scene to every world (from its
-    /// next reset).
-    pub fn update_curriculum(&mut self, counts: &EpisodeCounts) -> bool {
-        let successes = self.task.curriculum_successes(counts);
-        let episodes = self.task.curriculum_episodes(counts);
+    /// its start states), decided on the last complete [`Cohort`] (none
+    /// since the last call: no decision); applies a changed scene to every
+    /// world (from its next reset) and then opens a new cohort, so no
+    /// episode of the old scene is counted for the new one.
+    pub fn update_curriculum(&mut self) -> bool {
+        let Some(counts) = self.cohort.complete.take() else { return false };
+        let successes = self.task.curriculum_successes(&counts);
+        let episodes = self.task.curriculum_episodes(&counts);
         let level = self.task.update_curriculum(episodes, successes);
-        let changed = self.task.update_starts(counts) || level;
+        let changed = self.task.update_starts(&counts) || level;
         if changed {
             let scene = self.scene();
             self.vec.set_config(&scene);
+            self.cohort = Cohort::open(self.vec.len(), false);
         }
         changed
     }
@@ -339,6 +397,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, obs);
         }
+        self.cohort = Cohort::open(self.vec.len(), true);
         self.fresh = true;
     }
 
@@ -410,18 +469,22 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             }
             let t = self.vec.worlds()[i].steps() as f32 * CONTROL_DT;
             let fell = info.metrics.fell;
-            self.counts.episodes += 1;
-            self.counts.successes += o.success as u64;
-            self.counts.falls += fell as u64;
-            self.counts.time_outs += time_out as u64;
-            self.counts.scoops += info.metrics.scoop.is_some() as u64;
-            self.counts.loads += info.metrics.load.is_some() as u64;
-            self.counts.loaded_objects += info.metrics.loaded_objects as u64;
             let kind = self.vec.worlds()[i].start_kind();
-            self.counts.by_start.get_mut(kind).add(info.metrics.load.is_some(), fell);
-            if o.success {
-                self.counts.success_time_s += t as f64;
-            }
+            let add = |c: &mut EpisodeCounts| {
+                c.episodes += 1;
+                c.successes += o.success as u64;
+                c.falls += fell as u64;
+                c.time_outs += time_out as u64;
+                c.scoops += info.metrics.scoop.is_some() as u64;
+                c.loads += info.metrics.load.is_some() as u64;
+                c.loaded_objects += info.metrics.loaded_objects as u64;
+                c.by_start.get_mut(kind).add(info.metrics.load.is_some(), fell);
+                if o.success {
+                    c.success_time_s += t as f64;
+                }
+            };
+            add(&mut self.counts);
+            self.cohort.ended(i, add);
             out.episodes.push(scoop_ppo::EpisodeEnd {
                 env: i,
                 success: Some(o.success),
@@ -429,6 +492,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             });
             let fresh = self.vec.reset(i);
             self.start(i, &fresh, &mut out.obs);
+            self.cohort.started(i);
         }
     }
 
@@ -464,6 +528,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, &mut scratch);
         }
+        self.cohort = Cohort::open(self.vec.len(), true);
         self.fresh = true;
         Ok(())
     }
@@ -502,4 +567,41 @@ pub fn parse_env_state(state: &[u8]) -> Result<(Vec<u64>, Vec<f32>), String> {
 /// exported model file therefore records).
 pub fn training_scales() -> ObservationScales {
     ObservationScales::default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn success(c: &mut EpisodeCounts) {
+        c.episodes += 1;
+        c.successes += 1;
+    }
+
+    fn failure(c: &mut EpisodeCounts) {
+        c.episodes += 1;
+    }
+
+    #[test]
+    fn a_cohort_is_one_episode_per_world_counted_once_all_ended() {
+        let mut c = Cohort::open(2, true);
+        // World 0 succeeds quickly, twice; world 1 is still running.
+        c.ended(0, success);
+        c.started(0);
+        c.ended(0, success);
+        c.started(0);
+        assert!(c.complete.is_none(), "world 1's episode has not ended");
+        c.ended(1, failure);
+        let done = c.complete.take().expect("complete");
+        assert_eq!((done.episodes, done.successes), (2, 1), "one episode per world, not the quick ones twice");
+        // The episode world 0 is running started before the new cohort.
+        c.ended(0, success);
+        c.started(0);
+        c.started(1);
+        c.ended(1, failure);
+        assert!(c.complete.is_none());
+        c.ended(0, failure);
+        let done = c.complete.take().expect("complete");
+        assert_eq!((done.episodes, done.successes), (2, 0));
+    }
 }

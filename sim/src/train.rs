@@ -1266,7 +1266,7 @@ pub fn train<T: PolicyTask>(
         let wall = base_wall + t0.elapsed().as_secs_f64();
         let steps = trainer.state().total_steps;
         writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, &fields)).map_err(|e| e.to_string())?;
-        trainer.env_mut().update_curriculum(&counts);
+        trainer.env_mut().update_curriculum();
         let pct = |v: Option<f32>| v.map_or("-".into(), |s| format!("{:.1}%", 100.0 * s));
         let b = &counts.by_start;
         // Load rate by start kind, where a kind ran this iteration.

@@ -2,6 +2,16 @@
 //! quantized per layer and per call to u8 with a zero point, i32
 //! accumulation, f32 bias, dequantization and ELU.
 //!
+//! The network input gets two u8 digits: the first over its range as every
+//! layer's, the second its rounding residual at 1/127 of that step, each
+//! through the same integer dot product. One u8 range shared by all 49
+//! inputs is set by the largest of them (previous actions of 4-5, joint
+//! speeds), so one step is about 4 cm of the object's position, coarser
+//! than the offsets a scoop adapts to: a scoop_toss clone loaded 133 of 200
+//! cubes within 2 cm with one digit where its f32 network loaded 179
+//! (`sim/examples/demo_start_loads.rs`). The second digit costs one more
+//! pass over the first layer's 12 KB of weights.
+//!
 //! Per layer, with input `x` (f32) and weights `W[o][i] ~ s_w[o] * q[o][i]`:
 //! `x[i] ~ s_x * (xq[i] - z)` with `s_x = (max(x,0) - min(x,0)) / 255`, so
 //! `y[o] = s_x * s_w[o] * (sum_i xq[i] q[o][i] - z * sum_i q[o][i]) + b[o]`.
@@ -209,7 +219,13 @@ impl MlpInt8 {
 
     /// Scratch buffers sized for this network.
     pub fn scratch(&self) -> Scratch {
-        Scratch::with_width(self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).max().unwrap_or(0))
+        Scratch::with_width(self.width())
+    }
+
+    /// Widest buffer a forward uses (the input's two digits side by side).
+    fn width(&self) -> usize {
+        let digits = 2 * self.layers[0].in_pad;
+        self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).fold(digits, usize::max)
     }
 
     /// Runs the network on `input`, writing `out_dim` values to `out`.
@@ -219,7 +235,7 @@ impl MlpInt8 {
     /// If a buffer is smaller than the network needs (checked once per call).
     pub fn forward(&self, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
         assert!(input.len() >= self.in_dim() && out.len() >= self.out_dim(), "buffer too small");
-        let need = self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).max().unwrap_or(0);
+        let need = self.width();
         assert!(scratch.a.len() >= need && scratch.q.len() >= need && scratch.acc.len() >= need, "scratch too small");
         match self.isa {
             #[cfg(target_arch = "x86_64")]
@@ -333,19 +349,35 @@ fn forward_generic(
             out[..net.out_dim()].fill(f32::NAN);
             return;
         };
-        quantize_activations(x, s_x, z, &mut q[..l.in_pad]);
+        let (xq, xr) = q.split_at_mut(l.in_pad);
+        quantize_activations(x, s_x, z, xq);
+        // The input's second digit (see the module docs).
+        let s_r = s_x * (1.0 / RESIDUAL_STEPS);
+        if k == 0 {
+            quantize_residual(x, (s_x, z), s_r, xq, &mut xr[..l.in_pad]);
+        }
         let (s_x, z) = (s_x, z as i32);
         let hidden = k < last;
         range = Range::ZERO;
         for (start, u) in block_runs(l.out_pad / 16) {
             let o = start * 16..(start + u) * 16;
-            dot_run(l, &q[..l.in_pad], (start, u), &mut acc[o.clone()]);
+            dot_run(l, xq, (start, u), &mut acc[o.clone()]);
             let y = &mut a[o.clone()];
             // Zipped equal-length slices: indexing here kept bounds checks in
             // the loop and stopped it vectorizing.
-            let terms = acc[o.clone()].iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o.clone()]).zip(&l.bias[o]);
+            let terms =
+                acc[o.clone()].iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o.clone()]).zip(&l.bias[o.clone()]);
             for (y, (((&acc, &sum), &scale), &bias)) in y.iter_mut().zip(terms) {
                 *y = (acc - z * sum) as f32 * (s_x * scale) + bias;
+            }
+            if k == 0 {
+                let mut acc_r = [0i32; 128];
+                let acc_r = &mut acc_r[..u * 16];
+                dot_run(l, &xr[..l.in_pad], (start, u), acc_r);
+                let terms = acc_r.iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o]);
+                for (y, ((&acc, &sum), &scale)) in y.iter_mut().zip(terms) {
+                    *y += (acc - RESIDUAL_ZERO * sum) as f32 * (s_r * scale);
+                }
             }
             if hidden {
                 // The padding outputs are 0 (zero weights, scale and bias),
@@ -360,6 +392,28 @@ fn forward_generic(
             out[..l.out_dim].copy_from_slice(&a[..l.out_dim]);
         }
     }
+}
+
+/// Steps of the input's second digit per step of its first.
+const RESIDUAL_STEPS: f32 = 127.0;
+/// Zero point of the input's second digit.
+const RESIDUAL_ZERO: i32 = 128;
+
+/// The second digit of `x` (first digit `xq` at scale and zero point
+/// `first`): its rounding residual at scale `s_r`, zero point
+/// [`RESIDUAL_ZERO`], zero-filling the padding. The residual is within half a
+/// step of the first digit (one step where the range's zero point rounded),
+/// well inside the +-128 of `s_r` = step / 127.
+#[inline(always)]
+fn quantize_residual(x: &[f32], first: (f32, f32), s_r: f32, xq: &[u8], xr: &mut [u8]) {
+    let (s, z) = first;
+    let inv = 1.0 / s_r;
+    for ((r, &v), &q) in xr.iter_mut().zip(x).zip(xq) {
+        let rest = v - (q as f32 - z) * s;
+        let t = (rest * inv + RESIDUAL_ZERO as f32).clamp(0.0, 255.0) + 12_582_912.0;
+        *r = t.to_bits() as u8;
+    }
+    xr[x.len()..].fill(0);
 }
 
 /// Quantizes `x` into `xq` (u8 with scale `s` and zero point `z`),
