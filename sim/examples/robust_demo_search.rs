@@ -12,9 +12,13 @@
 //! with an output path, written as one JSON object: scoop, toss, rates).
 //!
 //! With `seed.json` (a motion this tool wrote), the search starts from it
-//! instead, at a quarter of the initial std.
+//! instead, at a quarter of the initial std. With `noise` > 0 every run
+//! also adds Gaussian noise of that std to every action (the same draws for
+//! all candidates of a generation): a motion robust to it can be recorded
+//! with that much DART noise and still load, and its clone then tolerates
+//! the exploration noise of PPO.
 //!
-//! `cargo run -p scoop-sim --release --example robust_demo_search -- [generations] [population] [placements] [jitter_m] [out.json] [seed.json]`
+//! `cargo run -p scoop-sim --release --example robust_demo_search -- [generations] [population] [placements] [jitter_m] [out.json] [seed.json] [noise]`
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -57,11 +61,16 @@ fn sigma0() -> [f32; N] {
 }
 
 /// (loaded, in the scoop when the scoop ended, fell).
-fn run(w: &mut World, start: &Snapshot, m: &Motion) -> (bool, bool, bool) {
+fn run(w: &mut World, start: &Snapshot, m: &Motion, noise: (f32, u64)) -> (bool, bool, bool) {
     w.restore(start);
     let mut scooped = false;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(noise.1);
     for k in 0..DEMO_STEPS + 25 {
-        let info = w.step(&action_for_targets(&m.targets(k)));
+        let mut a = action_for_targets(&m.targets(k));
+        if noise.0 > 0.0 {
+            a.iter_mut().for_each(|v| *v += noise.0 * gauss(&mut rng));
+        }
+        let info = w.step(&a);
         if k + 1 == SCOOP_STEPS {
             scooped = object_in_scoop(w, 0);
         }
@@ -89,12 +98,16 @@ fn placements(seed: u64, n: usize, jitter: f32) -> Vec<Snapshot> {
     p.par_iter().map(|&(a, l, y)| world_with_cube_at(a, l, y).snapshot()).collect()
 }
 
-/// Per motion: (loads, scooped, falls) over the starts.
-fn score(ms: &[Motion], starts: &[Snapshot]) -> Vec<(usize, usize, usize)> {
+/// Per motion: (loads, scooped, falls) over the starts, with action noise
+/// of std `noise.0` drawn from seed `noise.1` and the start's index.
+fn score(ms: &[Motion], starts: &[Snapshot], noise: (f32, u64)) -> Vec<(usize, usize, usize)> {
     let jobs: Vec<(usize, usize)> = (0..ms.len()).flat_map(|i| (0..starts.len()).map(move |j| (i, j))).collect();
     let r: Vec<(bool, bool, bool)> = jobs
         .par_iter()
-        .map_init(|| world_with_cube_at(AHEAD, 0.0, 0.0), |w, &(i, j)| run(w, &starts[j], &ms[i]))
+        .map_init(
+            || world_with_cube_at(AHEAD, 0.0, 0.0),
+            |w, &(i, j)| run(w, &starts[j], &ms[i], (noise.0, noise.1 ^ (j as u64) << 20)),
+        )
         .collect();
     let mut out = vec![(0, 0, 0); ms.len()];
     for (&(i, _), o) in jobs.iter().zip(r) {
@@ -126,15 +139,16 @@ fn main() {
     let arg = |i: usize, d: f32| a.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
     let (gens, pop, k, jitter) = (arg(0, 60.0) as usize, arg(1, 24.0) as usize, arg(2, 16.0) as usize, arg(3, 0.02));
     let out = a.get(4);
+    let noise: f32 = a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let elite = (pop / 4).max(2);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let (mut mean, mut sigma) = match a.get(5) {
-        Some(p) => (from_motion(&read_motion(p)), sigma0().map(|s| 0.25 * s)),
-        None => (from_motion(&Motion::FIRST), sigma0()),
+        Some(p) if p != "-" => (from_motion(&read_motion(p)), sigma0().map(|s| 0.25 * s)),
+        _ => (from_motion(&Motion::FIRST), sigma0()),
     };
     let t = std::time::Instant::now();
     let held = placements(999, 200, jitter);
-    let base = score(&[Motion::FIRST], &held)[0];
+    let base = score(&[Motion::FIRST], &held, (0.0, 0))[0];
     println!("Motion::FIRST on 200 held-out placements: loads {} scooped {} falls {}", base.0, base.1, base.2);
     println!("gen | mean: loads scooped falls of {k} | best candidate | sigma (scoop rad) | s");
     for g in 0..gens {
@@ -144,7 +158,7 @@ fn main() {
             xs.push(core::array::from_fn(|i| mean[i] + gauss(&mut rng) * sigma[i]));
         }
         let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
-        let sc = score(&ms, &starts);
+        let sc = score(&ms, &starts, (noise, g as u64 + 1));
         let mut order: Vec<usize> = (0..pop).collect();
         order.sort_by(|&i, &j| fitness(sc[j]).total_cmp(&fitness(sc[i])));
         // Weighted recombination of the elite (log weights, as CMA-ES).
@@ -171,7 +185,11 @@ fn main() {
         );
     }
     let m = to_motion(&mean);
-    let r = score(&[m], &held)[0];
+    let r = score(&[m], &held, (0.0, 0))[0];
+    let rn = score(&[m], &held, (noise, 999))[0];
+    if noise > 0.0 {
+        println!("final mean with action noise {noise}: loads {} scooped {} falls {}", rn.0, rn.1, rn.2);
+    }
     println!(
         "final mean on 200 held-out placements: loads {} scooped {} falls {} ({:.0} s)",
         r.0,
@@ -184,6 +202,7 @@ fn main() {
         let line = serde_json::json!({
             "scoop": m.scoop.to_vec(), "toss": m.toss.0.to_vec(), "jitter_m": jitter,
             "held_out": {"placements": 200, "loads": r.0, "scooped": r.1, "falls": r.2},
+            "action_noise": noise, "held_out_noisy": {"loads": rn.0, "scooped": rn.1, "falls": rn.2},
         });
         std::fs::write(p, format!("{line}\n")).unwrap_or_else(|e| panic!("{p}: {e}"));
     }
