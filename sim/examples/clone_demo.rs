@@ -47,6 +47,9 @@ struct Args {
     /// A motion library (JSON lines of `scoop_basin`).
     #[arg(long)]
     library: Option<String>,
+    /// Keep only the rollouts that loaded.
+    #[arg(long)]
+    only_loaded: bool,
     /// Rollouts per library motion.
     #[arg(long, default_value_t = 16)]
     per_motion: usize,
@@ -56,9 +59,9 @@ fn main() {
     let a = Args::parse();
     let t = std::time::Instant::now();
     let start = a.settled_radius.map_or(RecordStart::Demo, RecordStart::Settled);
-    let mut data = record_motion(&Motion::DEMO, start, a.noise, a.rollouts, 100, 11);
+    let mut data = record_motion(&Motion::DEMO, start, a.noise, a.rollouts, 100, 11, a.only_loaded);
     if let Some(r) = a.dropped_radius {
-        data.extend(record_motion(&Motion::DEMO, RecordStart::Dropped(r), a.noise, a.rollouts, 100, 12));
+        data.extend(record_motion(&Motion::DEMO, RecordStart::Dropped(r), a.noise, a.rollouts, 100, 12, a.only_loaded));
     }
     if let Some(lib) = &a.library {
         let text = std::fs::read_to_string(lib).unwrap_or_else(|e| panic!("{lib}: {e}"));
@@ -76,7 +79,7 @@ fn main() {
             let toss: [f32; 8] = toss.try_into().unwrap_or_else(|_| panic!("{lib}:{}: toss needs 8 values", i + 1));
             let m = Motion { scoop, toss: TossParams(toss) };
             let cube = RecordStart::Cube(f("ahead_m"), f("lateral_m"), f("yaw_deg").to_radians());
-            data.extend(record_motion(&m, cube, a.noise, a.per_motion, 100, 100 + i as u64));
+            data.extend(record_motion(&m, cube, a.noise, a.per_motion, 100, 100 + i as u64, a.only_loaded));
         }
     }
     println!(
@@ -106,15 +109,18 @@ fn main() {
         None => from,
     };
     let prov = format!(
-        "behaviour clone of scripted::demo_targets from {from} (DART noise {}, {} rollouts, {} epochs)",
-        a.noise, a.rollouts, a.epochs
+        "behaviour clone of scripted::demo_targets from {from} (DART noise {}{}, {} rollouts, {} epochs)",
+        a.noise,
+        if a.only_loaded { ", loaded rollouts only" } else { "" },
+        a.rollouts,
+        a.epochs
     );
     let model = Model { meta: ModelMeta::contract(Role::ScoopToss, prov), weights: Weights::F32(actor) };
     model.save(&a.out).expect("write the model");
     println!("wrote {}", a.out);
     let net = PolicyNetwork::new(&model, Role::ScoopToss).expect("a scoop_toss model");
     for (label, n, settled) in
-        [("deterministic", 0.0f32, true), ("deterministic", 0.0, false), ("noise 0.3", 0.3, true)]
+        [("deterministic", 0.0f32, true), ("deterministic", 0.0, false), ("noise 0.1", 0.1, false)]
     {
         let r = scoop_sim::imitation::outcomes_by_start(
             &net,

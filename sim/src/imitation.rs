@@ -49,7 +49,7 @@ impl DemoData {
 /// Gaussian noise of `noise_std` (action units) added to the executed action
 /// (rollout 0 is noise-free).
 pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoData {
-    record_motion(&crate::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed)
+    record_motion(&crate::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed, false)
 }
 
 /// Where a recorded rollout starts.
@@ -78,7 +78,10 @@ pub enum RecordStart {
 /// them; the robot still sways then).
 pub const DROP_SETTLE_STEPS: usize = 50;
 
-/// [`record`] for any open-loop `motion` from `start`.
+/// [`record`] for any open-loop `motion` from `start`. With `only_loaded`,
+/// the pairs of rollouts that did not load are left out (their counts
+/// stay): the open-loop labels are then only those that led to a load from
+/// where the noise had taken the robot.
 pub fn record_motion(
     motion: &crate::scripted::Motion,
     start: RecordStart,
@@ -86,6 +89,7 @@ pub fn record_motion(
     rollouts: usize,
     hold: usize,
     seed: u64,
+    only_loaded: bool,
 ) -> DemoData {
     let scales = crate::rl::training_scales();
     let fixed = match start {
@@ -147,8 +151,10 @@ pub fn record_motion(
         .collect();
     let mut d = DemoData { rollouts, ..DemoData::default() };
     for (o, a, fell, loaded) in runs {
-        d.obs.extend(o);
-        d.actions.extend(a);
+        if loaded || !only_loaded {
+            d.obs.extend(o);
+            d.actions.extend(a);
+        }
         d.falls += fell as usize;
         d.loads += loaded as usize;
     }
@@ -272,7 +278,7 @@ mod tests {
 
     #[test]
     fn settled_recordings_draw_a_new_cube_each_rollout() {
-        let d = record_motion(&crate::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3);
+        let d = record_motion(&crate::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3, false);
         assert_eq!(d.len(), 2 * DEMO_STEPS);
         assert_eq!(d.falls, 0);
         // Same robot, same first action, another cube: the first
