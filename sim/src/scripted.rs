@@ -258,12 +258,7 @@ pub fn world_with_cube_in_front(d: f32) -> World {
 pub fn world_with_cube_at(ahead: f32, lateral: f32, yaw: f32) -> World {
     let mut w = World::new(SceneConfig::fixed(vec![(ObjectKind::Cube, [2.0, 2.0, 0.021])]), 0);
     settle(&mut w, 25);
-    let calf = *w.physics().bodies[w.handles().scoop_body()].position();
-    let lip = Vec3::from(scoop::MOUNT) + Vec3::from(scoop::FLOOR_DIR) * scoop::SIDE_WIDTH;
-    let tip = calf.transform_point(lip);
-    let f = w.trunk_pose().rotation * Vec3::X;
-    let f = Vec3::new(f.x, f.y, 0.0).normalize();
-    let left = Vec3::new(-f.y, f.x, 0.0);
+    let (tip, f, left) = scoop_tip_frame(&w);
     let c = tip + f * ahead + left * lateral;
     w.set_object(0, [c.x, c.y, ObjectKind::Cube.rest_height() + 0.001], [0.0; 3]);
     if yaw != 0.0 {
@@ -271,6 +266,24 @@ pub fn world_with_cube_at(ahead: f32, lateral: f32, yaw: f32) -> World {
     }
     settle(&mut w, 25);
     w
+}
+
+/// The scoop tip (the middle of the floor's mouth edge) in the world, and
+/// the trunk's heading and its left on the ground plane (unit vectors).
+pub fn scoop_tip_frame(w: &World) -> (Vec3, Vec3, Vec3) {
+    let calf = *w.physics().bodies[w.handles().scoop_body()].position();
+    let lip = Vec3::from(scoop::MOUNT) + Vec3::from(scoop::FLOOR_DIR) * scoop::SIDE_WIDTH;
+    let f = w.trunk_pose().rotation * Vec3::X;
+    let f = Vec3::new(f.x, f.y, 0.0).normalize();
+    (calf.transform_point(lip), f, Vec3::new(-f.y, f.x, 0.0))
+}
+
+/// Object `i`'s centre relative to the scoop tip on the ground plane:
+/// (ahead along the heading, to the left), m.
+pub fn object_from_scoop_tip(w: &World, i: usize) -> (f32, f32) {
+    let (tip, f, left) = scoop_tip_frame(w);
+    let d = Vec3::from(w.object_position(i)) - tip;
+    (d.dot(f), d.dot(left))
 }
 
 /// Object `i`'s centre in the scoop floor frame: (along the floor from the
