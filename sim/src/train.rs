@@ -186,6 +186,16 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub desired_kl: Option<f32>,
+    /// PPO option: clip the actor's and the critic's gradients each to the
+    /// norm limit, not together (rsl_rl: together).
+    #[arg(long)]
+    #[serde(default)]
+    pub separate_grad_clip: bool,
+    /// PPO option: a fixed critic learning rate (rsl_rl: the actor's
+    /// adaptive one).
+    #[arg(long)]
+    #[serde(default)]
+    pub critic_lr: Option<f32>,
     /// Iterations at the start of the run whose updates train the critic
     /// alone (for a warm start: the actor waits for a critic that knows the
     /// task; default 0).
@@ -359,6 +369,8 @@ impl RunSettings {
             init_noise_std: self.init_noise_std,
             num_threads: update_threads,
             desired_kl: self.desired_kl.unwrap_or(PpoConfig::default().desired_kl),
+            separate_grad_clip: self.separate_grad_clip,
+            critic_learning_rate: self.critic_lr,
             ..PpoConfig::default()
         }
     }
@@ -1031,6 +1043,8 @@ Options in force (the paper's value in brackets):
 | ground starts from the settled robot | {ss} [not said] | the demonstration starts there; dropped from 0.33 m with the cube placed from the default pose's kinematics, the behaviour clone loaded 0 of 50 ground cubes (it loads from the demonstration's own first state) |
 | load time limit ends as a failure | {llt} [not said] | bootstrapped as a time-out, holding the cube in the scoop until the limit was worth as much as tossing it (backplay states 21-22 fell from ~60% to 0% loads, measured) |
 | auxiliary imitation loss on the demonstration | {im} [none] | DAPG-style: keeps the actor near the demonstrated scoop and toss while PPO corrects it |
+| actor / critic gradient clip | {sgc} [together] | separate: a value loss in the thousands no longer scales the actor's step |
+| critic learning rate | {clr} [the actor's adaptive rate] | a fixed rate keeps the critic learning while the KL target holds the actor's rate at its floor |
 | critic-only updates at the start | {cw} iterations [0] | a warm-started actor meets a random critic: its first updates undid the warm start (KL 631 on the first actor update, measured) |
 | solver iterations | {si} [n/a] | the sim's default |
 | warm start | {ws} [none] | |
@@ -1059,6 +1073,8 @@ Options in force (the paper's value in brackets):
             first = self.demo_first,
             nstates = crate::scripted::DEMO_STATES,
             cw = settings.critic_warmup.unwrap_or(0),
+            sgc = if settings.separate_grad_clip { "separate" } else { "together" },
+            clr = settings.critic_lr.map_or("the actor's".into(), |v| v.to_string()),
             im = settings.imitation_coef.map_or("off".into(), |c| format!(
                 "weight {c} x {}^iteration",
                 settings.imitation_decay.unwrap_or(0.998)

@@ -111,6 +111,8 @@ fn tiny() -> RunSettings {
         backplay_episodes: None,
         backplay_step: None,
         critic_warmup: None,
+        separate_grad_clip: false,
+        critic_lr: None,
         imitation_coef: None,
         imitation_decay: None,
         settled_start: false,

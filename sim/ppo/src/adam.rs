@@ -65,6 +65,13 @@ pub struct StepScale {
     bc2_sqrt: f32,
 }
 
+impl StepScale {
+    /// The same step at `factor` times the learning rate.
+    pub fn with_rate_factor(self, factor: f32) -> Self {
+        Self { step_size: self.step_size * factor, ..self }
+    }
+}
+
 /// Scales all gradients so their global L2 norm is at most `max_norm`
 /// (PyTorch: `coef = min(1, max_norm / (norm + 1e-6))`); returns the norm
 /// before clipping. The sum of squares is taken in f64, in order.

@@ -49,6 +49,14 @@ pub struct PpoConfig {
     pub num_mini_batches: usize,
     /// Global gradient-norm clip.
     pub max_grad_norm: f32,
+    /// Clip the actor's (with the noise std) and the critic's gradients to
+    /// `max_grad_norm` each, not together (rsl_rl clips them together: a
+    /// value loss in the thousands then scales the actor's share down by
+    /// whatever the critic's gradient is that mini-batch).
+    pub separate_grad_clip: bool,
+    /// A fixed learning rate for the critic; `None`: the actor's (adaptive)
+    /// one, as rsl_rl (whose KL-driven rate then also slows the critic).
+    pub critic_learning_rate: Option<f32>,
     /// Initial (and, with [`Schedule::Fixed`], constant) learning rate.
     pub learning_rate: f32,
     /// Learning-rate schedule.
@@ -90,6 +98,8 @@ impl Default for PpoConfig {
             num_learning_epochs: 5,
             num_mini_batches: 4,
             max_grad_norm: 1.0,
+            separate_grad_clip: false,
+            critic_learning_rate: None,
             learning_rate: 1e-3,
             schedule: Schedule::Adaptive,
             desired_kl: 0.01,

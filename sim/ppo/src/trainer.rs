@@ -609,13 +609,22 @@ impl<E: VecEnv> Trainer<E> {
                     g.actor.fill(0.0);
                     g.log_std.fill(0.0);
                 }
-                let norm = clip_grad_norm(&mut [&mut g.actor, &mut g.critic, &mut g.log_std], cfg.max_grad_norm);
+                let norm = if cfg.separate_grad_clip {
+                    let a = clip_grad_norm(&mut [&mut g.actor, &mut g.log_std], cfg.max_grad_norm);
+                    let c = clip_grad_norm(&mut [&mut g.critic], cfg.max_grad_norm);
+                    a.hypot(c)
+                } else {
+                    clip_grad_norm(&mut [&mut g.actor, &mut g.critic, &mut g.log_std], cfg.max_grad_norm)
+                };
                 let scale = st.adam.begin_step(st.learning_rate);
+                // The step size is linear in the rate (bias corrections aside).
+                let critic_scale =
+                    cfg.critic_learning_rate.map_or(scale, |lr| scale.with_rate_factor(lr / st.learning_rate));
                 let (na, nc) = (g.actor.len(), g.critic.len());
                 if !frozen {
                     st.adam.update(scale, 0, st.ac.actor.params_mut(), &g.actor);
                 }
-                st.adam.update(scale, na, st.ac.critic.params_mut(), &g.critic);
+                st.adam.update(critic_scale, na, st.ac.critic.params_mut(), &g.critic);
                 if !frozen {
                     st.adam.update(scale, na + nc, &mut st.ac.log_std, &g.log_std);
                 }

@@ -88,3 +88,20 @@ fn critic_warm_up_keeps_the_actor_and_trains_the_critic() {
     t.iterate();
     assert_ne!(t.state().ac.actor.params(), &actor0[..], "the actor trains from iteration 2 on");
 }
+
+#[test]
+fn a_fixed_critic_rate_and_separate_clips_move_each_network_on_its_own() {
+    // A critic rate of 0 leaves the critic as it was while the actor trains.
+    let still = PpoConfig { critic_learning_rate: Some(0.0), separate_grad_clip: true, ..cfg() };
+    let mut t = Trainer::new(PointMass::new(8, 3), still).unwrap();
+    let (actor0, critic0) = (t.state().ac.actor.params().to_vec(), t.state().ac.critic.params().to_vec());
+    t.iterate();
+    assert_eq!(t.state().ac.critic.params(), &critic0[..]);
+    assert_ne!(t.state().ac.actor.params(), &actor0[..]);
+    // Separate clips give a different update than one shared clip.
+    let mut a = Trainer::new(PointMass::new(8, 3), PpoConfig { separate_grad_clip: true, ..cfg() }).unwrap();
+    let mut b = Trainer::new(PointMass::new(8, 3), cfg()).unwrap();
+    a.iterate();
+    b.iterate();
+    assert_ne!(a.state().ac.actor.params(), b.state().ac.actor.params());
+}
