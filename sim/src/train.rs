@@ -186,6 +186,12 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub desired_kl: Option<f32>,
+    /// PPO option: the adaptive learning rate's floor (rsl_rl: 1e-5). A
+    /// low KL target needs a lower floor, or the rate sits on it and the
+    /// KL stays above the target.
+    #[arg(long)]
+    #[serde(default)]
+    pub lr_min: Option<f32>,
     /// PPO option: clip the actor's and the critic's gradients each to the
     /// norm limit, not together (rsl_rl: together).
     #[arg(long)]
@@ -370,6 +376,7 @@ impl RunSettings {
             num_threads: update_threads,
             desired_kl: self.desired_kl.unwrap_or(PpoConfig::default().desired_kl),
             separate_grad_clip: self.separate_grad_clip,
+            lr_min: self.lr_min.unwrap_or(PpoConfig::default().lr_min),
             critic_learning_rate: self.critic_lr,
             ..PpoConfig::default()
         }
@@ -1043,6 +1050,7 @@ Options in force (the paper's value in brackets):
 | ground starts from the settled robot | {ss} [not said] | the demonstration starts there; dropped from 0.33 m with the cube placed from the default pose's kinematics, the behaviour clone loaded 0 of 50 ground cubes (it loads from the demonstration's own first state) |
 | load time limit ends as a failure | {llt} [not said] | bootstrapped as a time-out, holding the cube in the scoop until the limit was worth as much as tossing it (backplay states 21-22 fell from ~60% to 0% loads, measured) |
 | auxiliary imitation loss on the demonstration | {im} [none] | DAPG-style: keeps the actor near the demonstrated scoop and toss while PPO corrects it |
+| adaptive learning rate floor | {lrm} [1e-5] | with a low KL target the rate sat on the floor and the KL stayed 3-5x above the target |
 | actor / critic gradient clip | {sgc} [together] | separate: a value loss in the thousands no longer scales the actor's step |
 | critic learning rate | {clr} [the actor's adaptive rate] | a fixed rate keeps the critic learning while the KL target holds the actor's rate at its floor |
 | critic-only updates at the start | {cw} iterations [0] | a warm-started actor meets a random critic: its first updates undid the warm start (KL 631 on the first actor update, measured) |
@@ -1073,6 +1081,7 @@ Options in force (the paper's value in brackets):
             first = self.demo_first,
             nstates = crate::scripted::DEMO_STATES,
             cw = settings.critic_warmup.unwrap_or(0),
+            lrm = settings.lr_min.unwrap_or(PpoConfig::default().lr_min),
             sgc = if settings.separate_grad_clip { "separate" } else { "together" },
             clr = settings.critic_lr.map_or("the actor's".into(), |v| v.to_string()),
             im = settings.imitation_coef.map_or("off".into(), |c| format!(

@@ -113,6 +113,7 @@ fn tiny() -> RunSettings {
         critic_warmup: None,
         separate_grad_clip: false,
         critic_lr: None,
+        lr_min: None,
         imitation_coef: None,
         imitation_decay: None,
         settled_start: false,
