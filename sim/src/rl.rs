@@ -17,6 +17,8 @@
 //!   ([`scoop_ppo::Trainer::restart_episodes`] before the save; otherwise
 //!   [`scoop_ppo::VecEnv::save_state`] returns `None`).
 
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
@@ -188,6 +190,7 @@ pub struct TaskEnv<T: Task> {
     fresh: bool,
     counts: EpisodeCounts,
     cohort: Cohort,
+    desync: bool,
 }
 
 /// The episodes the curriculum decides on: one per world, each started
@@ -263,6 +266,27 @@ impl<T: Task> TaskEnv<T> {
             fresh: false,
             counts: EpisodeCounts::default(),
             cohort: Cohort::open(num_envs, false),
+            desync: false,
+        }
+    }
+
+    /// With `on`, every reset of all worlds (the run's start, a resume)
+    /// moves each world's clock on by a random part of the episode's time
+    /// limit, so the worlds do not stay in phase: started together, they
+    /// end together, and every rollout then holds one phase of the task.
+    pub fn set_desync_starts(&mut self, on: bool) {
+        self.desync = on;
+    }
+
+    fn desync_clocks(&mut self) {
+        if !self.desync {
+            return;
+        }
+        let e = self.task.scene().episode;
+        let limit = (e.load_time_limit.min(e.timeout) / CONTROL_DT) as u32;
+        for (i, w) in self.vec.worlds_mut().iter_mut().enumerate() {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x6465_7379_6e63 ^ i as u64);
+            w.set_steps(rng.random_range(0..limit.max(1)));
         }
     }
 
@@ -397,6 +421,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, obs);
         }
+        self.desync_clocks();
         self.cohort = Cohort::open(self.vec.len(), true);
         self.fresh = true;
     }
@@ -528,6 +553,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, &mut scratch);
         }
+        self.desync_clocks();
         self.cohort = Cohort::open(self.vec.len(), true);
         self.fresh = true;
         Ok(())

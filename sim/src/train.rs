@@ -186,6 +186,12 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub desired_kl: Option<f32>,
+    /// Option: start each world's first episode at a random point of its
+    /// time limit, so the worlds do not stay in phase (legged_gym does;
+    /// rsl_rl's default here: all start together).
+    #[arg(long)]
+    #[serde(default)]
+    pub desync_starts: bool,
     /// PPO option: the adaptive learning rate's floor (rsl_rl: 1e-5). A
     /// low KL target needs a lower floor, or the rate sits on it and the
     /// KL stays above the target.
@@ -384,7 +390,9 @@ impl RunSettings {
 
     /// The environment of task `T`.
     pub fn env<T: PolicyTask>(&self) -> Result<TaskEnv<T>, String> {
-        T::make_env(self)
+        let mut env = T::make_env(self)?;
+        env.set_desync_starts(self.desync_starts);
+        Ok(env)
     }
 
     /// The meta options these settings define.
@@ -1050,6 +1058,7 @@ Options in force (the paper's value in brackets):
 | ground starts from the settled robot | {ss} [not said] | the demonstration starts there; dropped from 0.33 m with the cube placed from the default pose's kinematics, the behaviour clone loaded 0 of 50 ground cubes (it loads from the demonstration's own first state) |
 | load time limit ends as a failure | {llt} [not said] | bootstrapped as a time-out, holding the cube in the scoop until the limit was worth as much as tossing it (backplay states 21-22 fell from ~60% to 0% loads, measured) |
 | auxiliary imitation loss on the demonstration | {im} [none] | DAPG-style: keeps the actor near the demonstrated scoop and toss while PPO corrects it |
+| first episodes desynchronised | {dss} [no] | worlds started together stayed in phase: each rollout held one phase of the task |
 | adaptive learning rate floor | {lrm} [1e-5] | with a low KL target the rate sat on the floor and the KL stayed 3-5x above the target |
 | actor / critic gradient clip | {sgc} [together] | separate: a value loss in the thousands no longer scales the actor's step |
 | critic learning rate | {clr} [the actor's adaptive rate] | a fixed rate keeps the critic learning while the KL target holds the actor's rate at its floor |
@@ -1081,6 +1090,7 @@ Options in force (the paper's value in brackets):
             first = self.demo_first,
             nstates = crate::scripted::DEMO_STATES,
             cw = settings.critic_warmup.unwrap_or(0),
+            dss = if settings.desync_starts { "yes" } else { "no" },
             lrm = settings.lr_min.unwrap_or(PpoConfig::default().lr_min),
             sgc = if settings.separate_grad_clip { "separate" } else { "together" },
             clr = settings.critic_lr.map_or("the actor's".into(), |v| v.to_string()),

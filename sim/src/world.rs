@@ -617,6 +617,13 @@ impl World {
         self.core.episode.steps
     }
 
+    /// Moves this episode's clock on to `steps` policy steps, so that worlds
+    /// started together end their first episodes at different times
+    /// (legged_gym's random initial episode lengths).
+    pub fn set_steps(&mut self, steps: u32) {
+        self.core.episode.steps = steps;
+    }
+
     /// The physics state (read-only; renderers, tests).
     pub fn physics(&self) -> &Physics {
         &self.core.physics

@@ -18,6 +18,21 @@ fn env(n: usize) -> TaskEnv<Approach> {
 }
 
 #[test]
+fn desynchronised_starts_spread_the_first_episodes_clocks() {
+    let mut obs = vec![0.0; 4 * OBS_DIM];
+    let mut plain = env(4);
+    plain.reset_all(&mut obs);
+    assert!(plain.vec_env().worlds().iter().all(|w| w.steps() == 0));
+    let mut e = env(4);
+    e.set_desync_starts(true);
+    e.reset_all(&mut obs);
+    let steps: Vec<u32> = e.vec_env().worlds().iter().map(|w| w.steps()).collect();
+    assert!(steps.windows(2).any(|p| p[0] != p[1]), "{steps:?}");
+    // Within approach's 20 s limit.
+    assert!(steps.iter().all(|&s| s < 1000), "{steps:?}");
+}
+
+#[test]
 fn shapes_scaling_and_auto_reset() {
     let mut e = env(3);
     assert_eq!((e.num_envs(), e.obs_dim(), e.act_dim()), (3, OBS_DIM, NUM_JOINTS));
@@ -114,6 +129,7 @@ fn tiny() -> RunSettings {
         separate_grad_clip: false,
         critic_lr: None,
         lr_min: None,
+        desync_starts: false,
         imitation_coef: None,
         imitation_decay: None,
         settled_start: false,
