@@ -605,10 +605,6 @@ impl<E: VecEnv> Trainer<E> {
                     }
                 }
                 let g = &mut self.grads;
-                if frozen {
-                    g.actor.fill(0.0);
-                    g.log_std.fill(0.0);
-                }
                 let norm = if cfg.separate_grad_clip {
                     let a = clip_grad_norm(&mut [&mut g.actor, &mut g.log_std], cfg.max_grad_norm);
                     let c = clip_grad_norm(&mut [&mut g.critic], cfg.max_grad_norm);
@@ -621,13 +617,16 @@ impl<E: VecEnv> Trainer<E> {
                 let critic_scale =
                     cfg.critic_learning_rate.map_or(scale, |lr| scale.with_rate_factor(lr / st.learning_rate));
                 let (na, nc) = (g.actor.len(), g.critic.len());
-                if !frozen {
-                    st.adam.update(scale, 0, st.ac.actor.params_mut(), &g.actor);
-                }
+                // A frozen actor still feeds Adam its gradients (a step of
+                // size 0): its first real step then divides by a second
+                // moment that knows the gradients' noise. With moments of
+                // zero it moved every weight by about the full rate at once
+                // (KL 13 on a warm-started scoop_toss actor, its loads
+                // 75% -> 0%).
+                let actor_scale = if frozen { scale.with_rate_factor(0.0) } else { scale };
+                st.adam.update(actor_scale, 0, st.ac.actor.params_mut(), &g.actor);
                 st.adam.update(critic_scale, na, st.ac.critic.params_mut(), &g.critic);
-                if !frozen {
-                    st.adam.update(scale, na + nc, &mut st.ac.log_std, &g.log_std);
-                }
+                st.adam.update(actor_scale, na + nc, &mut st.ac.log_std, &g.log_std);
 
                 for (acc, v) in sum.iter_mut().zip([loss.value, loss.surrogate, loss.entropy, loss.kl, norm]) {
                     *acc += v as f64;

@@ -85,6 +85,10 @@ fn critic_warm_up_keeps_the_actor_and_trains_the_critic() {
     assert_eq!(t.state().ac.actor.params(), &actor0[..], "actor frozen for two iterations");
     assert_eq!(t.state().ac.log_std, std0);
     assert_ne!(t.state().ac.critic.params(), &critic0[..], "the critic learns meanwhile");
+    // Adam has seen the frozen actor's gradients: its first step divides by
+    // a second moment that is not zero.
+    let na = actor0.len();
+    assert!(t.state().adam.v[..na].iter().any(|&v| v > 0.0));
     t.iterate();
     assert_ne!(t.state().ac.actor.params(), &actor0[..], "the actor trains from iteration 2 on");
 }
