@@ -15,8 +15,7 @@
 
 use clap::Parser;
 use scoop_sim::imitation::{RecordStart, clone_actor, record_motion};
-use scoop_sim::scripted::DEMO_STATES;
-use scoop_sim::scripted::{Motion, NP, TossParams};
+use scoop_sim::scripted::{DEMO_STATES, Motion};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 
@@ -68,16 +67,7 @@ fn main() {
         for (i, line) in text.lines().enumerate() {
             let v: serde_json::Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("{lib}:{}: {e}", i + 1));
             let f = |k: &str| v[k].as_f64().unwrap_or_else(|| panic!("{lib}:{}: no {k}", i + 1)) as f32;
-            let nums = |k: &str| -> Vec<f32> {
-                v[k].as_array()
-                    .map(|a| a.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect())
-                    .unwrap_or_default()
-            };
-            let (scoop, toss) = (nums("scoop"), nums("toss"));
-            let scoop: [f32; NP] =
-                scoop.try_into().unwrap_or_else(|_| panic!("{lib}:{}: scoop needs {NP} values", i + 1));
-            let toss: [f32; 8] = toss.try_into().unwrap_or_else(|_| panic!("{lib}:{}: toss needs 8 values", i + 1));
-            let m = Motion { scoop, toss: TossParams(toss) };
+            let m = Motion::from_json(&v).unwrap_or_else(|e| panic!("{lib}:{}: {e}", i + 1));
             let cube = RecordStart::Cube(f("ahead_m"), f("lateral_m"), f("yaw_deg").to_radians());
             data.extend(record_motion(&m, cube, a.noise, a.per_motion, 100, 100 + i as u64, a.only_loaded));
         }

@@ -126,12 +126,7 @@ fn fitness(t: (usize, usize, usize)) -> f32 {
 fn read_motion(path: &str) -> Motion {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let nums = |k: &str| -> Vec<f32> {
-        v[k].as_array().map(|a| a.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect()).unwrap_or_default()
-    };
-    let scoop: [f32; NP] = nums("scoop").try_into().unwrap_or_else(|_| panic!("{path}: scoop needs {NP} values"));
-    let toss: [f32; 8] = nums("toss").try_into().unwrap_or_else(|_| panic!("{path}: toss needs 8 values"));
-    Motion { scoop, toss: TossParams(toss) }
+    Motion::from_json(&v).unwrap_or_else(|e| panic!("{path}: {e}"))
 }
 
 fn main() {
@@ -199,11 +194,11 @@ fn main() {
     );
     println!("scoop {:?}\ntoss {:?}", m.scoop, m.toss.0);
     if let Some(p) = out {
-        let line = serde_json::json!({
-            "scoop": m.scoop.to_vec(), "toss": m.toss.0.to_vec(), "jitter_m": jitter,
-            "held_out": {"placements": 200, "loads": r.0, "scooped": r.1, "falls": r.2},
-            "action_noise": noise, "held_out_noisy": {"loads": rn.0, "scooped": rn.1, "falls": rn.2},
-        });
+        let mut line = m.to_json();
+        line["jitter_m"] = jitter.into();
+        line["held_out"] = serde_json::json!({"placements": 200, "loads": r.0, "scooped": r.1, "falls": r.2});
+        line["action_noise"] = noise.into();
+        line["held_out_noisy"] = serde_json::json!({"loads": rn.0, "scooped": rn.1, "falls": rn.2});
         std::fs::write(p, format!("{line}\n")).unwrap_or_else(|e| panic!("{p}: {e}"));
     }
 }

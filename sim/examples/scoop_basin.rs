@@ -115,10 +115,10 @@ fn main() {
         loadable += (basin >= 0.5) as usize;
         if let (Some(f), Some(_)) = (library.as_mut(), found) {
             use std::io::Write as _;
-            let line = serde_json::json!({
-                "ahead_m": d, "lateral_m": l, "yaw_deg": y, "basin": basin,
-                "scoop": best.0.scoop.to_vec(), "toss": best.0.toss.0.to_vec(),
-            });
+            let mut line = best.0.to_json();
+            for (k, v) in [("ahead_m", d), ("lateral_m", l), ("yaw_deg", y), ("basin", basin)] {
+                line[k] = v.into();
+            }
             writeln!(f, "{line}").expect("write the library");
         }
         println!(

@@ -370,6 +370,25 @@ impl Motion {
     /// The demonstration: [`LEVEL0_SCOOP`] then [`LEVEL0_TOSS`].
     pub const DEMO: Self = Self { scoop: LEVEL0_SCOOP, toss: LEVEL0_TOSS };
 
+    /// The motion's numbers as JSON fields `scoop` and `toss` (the form
+    /// the motion searches write).
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({ "scoop": self.scoop.to_vec(), "toss": self.toss.0.to_vec() })
+    }
+
+    /// A motion from the `scoop` and `toss` fields of `v` ([`Motion::to_json`]).
+    ///
+    /// # Errors
+    /// If a field is missing or has the wrong count of numbers.
+    pub fn from_json(v: &serde_json::Value) -> Result<Self, String> {
+        let nums = |k: &str| -> Vec<f32> {
+            v[k].as_array().map(|a| a.iter().filter_map(|x| x.as_f64()).map(|x| x as f32).collect()).unwrap_or_default()
+        };
+        let scoop: [f32; NP] = nums("scoop").try_into().map_err(|_| format!("scoop needs {NP} values"))?;
+        let toss: [f32; 8] = nums("toss").try_into().map_err(|_| "toss needs 8 values".to_string())?;
+        Ok(Self { scoop, toss: TossParams(toss) })
+    }
+
     /// Joint targets at policy step `k`.
     pub fn targets(&self, k: usize) -> [f32; NUM_JOINTS] {
         match k {
@@ -410,4 +429,19 @@ pub fn ground_scoop_starts() -> &'static [crate::world::Snapshot] {
         }
         out
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_motion_round_trips_through_json_and_bad_json_is_refused() {
+        let v = Motion::DEMO.to_json();
+        assert_eq!(Motion::from_json(&v), Ok(Motion::DEMO));
+        let mut short = v.clone();
+        short["toss"] = serde_json::json!([1.0, 2.0]);
+        assert_eq!(Motion::from_json(&short), Err("toss needs 8 values".into()));
+        assert!(Motion::from_json(&serde_json::json!({})).is_err());
+    }
 }
