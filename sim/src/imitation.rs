@@ -92,33 +92,24 @@ pub fn record_motion(
     only_loaded: bool,
 ) -> DemoData {
     let scales = crate::rl::training_scales();
-    let fixed = match start {
+    // A fixed state every rollout restores, or a scene whose start each
+    // rollout draws anew; then the steps to hold the default pose first.
+    let (fixed, cfg, delay) = match start {
+        RecordStart::Demo => (Some(crate::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0),
         RecordStart::Cube(ahead, lateral, yaw) => {
-            Some(crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot())
+            (Some(crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()), SceneConfig::default(), 0)
         }
-        RecordStart::Demo => Some(crate::scripted::ground_scoop_starts()[0].clone()),
-        RecordStart::Settled(_) | RecordStart::Dropped(_) => None,
-    };
-    let (cfg, delay) = match start {
-        RecordStart::Dropped(r) => (
-            SceneConfig { placement: crate::config::Placement::ScoopFront { radius: r }, ..SceneConfig::default() },
-            DROP_SETTLE_STEPS,
-        ),
-        RecordStart::Settled(r) => (settled_config(r), 0),
-        _ => (SceneConfig::default(), 0),
+        RecordStart::Settled(r) => (None, settled_config(r), 0),
+        RecordStart::Dropped(r) => (None, SceneConfig { settled_start: false, ..settled_config(r) }, DROP_SETTLE_STEPS),
     };
     let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..rollouts)
         .into_par_iter()
         .map(|r| {
-            let mut w = match &fixed {
-                Some(s) => {
-                    let mut w = World::new(SceneConfig::default(), 0);
-                    w.restore(s);
-                    w.start_fresh_episode();
-                    w
-                }
-                None => World::new(cfg.clone(), seed.wrapping_add(r as u64)),
-            };
+            let mut w = World::new(cfg.clone(), seed.wrapping_add(r as u64));
+            if let Some(s) = &fixed {
+                w.restore(s);
+                w.start_fresh_episode();
+            }
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
             let noise = Normal::new(0.0f32, noise_std.max(1e-12)).expect("finite std");
             let (mut obs, mut act) = (Vec::new(), Vec::new());
