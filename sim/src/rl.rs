@@ -284,10 +284,19 @@ impl<T: Task> TaskEnv<T> {
         }
         let e = self.task.scene().episode;
         let limit = (e.load_time_limit.min(e.timeout) / CONTROL_DT) as u32;
-        for (i, w) in self.vec.worlds_mut().iter_mut().enumerate() {
+        for i in 0..self.vec.len() {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x6465_7379_6e63 ^ i as u64);
-            w.set_steps(rng.random_range(0..limit.max(1)));
+            self.vec.world_mut(i).set_steps(rng.random_range(0..limit.max(1)));
         }
+    }
+
+    /// After every world was reset at once: their clocks spread (with
+    /// [`TaskEnv::set_desync_starts`]), a cohort of the episodes just
+    /// started, and a state that may be saved.
+    fn all_started(&mut self) {
+        self.desync_clocks();
+        self.cohort = Cohort::open(self.vec.len(), true);
+        self.fresh = true;
     }
 
     /// The meta-policy's environment: the learner's action is two values
@@ -421,9 +430,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, obs);
         }
-        self.desync_clocks();
-        self.cohort = Cohort::open(self.vec.len(), true);
-        self.fresh = true;
+        self.all_started();
     }
 
     fn step(&mut self, actions: &[f32], out: &mut scoop_ppo::StepOut) {
@@ -553,9 +560,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         for (i, info) in infos.iter().enumerate() {
             self.start(i, info, &mut scratch);
         }
-        self.desync_clocks();
-        self.cohort = Cohort::open(self.vec.len(), true);
-        self.fresh = true;
+        self.all_started();
         Ok(())
     }
 }

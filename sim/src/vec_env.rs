@@ -57,11 +57,6 @@ impl VecEnv {
         &self.worlds
     }
 
-    /// The worlds, mutable.
-    pub fn worlds_mut(&mut self) -> &mut [World] {
-        &mut self.worlds
-    }
-
     /// World `i`, mutable (curriculum updates via `set_config`, scripted
     /// tests).
     pub fn world_mut(&mut self, i: usize) -> &mut World {
