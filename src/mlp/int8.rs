@@ -409,9 +409,7 @@ fn quantize_residual(x: &[f32], first: (f32, f32), s_r: f32, xq: &[u8], xr: &mut
     let (s, z) = first;
     let inv = 1.0 / s_r;
     for ((r, &v), &q) in xr.iter_mut().zip(x).zip(xq) {
-        let rest = v - (q as f32 - z) * s;
-        let t = (rest * inv + RESIDUAL_ZERO as f32).clamp(0.0, 255.0) + 12_582_912.0;
-        *r = t.to_bits() as u8;
+        *r = round_to_u8((v - (q as f32 - z) * s) * inv + RESIDUAL_ZERO as f32);
     }
     xr[x.len()..].fill(0);
 }
@@ -422,13 +420,18 @@ fn quantize_residual(x: &[f32], first: (f32, f32), s_r: f32, xq: &[u8], xr: &mut
 fn quantize_activations(x: &[f32], s: f32, z: f32, xq: &mut [u8]) {
     let inv = 1.0 / s;
     for (q, &v) in xq.iter_mut().zip(x) {
-        // Adding 1.5 * 2^23 rounds to the nearest integer (ties to even) and
-        // leaves it in the low mantissa bits: a pure bit operation that
-        // vectorizes, unlike a float -> u8 cast.
-        let t = (v * inv + z).clamp(0.0, 255.0) + 12_582_912.0;
-        *q = t.to_bits() as u8;
+        *q = round_to_u8(v * inv + z);
     }
     xq[x.len()..].fill(0);
+}
+
+/// `t` clamped to 0..=255 and rounded to the nearest integer (ties to even).
+#[inline(always)]
+fn round_to_u8(t: f32) -> u8 {
+    // Adding 1.5 * 2^23 rounds to the nearest integer and leaves it in the
+    // low mantissa bits: a pure bit operation that vectorizes, unlike a
+    // float -> u8 cast.
+    (t.clamp(0.0, 255.0) + 12_582_912.0).to_bits() as u8
 }
 
 /// Integer dot products of the blocks `run = (first, count)` of one layer,
