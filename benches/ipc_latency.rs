@@ -117,9 +117,14 @@ fn iceoryx_round_trips(prefix: &str, busy: bool, wait: RobotWait) -> Vec<u64> {
 }
 
 fn spawn_controller(dir: &Path, prefix: &str, precision: &str, wake: &str) -> Child {
+    spawn_controller_with(dir, prefix, precision, wake, &[])
+}
+
+fn spawn_controller_with(dir: &Path, prefix: &str, precision: &str, wake: &str, extra: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_scoop-controller"))
         .args(["run", "--print-every", "0", "--precision", precision, "--wake", wake, "--prefix", prefix, "--models"])
         .arg(dir)
+        .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -242,6 +247,53 @@ fn main() {
             ns,
             &format!("scoop-controller process (full tick) {how}"),
         );
+    }
+    // The event wake-up on an idle machine, against a busy core beside it
+    // (deep CPU idle states), with the CPUs held awake, and with the
+    // recording on: to a file, and to a writer that never drains (a FIFO
+    // nobody reads: the recorder thread blocks, the loop must not).
+    let fifo = dir.path().join("stalled.fifo");
+    let fifo_ok = std::ffi::CString::new(fifo.to_str().unwrap())
+        // SAFETY: a valid NUL-terminated path.
+        .map(|c| unsafe { libc::mkfifo(c.as_ptr(), 0o600) } == 0)
+        .unwrap_or(false);
+    // The read end, opened non-blocking and never read (so the controller's
+    // open for writing does not wait for a reader).
+    let _reader = fifo_ok.then(|| {
+        use std::os::unix::fs::OpenOptionsExt;
+        std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(&fifo).unwrap()
+    });
+    let rec = dir.path().join("bench.rec");
+    let rec_arg = rec.to_str().unwrap().to_string();
+    let fifo_arg = fifo.to_str().unwrap().to_string();
+    let mut cases: Vec<(&str, Vec<&str>, bool)> = vec![
+        ("a busy core beside it", vec![], true),
+        ("--cpu-dma-latency 0", vec!["--cpu-dma-latency", "0"], false),
+        ("recording to a file", vec!["--record", rec_arg.as_str()], false),
+    ];
+    if fifo_ok {
+        cases.push(("recording to a stalled writer", vec!["--record", fifo_arg.as_str()], false));
+    }
+    for (what, extra, spin_beside) in cases {
+        let prefix = format!("scoopbench/{pid}-side-{}", kept.len());
+        let ctl = spawn_controller_with(dir.path(), &prefix, "int8", "event", &extra);
+        std::thread::sleep(Duration::from_millis(300));
+        let stop_spin = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let spinner = spin_beside.then(|| {
+            let s = std::sync::Arc::clone(&stop_spin);
+            std::thread::spawn(move || {
+                while !s.load(std::sync::atomic::Ordering::Relaxed) {
+                    core::hint::spin_loop();
+                }
+            })
+        });
+        let ns = iceoryx_round_trips(&prefix, false, RobotWait::Event);
+        stop_spin.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(h) = spinner {
+            h.join().unwrap();
+        }
+        stop(ctl);
+        row(&mut kept, &format!("iceoryx2 event, controller int8, {what}"), ns, "scoop-controller process (full tick)");
     }
     for busy in [true, false] {
         let prefix = format!("scoopbench/{pid}-echo-{busy}");

@@ -259,7 +259,8 @@ impl TeleopMsg {
 /// Layout (112 bytes): `sequence u64 @0, ticks u64 @8, latency_p50_ns u64
 /// @16, latency_p99_ns u64 @24, latency_max_ns u64 @32, deadline_misses u64
 /// @40, expert_switches u64 @48, faults [u64; 6] @56 (by [`crate::controller::Fault`]
-/// bit index), mode u8 @104, expert u8 @105, _pad [u8; 6] @106`.
+/// bit index), mode u8 @104, expert u8 @105, io_status u8 @106, _pad u8
+/// @107, records_dropped u32 @108`.
 #[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
 #[type_name("scoop_toss::TelemetryMsg/v1")]
 #[repr(C)]
@@ -284,8 +285,33 @@ pub struct TelemetryMsg {
     pub mode: u8,
     /// Current expert (255: none).
     pub expert: u8,
+    /// The loop's own I/O, bits of [`crate::controller::side::io_status`]
+    /// (recording failed, records or status lines dropped, an auxiliary
+    /// input or telemetry failed). None of them stops the loop.
+    pub io_status: u8,
     /// Zero.
-    pub _pad: [u8; 6],
+    pub _pad: u8,
+    /// Flight-recording records dropped so far (saturates).
+    pub records_dropped: u32,
+}
+
+impl TelemetryMsg {
+    /// All zero, no expert.
+    pub const ZERO: Self = Self {
+        sequence: 0,
+        ticks: 0,
+        latency_p50_ns: 0,
+        latency_p99_ns: 0,
+        latency_max_ns: 0,
+        deadline_misses: 0,
+        expert_switches: 0,
+        faults: [0; 6],
+        mode: 0,
+        expert: 255,
+        io_status: 0,
+        _pad: 0,
+        records_dropped: 0,
+    };
 }
 
 /// The iceoryx2 service names under one prefix.
@@ -346,6 +372,8 @@ mod tests {
         assert_eq!(offset_of!(TeleopMsg, stick), 16);
         assert_eq!(size_of::<TelemetryMsg>(), 112);
         assert_eq!(offset_of!(TelemetryMsg, mode), 104);
+        assert_eq!(offset_of!(TelemetryMsg, io_status), 106);
+        assert_eq!(offset_of!(TelemetryMsg, records_dropped), 108);
         assert_eq!(align_of::<RobotStateMsg>(), 8);
     }
 

@@ -152,3 +152,88 @@ fn controller_ticks_and_recording_allocate_nothing() {
     assert!(c.counters().faults[0] > 0, "the stale path ran");
     assert_eq!(allocations, 0);
 }
+
+/// The whole real-time loop (`realtime::run`: wait, receive, tick, publish,
+/// hand the record and the status line to the side threads, telemetry),
+/// paired over iceoryx2 with the stand-in robot process, recording and
+/// status lines on. From tick 500 to tick 3000 the loop's thread makes
+/// exactly one allocation per message it publishes and none of its own:
+/// iceoryx2 0.10's `Publisher::loan_uninit` wraps each loaned sample's
+/// shared state in a fresh reference count (`ChunkMutSharedState::new`), a
+/// ~40-byte block from the allocator's thread cache; nothing in this project
+/// allocates.
+#[test]
+fn the_realtime_loop_with_recording_allocates_nothing() {
+    use scoop_toss::controller::realtime::{self, LoopConfig, Sync, Wake};
+    use scoop_toss::controller::recorder::Header;
+    use scoop_toss::controller::{Controller, ControllerConfig, RunMode};
+    use scoop_toss::messages::ServiceNames;
+
+    const FROM: u64 = 500;
+    const TO: u64 = 3000;
+    fn on_tick(t: u64) {
+        if t == FROM {
+            TRACKED.with(|c| c.set(true));
+        }
+        if t == TO {
+            TRACKED.with(|c| c.set(false));
+        }
+    }
+    let prefix = format!("scooptest/{}-alloc-loop", std::process::id());
+    let robot = std::process::Command::new(env!("CARGO_BIN_EXE_scoop-standin"))
+        .args(["--prefix", &prefix, "--ticks", "0", "--timeout-ms", "200"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    struct Kill(std::process::Child);
+    impl Drop for Kill {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let _robot = Kill(robot);
+    let policy = HierarchicalPolicy::new(
+        &model(Role::Meta, true, 1),
+        &model(Role::Approach, true, 2),
+        &model(Role::ScoopToss, true, 3),
+    )
+    .unwrap();
+    let mut c = Controller::new(policy, ControllerConfig { mode: RunMode::Auto, auto_start: true });
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("loop.rec");
+    let header = Header {
+        layout_version: scoop_toss::messages::LAYOUT_VERSION,
+        record_size: scoop_toss::controller::recorder::RECORD_SIZE,
+        mode: "auto".into(),
+        auto_start: true,
+        models: Default::default(),
+        precision: "int8".into(),
+    };
+    let cfg = LoopConfig {
+        names: ServiceNames::new(&prefix),
+        node_name: "alloc-test-controller".into(),
+        sync: Sync::Lockstep,
+        wake: Wake::Event,
+        record: Some((path.clone(), header)),
+        max_ticks: Some(TO),
+        telemetry_every: 10,
+        print_every: 100,
+        on_tick: Some(on_tick),
+    };
+    let before = ALLOCATIONS.with(Cell::get);
+    let s = realtime::run(&mut c, &cfg).unwrap();
+    let allocations = ALLOCATIONS.with(Cell::get) - before;
+    assert_eq!(s.ticks, TO);
+    assert!(c.counters().expert_switches + s.latency.count() > 0);
+    assert_eq!(s.side.recording_error, None);
+    let (_, records) = scoop_toss::controller::recorder::read(&path).unwrap();
+    assert_eq!(records.len() as u64 + s.side.records_dropped, TO, "every tick recorded or counted as dropped");
+    // Ticks FROM+1..=TO each publish a command, and every 10th telemetry.
+    let publishes = (TO - FROM) + (TO - FROM) / 10;
+    assert_eq!(
+        allocations as u64, publishes,
+        "allocations on the loop's thread in ticks {FROM}..{TO}: one per iceoryx2 publish ({publishes}), none of ours"
+    );
+}

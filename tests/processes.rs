@@ -304,3 +304,88 @@ fn joystick_steers_the_approach_expert_then_the_button_runs_scoop_toss() {
     assert!(first_scoop > 50, "approach first: {:?}", &teleop[..first_scoop.min(20)]);
     assert!(teleop[..first_scoop].iter().filter(|&&e| e == 0).count() > 50, "the stick ran approach");
 }
+
+/// The controller started through `sh -c` (for `ulimit`, `trap`,
+/// redirections), stdout captured, stderr as `stderr`.
+fn controller_via_shell(dir: &Path, prefix: &str, pre: &str, extra: &str, stderr: Stdio) -> Child {
+    let cmd = format!(
+        "{pre} exec '{CONTROLLER}' run --precision f32 --prefix '{prefix}' --models '{}' {extra}",
+        dir.display()
+    );
+    Command::new("sh").args(["-c", &cmd]).stdout(Stdio::piped()).stderr(stderr).spawn().unwrap()
+}
+
+#[test]
+fn a_full_disk_stops_the_recording_not_the_controller() {
+    if std::fs::metadata("/dev/full").is_err() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("devfull");
+    let ctl = controller_via_shell(dir.path(), &p, "", "--print-every 0 --record /dev/full", Stdio::piped());
+    std::thread::sleep(Duration::from_millis(300));
+    let (robot, trace) = standin(&p, 400, &["--timeout-ms", "200"]);
+    wait_with_timeout(robot, 60);
+    let (_, summary) = parse_trace(&read_trace(&trace));
+    let ctl = terminate(ctl);
+    let (out, err) = (String::from_utf8_lossy(&ctl.stdout), String::from_utf8_lossy(&ctl.stderr));
+    assert!(ctl.status.success(), "{out}\n{err}");
+    assert_eq!(field(&summary, "answered"), 400, "{summary}");
+    assert!(err.contains("No space left on device"), "the failure is reported: {err}");
+    assert_eq!(err.matches("recording stopped").count(), 1, "reported once: {err}");
+    let line = out.lines().find(|l| l.starts_with("recording:")).expect("a recording summary");
+    assert!(line.contains("0 records written"), "{line}");
+}
+
+#[test]
+fn a_recording_cut_by_a_file_size_limit_replays_up_to_its_last_whole_record() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("fsize");
+    let rec = dir.path().join("cut.rec");
+    // 64 blocks: a few dozen records; SIGXFSZ ignored, so the write fails
+    // with EFBIG instead of killing the process.
+    let extra = format!("--print-every 0 --record '{}'", rec.display());
+    let ctl = controller_via_shell(dir.path(), &p, "ulimit -f 64; trap '' XFSZ;", &extra, Stdio::piped());
+    std::thread::sleep(Duration::from_millis(300));
+    let (robot, trace) = standin(&p, 400, &["--timeout-ms", "200"]);
+    wait_with_timeout(robot, 60);
+    let (_, summary) = parse_trace(&read_trace(&trace));
+    let ctl = terminate(ctl);
+    let err = String::from_utf8_lossy(&ctl.stderr);
+    assert!(ctl.status.success(), "{err}");
+    assert_eq!(field(&summary, "answered"), 400, "{summary}");
+    assert!(err.contains("recording stopped"), "{err}");
+    let (_, records) = recorder::read(&rec).unwrap();
+    assert!(!records.is_empty() && records.len() < 400, "{} whole records", records.len());
+    assert!(records.iter().enumerate().all(|(i, r)| r.tick == i as u64 + 1), "contiguous from tick 1");
+    let replay = Command::new(CONTROLLER)
+        .args(["replay", "--precision", "f32", "--models"])
+        .arg(dir.path())
+        .arg(&rec)
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&replay.stdout);
+    assert!(replay.status.success(), "{said}{}", String::from_utf8_lossy(&replay.stderr));
+    assert!(said.contains(&format!("replayed {} ticks: every command bit-identical", records.len())), "{said}");
+}
+
+#[test]
+fn a_closed_or_full_stderr_does_not_stop_the_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    for (name, pre, stderr) in [("closed", "exec 2>&-;", Stdio::null()), ("full", "", Stdio::piped())] {
+        let p = prefix(&format!("stderr-{name}"));
+        // A status line every tick: the full pipe (never read until the
+        // end) fills after a few hundred of them.
+        let ctl = controller_via_shell(dir.path(), &p, pre, "--print-every 1", stderr);
+        std::thread::sleep(Duration::from_millis(300));
+        let (robot, trace) = standin(&p, 1500, &["--timeout-ms", "200"]);
+        wait_with_timeout(robot, 120);
+        let (_, summary) = parse_trace(&read_trace(&trace));
+        let ctl = terminate(ctl);
+        assert!(ctl.status.success(), "stderr {name}: {}", String::from_utf8_lossy(&ctl.stdout));
+        assert_eq!(field(&summary, "answered"), 1500, "stderr {name}: {summary}");
+    }
+}

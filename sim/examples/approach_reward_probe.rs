@@ -37,7 +37,7 @@ fn main() {
                 prev_dq: &prev_dq[i],
                 prev_loaded_objects: 0,
             };
-            let t = reward_terms(&ApproachWeights::PAPER, &Approach::inputs(&ctx));
+            let t = reward_terms(&ApproachWeights::PAPER, &Approach::new(ApproachOptions::default()).inputs(&ctx));
             if infos[i].done.is_none() {
                 for (s, v) in sums.iter_mut().zip([t.velocity, t.heading, t.joint_acc, t.action_rate, t.torque]) {
                     *s += v as f64;

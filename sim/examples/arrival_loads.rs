@@ -1,25 +1,71 @@
 //! The main job's hand-over, measured: the approach expert walks to a cube
-//! placed within `radius` m (as `eval approach` places them) until the scoop
-//! centre is within 10 cm of it (its success criterion), then the
-//! scoop_toss expert takes over in the same world for `limit` s. Prints
-//! where the cube lies relative to the scoop tip at the hand-over and how
-//! fast the trunk moves, and how many cubes scoop_toss loads from there:
-//! directly, and (with `settle` > 0) after holding the default pose that
-//! many steps first.
+//! placed within `--radius` m (as `eval approach` places them) until it
+//! hands over, then the scoop_toss expert (or, with `--scoop-toss demo`, the
+//! scripted demonstration it was cloned from) takes over in the same world
+//! for `--limit` s. Prints where the cube lies at the hand-over and how fast
+//! the trunk moves, and how many cubes scoop_toss loads from there: directly,
+//! or (with `--settle N`) after holding the default pose N steps first.
 //!
-//! `cargo run -p scoop-sim --release --example arrival_loads -- [approach.f32] [scoop_toss.f32] [episodes] [radius] [limit_s] [settle]`
+//! The hand-over is the paper's success (the scoop centre within
+//! `--handover` m, default 10 cm), or with `--arrival RADIUS SPEED` the
+//! arrival rule of `tasks::approach::Arrival` (the cube within RADIUS of the
+//! ready point, the trunk slower than SPEED).
+//!
+//! `cargo run -p scoop-sim --release --example arrival_loads -- --approach models/approach.f32.safetensors --settle 25`
 
+use clap::Parser;
 use rayon::prelude::*;
-use scoop_sim::scripted::object_from_scoop_tip;
+use scoop_sim::scripted::{Motion, action_for_targets, object_from_scoop_tip};
+use scoop_sim::tasks::approach::{arrival_error, pose_error};
 use scoop_sim::{Placement, SceneConfig, World};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
-use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
+use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, NUM_JOINTS};
 
-struct Arrival {
-    ahead: f32,
-    lateral: f32,
-    speed: f32,
+#[derive(Parser)]
+struct Args {
+    /// The approach expert (f32 model file).
+    #[arg(long, default_value = "models/approach.f32.safetensors")]
+    approach: String,
+    /// The scoop_toss expert (f32 model file), or `demo` for the scripted
+    /// demonstration (`scripted::Motion::DEMO`).
+    #[arg(long, default_value = "models/scoop_toss.f32.safetensors")]
+    scoop_toss: String,
+    /// Cubes (episodes), each at its own seed.
+    #[arg(long, default_value_t = 100)]
+    episodes: u64,
+    /// Cubes uniformly within this distance of the base, m.
+    #[arg(long, default_value_t = 1.5)]
+    radius: f32,
+    /// Time scoop_toss gets, s.
+    #[arg(long, default_value_t = 3.0)]
+    limit: f32,
+    /// Steps at the default pose between the hand-over and scoop_toss.
+    #[arg(long, default_value_t = 0)]
+    settle: usize,
+    /// Of the settle, steps spent moving the joint targets linearly from
+    /// the measured pose to the default pose (0: the default pose at once).
+    #[arg(long, default_value_t = 0)]
+    settle_ramp: usize,
+    /// Hand over at this scoop-to-cube distance, m (the paper's success).
+    #[arg(long, default_value_t = 0.10)]
+    handover: f32,
+    /// Hand over on the arrival rule instead (POSE default: none).
+    #[arg(long, value_names = ["RADIUS", "SPEED", "POSE"], num_args = 2..=3)]
+    arrival: Option<Vec<f32>>,
+    /// Time approach gets, s.
+    #[arg(long, default_value_t = 20.0)]
+    approach_time: f32,
+}
+
+/// Cube from the scoop tip (ahead, left), trunk speed, and the cube from
+/// the ready point (ahead, left), mean |q - default pose| (rad) at a moment.
+type Where = (f32, f32, f32, f32, f32, f32);
+
+struct Handover {
+    at: Where,
+    /// After the settle.
+    settled: Where,
     loaded: bool,
     fell: bool,
 }
@@ -35,19 +81,29 @@ fn load(path: &str, role: Role) -> PolicyNetwork {
     })
 }
 
+fn where_now(w: &World) -> Where {
+    let (a, l) = object_from_scoop_tip(w, 0);
+    let (e, v) = arrival_error(w, 0);
+    (a, l, v, e[0], e[1], pose_error(&w.current_info().state.q))
+}
+
 fn main() {
-    let a: Vec<String> = std::env::args().skip(1).collect();
-    let s = |i: usize, d: &str| a.get(i).cloned().unwrap_or_else(|| d.into());
-    let approach = load(&s(0, "models/approach.f32.safetensors"), Role::Approach);
-    let scoop_toss = load(&s(1, "models/scoop_toss.f32.safetensors"), Role::ScoopToss);
-    let episodes: u64 = s(2, "100").parse().expect("episodes");
-    let radius: f32 = s(3, "1.5").parse().expect("radius");
-    let limit: f32 = s(4, "3").parse().expect("limit");
-    let settle: usize = s(5, "0").parse().expect("settle");
-    let mut cfg = SceneConfig { placement: Placement::AroundBase { radius, min: 0.3 }, ..SceneConfig::default() };
-    cfg.episode.load_time_limit = 60.0;
-    cfg.episode.timeout = 60.0;
-    let runs: Vec<Option<Arrival>> = (0..episodes)
+    let a = Args::parse();
+    let approach = load(&a.approach, Role::Approach);
+    let scoop_toss = (a.scoop_toss != "demo").then(|| load(&a.scoop_toss, Role::ScoopToss));
+    let mut cfg =
+        SceneConfig { placement: Placement::AroundBase { radius: a.radius, min: 0.3 }, ..SceneConfig::default() };
+    cfg.episode.load_time_limit = 600.0;
+    cfg.episode.timeout = 600.0;
+    let handed_over = |w: &World, scoop_distance: f32| match a.arrival.as_deref() {
+        Some(r) => {
+            let (e, v) = arrival_error(w, 0);
+            let p = pose_error(&w.current_info().state.q);
+            e[0].hypot(e[1]) < r[0] && v < r[1] && p < r.get(2).copied().unwrap_or(f32::INFINITY)
+        }
+        None => scoop_distance < a.handover,
+    };
+    let runs: Vec<Option<Handover>> = (0..a.episodes)
         .into_par_iter()
         .map_init(
             || (approach.clone(), scoop_toss.clone()),
@@ -55,10 +111,9 @@ fn main() {
                 let mut w = World::new(cfg.clone(), 1000 + seed);
                 let mut info = w.current_info();
                 let mut act = [0.0; NUM_JOINTS];
-                // Approach: at most 20 s, as `eval approach`.
                 let mut arrived = false;
-                for _ in 0..(20.0 / CONTROL_DT) as usize {
-                    if info.scoop_distance < 0.10 {
+                for _ in 0..(a.approach_time / CONTROL_DT) as usize {
+                    if handed_over(&w, info.scoop_distance) {
                         arrived = true;
                         break;
                     }
@@ -71,45 +126,63 @@ fn main() {
                 if !arrived {
                     return None;
                 }
-                let (ahead, lateral) = object_from_scoop_tip(&w, 0);
-                let p0 = w.trunk_pose().translation;
-                info = w.step(&act);
-                let speed = (w.trunk_pose().translation - p0).truncate().length() / CONTROL_DT;
-                for _ in 0..settle {
-                    info = w.step(&[0.0; NUM_JOINTS]);
+                let at = where_now(&w);
+                let mut fell = false;
+                let q0 = info.state.q;
+                for k in 0..a.settle {
+                    let t = ((k + 1) as f32 / a.settle_ramp.max(1) as f32).min(1.0);
+                    let q: [f32; NUM_JOINTS] = core::array::from_fn(|j| q0[j] + t * (DEFAULT_POSE[j] - q0[j]));
+                    info = w.step(&action_for_targets(&q));
+                    fell |= info.fallen;
                 }
-                let (mut loaded, mut fell) = (false, info.fallen);
-                for _ in 0..(limit / CONTROL_DT) as usize {
+                let settled = where_now(&w);
+                let mut loaded = false;
+                for k in 0..(a.limit / CONTROL_DT) as usize {
                     if loaded || fell {
                         break;
                     }
-                    st.run(&info.observation, &mut act);
+                    match st {
+                        Some(st) => st.run(&info.observation, &mut act),
+                        None => act = action_for_targets(&Motion::DEMO.targets(k)),
+                    }
                     info = w.step(&act);
                     loaded |= info.loaded;
                     fell |= info.fallen;
                 }
-                Some(Arrival { ahead, lateral, speed, loaded, fell })
+                Some(Handover { at, settled, loaded, fell })
             },
         )
         .collect();
-    let arr: Vec<&Arrival> = runs.iter().flatten().collect();
+    let arr: Vec<&Handover> = runs.iter().flatten().collect();
     let n = arr.len();
-    println!("{n} of {episodes} cubes within {radius} m reached by approach");
-    let med = |mut v: Vec<f32>| -> (f32, f32, f32) {
+    println!("{n} of {} cubes within {} m handed over by approach", a.episodes, a.radius);
+    let pct = |f: &dyn Fn(&Handover) -> f32| -> String {
+        let mut v: Vec<f32> = arr.iter().map(|h| f(h)).collect();
         v.sort_by(f32::total_cmp);
         if v.is_empty() {
-            return (f32::NAN, f32::NAN, f32::NAN);
+            return "-".into();
         }
-        (v[v.len() / 10], v[v.len() / 2], v[v.len() * 9 / 10])
+        format!("{:.3} {:.3} {:.3}", v[v.len() / 10], v[v.len() / 2], v[v.len() * 9 / 10])
     };
-    let (a10, a50, a90) = med(arr.iter().map(|x| x.ahead).collect());
-    let (l10, l50, l90) = med(arr.iter().map(|x| x.lateral).collect());
-    let (s10, s50, s90) = med(arr.iter().map(|x| x.speed).collect());
-    println!(
-        "cube from the scoop tip at hand-over, 10/50/90%: ahead {a10:.3} {a50:.3} {a90:.3} m, left {l10:.3} {l50:.3} {l90:.3} m"
-    );
-    println!("trunk speed at hand-over, 10/50/90%: {s10:.2} {s50:.2} {s90:.2} m/s");
+    type Moment = (&'static str, fn(&Handover) -> Where);
+    let moments: [Moment; 2] = [("at the hand-over", |h| h.at), ("after the settle", |h| h.settled)];
+    for (name, get) in moments {
+        println!(
+            "{name}, 10/50/90%: cube from the scoop tip ahead {} m, left {} m; from the ready point ahead {} m, left {} m; trunk speed {} m/s; pose error {} rad",
+            pct(&|h| get(h).0),
+            pct(&|h| get(h).1),
+            pct(&|h| get(h).3),
+            pct(&|h| get(h).4),
+            pct(&|h| get(h).2),
+            pct(&|h| get(h).5)
+        );
+    }
     let loads = arr.iter().filter(|x| x.loaded).count();
     let falls = arr.iter().filter(|x| x.fell).count();
-    println!("scoop_toss after the hand-over (settle {settle} steps, {limit} s): {loads} of {n} loaded, {falls} fell");
+    println!(
+        "{} after the hand-over (settle {} steps, {} s): {loads} of {n} loaded, {falls} fell",
+        if scoop_toss.is_some() { "scoop_toss" } else { "the scripted demonstration" },
+        a.settle,
+        a.limit
+    );
 }

@@ -11,6 +11,11 @@
 //! (`scoop_basin`'s JSON lines: cube offset and motion), each of its motions
 //! adds `--per-motion` rollouts at its own cube offset.
 //!
+//! With `--arrival RADIUS SPEED` (and `--approach`), rollouts also start
+//! where the approach expert hands over under that arrival rule
+//! (`sti::arrival_states`), holding the default pose `--arrival-settle`
+//! steps before the motion.
+//!
 //! `cargo run -p scoop-sim --release --example clone_demo -- OUT.f32.safetensors [--noise 0.3] [--rollouts 512] [--epochs 150] [--settled-radius 0.02]`
 
 use clap::Parser;
@@ -52,6 +57,19 @@ struct Args {
     /// Rollouts per library motion.
     #[arg(long, default_value_t = 16)]
     per_motion: usize,
+    /// Also record from the approach expert's hand-over states under this
+    /// arrival rule (`tasks::approach::Arrival`; POSE default: none).
+    #[arg(long, value_names = ["RADIUS", "SPEED", "POSE"], num_args = 2..=3)]
+    arrival: Option<Vec<f32>>,
+    /// The approach expert whose hand-over states `--arrival` uses.
+    #[arg(long, default_value = "models/approach.f32.safetensors")]
+    approach: String,
+    /// Approach episodes run for hand-over states (cubes within 1.5 m).
+    #[arg(long, default_value_t = 512)]
+    arrivals: u64,
+    /// Steps at the default pose between the hand-over and the motion.
+    #[arg(long, default_value_t = 25)]
+    arrival_settle: usize,
 }
 
 fn main() {
@@ -61,6 +79,22 @@ fn main() {
     let mut data = record_motion(&Motion::DEMO, start, a.noise, a.rollouts, 100, 11, a.only_loaded);
     if let Some(r) = a.dropped_radius {
         data.extend(record_motion(&Motion::DEMO, RecordStart::Dropped(r), a.noise, a.rollouts, 100, 12, a.only_loaded));
+    }
+    let mut arrived = 0;
+    if let Some(rule) = a.arrival.as_deref() {
+        let m = Model::load(&a.approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
+        let approach = PolicyNetwork::new(&m, Role::Approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
+        let states = scoop_sim::sti::arrival_states(
+            &approach,
+            (rule[0], rule[1], rule.get(2).copied().unwrap_or(f32::INFINITY)),
+            1.5,
+            a.arrivals,
+            20.0,
+            5000,
+        );
+        arrived = states.len();
+        let start = RecordStart::States(&states, a.arrival_settle);
+        data.extend(record_motion(&Motion::DEMO, start, a.noise, a.rollouts, 100, 13, a.only_loaded));
     }
     if let Some(lib) = &a.library {
         let text = std::fs::read_to_string(lib).unwrap_or_else(|e| panic!("{lib}: {e}"));
@@ -96,6 +130,13 @@ fn main() {
     };
     let from = match a.dropped_radius {
         Some(r) => format!("{from} and dropped ground starts within {r} m"),
+        None => from,
+    };
+    let from = match a.arrival.as_deref() {
+        Some(r) => format!(
+            "{from} and {arrived} hand-over states of {} (arrival within {} m below {} m/s, {} settle steps)",
+            a.approach, r[0], r[1], a.arrival_settle
+        ),
         None => from,
     };
     let prov = format!(

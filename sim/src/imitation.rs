@@ -53,8 +53,8 @@ pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoDa
 }
 
 /// Where a recorded rollout starts.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum RecordStart {
+#[derive(Clone, Copy)]
+pub enum RecordStart<'a> {
     /// The demonstration's first state (the cube 5 cm ahead of the settled
     /// scoop tip).
     Demo,
@@ -70,6 +70,22 @@ pub enum RecordStart {
     /// this radius, m): the default pose is held for [`DROP_SETTLE_STEPS`]
     /// while the robot lands, then the motion runs.
     Dropped(f32),
+    /// Whole-world states (e.g. [`crate::sti::arrival_states`], where the
+    /// approach expert hands over), rollout `r` from state `r % len`; the
+    /// default pose is held for the given steps before the motion.
+    States(&'a [crate::world::Snapshot], usize),
+}
+
+impl core::fmt::Debug for RecordStart<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Demo => write!(f, "Demo"),
+            Self::Cube(a, l, y) => write!(f, "Cube({a}, {l}, {y})"),
+            Self::Settled(r) => write!(f, "Settled({r})"),
+            Self::Dropped(r) => write!(f, "Dropped({r})"),
+            Self::States(s, d) => write!(f, "States({} states, hold {d} steps)", s.len()),
+        }
+    }
 }
 
 /// Policy steps a dropped robot holds the default pose before the motion:
@@ -84,7 +100,7 @@ pub const DROP_SETTLE_STEPS: usize = 50;
 /// where the noise had taken the robot.
 pub fn record_motion(
     motion: &crate::scripted::Motion,
-    start: RecordStart,
+    start: RecordStart<'_>,
     noise_std: f32,
     rollouts: usize,
     hold: usize,
@@ -94,20 +110,24 @@ pub fn record_motion(
     let scales = crate::rl::training_scales();
     // A fixed state every rollout restores, or a scene whose start each
     // rollout draws anew; then the steps to hold the default pose first.
+    let one = |s: crate::world::Snapshot| vec![s];
     let (fixed, cfg, delay) = match start {
-        RecordStart::Demo => (Some(crate::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0),
+        RecordStart::Demo => (one(crate::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0),
         RecordStart::Cube(ahead, lateral, yaw) => {
-            (Some(crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()), SceneConfig::default(), 0)
+            (one(crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()), SceneConfig::default(), 0)
         }
-        RecordStart::Settled(r) => (None, settled_config(r), 0),
-        RecordStart::Dropped(r) => (None, SceneConfig { settled_start: false, ..settled_config(r) }, DROP_SETTLE_STEPS),
+        RecordStart::Settled(r) => (Vec::new(), settled_config(r), 0),
+        RecordStart::Dropped(r) => {
+            (Vec::new(), SceneConfig { settled_start: false, ..settled_config(r) }, DROP_SETTLE_STEPS)
+        }
+        RecordStart::States(s, delay) => (s.to_vec(), SceneConfig::default(), delay),
     };
     let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..rollouts)
         .into_par_iter()
         .map(|r| {
             let mut w = World::new(cfg.clone(), seed.wrapping_add(r as u64));
-            if let Some(s) = &fixed {
-                w.restore(s);
+            if !fixed.is_empty() {
+                w.restore(&fixed[r % fixed.len()]);
                 w.start_fresh_episode();
             }
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));

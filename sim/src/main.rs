@@ -467,6 +467,7 @@ fn main() {
                 max_ticks: None,
                 telemetry_every: 10,
                 print_every: 0,
+                on_tick: None,
             };
             if let Err(e) = scoop_toss::controller::realtime::run(&mut controller, &lc) {
                 eprintln!("scoop-sim controller: {e}");

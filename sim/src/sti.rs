@@ -93,3 +93,55 @@ pub fn collect(
         out.len()
     ))
 }
+
+/// Whole-world states (robot and cube) where `approach` hands over under
+/// the arrival rule ([`crate::tasks::approach::arrival_error`] within
+/// `radius` m, the trunk slower than `speed` m/s, the joints within `pose`
+/// rad of the default pose), for cubes placed
+/// uniformly within `placement_radius` m of the base (at least 0.3 m off):
+/// the starts the STI appendix describes with the target's position kept,
+/// so scoop_toss starts where approach leaves it. One episode per seed
+/// `seed..seed + episodes`; episodes that fall or do not arrive within
+/// `time_limit` s leave no state. Returns the states and how many episodes
+/// arrived.
+pub fn arrival_states(
+    approach: &PolicyNetwork,
+    (radius, speed, pose): (f32, f32, f32),
+    placement_radius: f32,
+    episodes: u64,
+    time_limit: f32,
+    seed: u64,
+) -> Vec<crate::world::Snapshot> {
+    use rayon::prelude::*;
+    let mut cfg = SceneConfig {
+        placement: crate::config::Placement::AroundBase { radius: placement_radius, min: 0.3 },
+        ..SceneConfig::default()
+    };
+    cfg.episode.load_time_limit = f32::INFINITY;
+    cfg.episode.timeout = f32::INFINITY;
+    (seed..seed + episodes)
+        .into_par_iter()
+        .map_init(
+            || approach.clone(),
+            |net, s| {
+                let mut w = crate::world::World::new(cfg.clone(), s);
+                let mut info = w.current_info();
+                let mut act = [0.0; NUM_JOINTS];
+                for _ in 0..(time_limit / scoop_toss::robot::CONTROL_DT) as usize {
+                    let (e, v) = crate::tasks::approach::arrival_error(&w, 0);
+                    let p = crate::tasks::approach::pose_error(&info.state.q);
+                    if e[0].hypot(e[1]) < radius && v < speed && p < pose {
+                        return Some(w.snapshot());
+                    }
+                    net.run(&info.observation, &mut act);
+                    info = w.step(&act);
+                    if info.fallen {
+                        return None;
+                    }
+                }
+                None
+            },
+        )
+        .flatten()
+        .collect()
+}

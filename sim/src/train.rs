@@ -37,7 +37,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::rl::{EpisodeCounts, TaskEnv};
 use crate::tasks::Task;
-use crate::tasks::approach::{Approach, ApproachOptions, RadiusCurriculum};
+use crate::tasks::approach::{Approach, ApproachOptions, Arrival, RadiusCurriculum};
 use crate::tasks::meta::{Meta, MetaOptions};
 use crate::tasks::scoop_toss::{Ablation, Curriculum, ScoopToss, ScoopTossOptions};
 
@@ -270,6 +270,32 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub rear_fraction: f32,
+    /// Option (approach): the arrival rule for the hand-over to scoop_toss
+    /// (paper: none): success needs the cube within RADIUS m of the point
+    /// scoop_toss starts from and the trunk slower than SPEED m/s.
+    #[arg(long, value_names = ["RADIUS", "SPEED"], num_args = 2)]
+    #[serde(default)]
+    pub arrival: Option<Vec<f32>>,
+    /// Option (approach): the arrival rule's limits at its first level
+    /// (default the final ones); they tighten linearly over
+    /// `--arrival-levels` levels.
+    #[arg(long, value_names = ["RADIUS", "SPEED"], num_args = 2)]
+    #[serde(default)]
+    pub arrival_from: Option<Vec<f32>>,
+    /// Option (approach): the arrival rule also needs the joints within
+    /// FINAL rad (mean absolute) of the default pose, from START at the
+    /// first level (default FINAL).
+    #[arg(long, value_names = ["FINAL", "START"], num_args = 1..=2)]
+    #[serde(default)]
+    pub arrival_pose: Option<Vec<f32>>,
+    /// Option (approach): levels from `--arrival-from` to `--arrival`.
+    #[arg(long, default_value_t = 4)]
+    #[serde(default)]
+    pub arrival_levels: u32,
+    /// Option (approach): success rate that tightens the arrival limits.
+    #[arg(long, default_value_t = 0.7)]
+    #[serde(default)]
+    pub arrival_threshold: f32,
     /// Option: solver iterations (sim default 4).
     #[arg(long, default_value_t = crate::model::SOLVER_ITERATIONS)]
     pub solver_iterations: usize,
@@ -333,6 +359,22 @@ impl RunSettings {
             }),
             solver_iterations: self.solver_iterations,
             rear_fraction: self.rear_fraction,
+            arrival: self.arrival.as_deref().map(|f| {
+                let from = self.arrival_from.as_deref().unwrap_or(f);
+                let pose = self.arrival_pose.as_deref().unwrap_or(&[f32::INFINITY]);
+                let staged = self.arrival_from.is_some() || pose.len() > 1;
+                Arrival {
+                    radius: f[0],
+                    speed: f[1],
+                    start_radius: from[0],
+                    start_speed: from[1],
+                    pose: pose[0],
+                    start_pose: *pose.last().expect("one value at least"),
+                    levels: if staged { self.arrival_levels } else { 0 },
+                    threshold: self.arrival_threshold,
+                    min_episodes: self.curriculum_episodes.unwrap_or(500),
+                }
+            }),
             ..ApproachOptions::default()
         }
     }

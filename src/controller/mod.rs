@@ -13,6 +13,7 @@
 
 pub mod realtime;
 pub mod recorder;
+pub mod side;
 pub mod state_machine;
 pub mod telemetry;
 

@@ -1,6 +1,14 @@
 //! The controller process's loop around [`super::Controller::tick`]: wait
-//! for a state (lockstep) or a deadline (free-run), tick, publish, record,
-//! report. Nothing in here allocates once the loop runs.
+//! for a state (lockstep) or a deadline (free-run), tick, publish the
+//! command. Nothing in here allocates once the loop runs.
+//!
+//! The rule: only the robot link (the state and command ports) and the
+//! safety rules decide what the loop does. Recording and status lines go to
+//! side threads ([`super::side`]) through bounded lock-free queues; a failed
+//! receive on `robot/objects` or `robot/teleop` keeps their last values and
+//! a failed telemetry publish loses that sample. Each of these is counted,
+//! reported once on stderr and flagged in telemetry's `io_status`, and the
+//! loop goes on controlling the robot.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -8,6 +16,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use super::recorder::{Header, Record, Recorder};
+use super::side::{Side, SideReport, StatusLine, io_status};
 use super::telemetry::LatencyHistogram;
 use super::{Controller, Fault, STALE_TICKS, TickInput};
 use crate::ipc::{ControllerPorts, IpcError, publish, receive_newest, wait_event};
@@ -41,6 +50,17 @@ pub struct RealTime {
     pub fifo_priority: Option<i32>,
     /// Pin the process to this CPU.
     pub cpu: Option<usize>,
+    /// Hold `/dev/cpu_dma_latency` at this many microseconds (0: keep the
+    /// CPUs out of deep idle states, as cyclictest does): an idle machine's
+    /// wake-up from a sleeping CPU costs far more than the tick itself.
+    pub cpu_dma_latency_us: Option<i32>,
+}
+
+/// What [`setup_realtime`] holds for the process's lifetime (the
+/// `/dev/cpu_dma_latency` request lasts while its file stays open).
+#[derive(Debug, Default)]
+pub struct RealTimeGuard {
+    _cpu_dma_latency: Option<std::fs::File>,
 }
 
 /// Everything the loop needs besides the controller.
@@ -62,6 +82,9 @@ pub struct LoopConfig {
     pub telemetry_every: u64,
     /// Print a status line every this many ticks (0: never).
     pub print_every: u64,
+    /// Called on the loop's thread after each tick's command is out, with
+    /// the tick count (tests: counting allocations from a given tick on).
+    pub on_tick: Option<fn(u64)>,
 }
 
 /// What a run did.
@@ -77,12 +100,34 @@ pub struct Summary {
     pub faults: [u64; 6],
     /// Expert switches.
     pub expert_switches: u64,
+    /// The side threads' account (recording written, dropped, its error).
+    pub side: SideReport,
+    /// Failed receives on `robot/objects` / `robot/teleop`.
+    pub input_failures: u64,
+    /// Failed telemetry publishes.
+    pub telemetry_failures: u64,
 }
 
 /// Applies [`RealTime`]; returns one line per setting saying what the OS
-/// did. Refusals (no privilege, no such CPU) are reported, not fatal.
-pub fn setup_realtime(rt: &RealTime) -> Vec<String> {
+/// did, and the guard to keep while the loop runs. Refusals (no privilege,
+/// no such CPU, no such device) are reported, not fatal.
+pub fn setup_realtime(rt: &RealTime) -> (Vec<String>, RealTimeGuard) {
     let mut report = Vec::new();
+    let mut guard = RealTimeGuard::default();
+    if let Some(us) = rt.cpu_dma_latency_us {
+        use std::io::Write;
+        let held = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/cpu_dma_latency")
+            .and_then(|mut f| f.write_all(&us.to_ne_bytes()).map(|()| f));
+        report.push(match held {
+            Ok(f) => {
+                guard._cpu_dma_latency = Some(f);
+                format!("/dev/cpu_dma_latency {us} us: held")
+            }
+            Err(e) => format!("/dev/cpu_dma_latency {us} us: refused ({e}), continuing"),
+        });
+    }
     let os_err = || std::io::Error::last_os_error();
     if rt.lock_memory {
         // SAFETY: plain syscall with constant flags.
@@ -121,7 +166,7 @@ pub fn setup_realtime(rt: &RealTime) -> Vec<String> {
             format!("CPU affinity {cpu}: refused, continuing")
         });
     }
-    report
+    (report, guard)
 }
 
 /// Absolute-deadline sleep on CLOCK_MONOTONIC (no drift, unlike sleep(20 ms)).
@@ -179,13 +224,16 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
     }
     crate::ipc::cleanup_dead_nodes();
     let ports = ControllerPorts::open(&cfg.node_name, &cfg.names)?;
-    let mut recorder = match &cfg.record {
+    let recorder = match &cfg.record {
         Some((path, header)) => Some(
             Recorder::create(path, header)
                 .map_err(|e| IpcError::Transfer(format!("cannot create recording {}: {e}", path.display())))?,
         ),
         None => None,
     };
+    let mut side =
+        Side::start(recorder).map_err(|e| IpcError::Transfer(format!("cannot start the side threads: {e}")))?;
+    let (mut input_failures, mut telemetry_failures) = (0u64, 0u64);
 
     let mut state = RobotStateMsg::ZERO;
     let mut objects = ObjectsMsg::EMPTY;
@@ -251,8 +299,18 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             }
         }
         let t_in = Instant::now();
-        receive_newest(&ports.objects, &mut objects)?;
-        receive_newest(&ports.teleop, &mut teleop)?;
+        // Auxiliary inputs: a failed receive keeps the last value.
+        let inputs_ok =
+            receive_newest(&ports.objects, &mut objects).is_ok() & receive_newest(&ports.teleop, &mut teleop).is_ok();
+        if !inputs_ok {
+            if input_failures == 0 {
+                side.notice(
+                    "robot/objects or robot/teleop: receive failed; keeping the last values, the controller goes on",
+                );
+            }
+            input_failures += 1;
+            side.flag(io_status::INPUT_FAILED);
+        }
         let cmd = controller.tick(&TickInput { state: &input_state, objects: &objects, teleop: &teleop });
         publish(&ports.joint_cmd, cmd)?;
         // The notify is a system call (~5-10 us); a busy-polling peer does
@@ -267,10 +325,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             tele_window.record(ns);
         }
         ticks += 1;
-        if let Some(r) = recorder.as_mut() {
-            let rec = Record { tick: ticks, state: input_state, objects, teleop, cmd };
-            r.record(&rec).map_err(|e| IpcError::Transfer(format!("recording: {e}")))?;
-        }
+        side.record(Record { tick: ticks, state: input_state, objects, teleop, cmd });
         if cfg.sync == Sync::FreeRun {
             deadline_misses += deadline.next_after_tick();
         }
@@ -288,35 +343,54 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
                 faults: c.faults,
                 mode: controller.mode().code(),
                 expert: controller.expert().map_or(255, |e| e as u8),
-                _pad: [0; 6],
+                io_status: side.io_status(),
+                _pad: 0,
+                records_dropped: side.records_dropped().min(u32::MAX as u64) as u32,
             };
-            publish(&ports.telemetry, msg)?;
+            if publish(&ports.telemetry, msg).is_err() {
+                if telemetry_failures == 0 {
+                    side.notice("robot/telemetry: publish failed; the controller goes on");
+                }
+                telemetry_failures += 1;
+                side.flag(io_status::TELEMETRY_FAILED);
+            }
             tele_window.clear();
         }
         if cfg.print_every > 0 && ticks.is_multiple_of(cfg.print_every) {
-            // Printing allocates; it runs once every few seconds, off the
-            // latency-critical part of the tick (after the command is out).
             let c = controller.counters();
-            let faults: u64 = c.faults.iter().sum();
-            eprintln!(
-                "tick {ticks}: mode {}, expert {}, latency p50 {:.1} us p99 {:.1} us max {:.1} us, misses {deadline_misses}, faults {faults}, switches {} ({:.1} s)",
-                controller.mode().name(),
-                controller.expert().map_or("-", |e| e.name()),
-                window.quantile(0.5) as f64 / 1e3,
-                window.quantile(0.99) as f64 / 1e3,
-                window.max() as f64 / 1e3,
-                c.expert_switches,
-                last_print.elapsed().as_secs_f32(),
-            );
+            side.status(StatusLine {
+                ticks,
+                mode: controller.mode().name(),
+                expert: controller.expert().map_or("-", |e| e.name()),
+                p50_ns: window.quantile(0.5),
+                p99_ns: window.quantile(0.99),
+                max_ns: window.max(),
+                deadline_misses,
+                faults: c.faults.iter().sum(),
+                expert_switches: c.expert_switches,
+                window_s: last_print.elapsed().as_secs_f32(),
+                io_status: 0,
+                records_dropped: 0,
+            });
             window.clear();
             last_print = Instant::now();
         }
+        if let Some(f) = cfg.on_tick {
+            f(ticks);
+        }
     }
-    if let Some(r) = recorder.as_mut() {
-        r.flush().map_err(|e| IpcError::Transfer(format!("recording: {e}")))?;
-    }
+    let side = side.finish(Duration::from_millis(200));
     let c = controller.counters();
-    Ok(Summary { ticks, latency, deadline_misses, faults: c.faults, expert_switches: c.expert_switches })
+    Ok(Summary {
+        ticks,
+        latency,
+        deadline_misses,
+        faults: c.faults,
+        expert_switches: c.expert_switches,
+        side,
+        input_failures,
+        telemetry_failures,
+    })
 }
 
 /// One line per fault kind that occurred.

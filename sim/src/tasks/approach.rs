@@ -29,7 +29,9 @@
 //! default, every one recorded in the model's provenance and card):
 //! termination on falls and a fall penalty, a scale on r_reg, multiplying
 //! the reward by the policy period (legged_gym's convention), a curriculum
-//! on the target radius, fewer solver iterations.
+//! on the target radius, fewer solver iterations, and an arrival rule for
+//! the hand-over to scoop_toss ([`Arrival`]: stop with the cube at the
+//! point scoop_toss starts from, instead of running through the 10 cm).
 
 use core::f32::consts::PI;
 
@@ -193,6 +195,8 @@ pub struct ApproachOptions {
     /// Fraction of training targets drawn behind the robot
     /// ([`SceneConfig::rear_fraction`]; paper: 0, targets uniform).
     pub rear_fraction: f32,
+    /// The arrival rule for the hand-over (paper: none; see [`Arrival`]).
+    pub arrival: Option<Arrival>,
 }
 
 impl Default for ApproachOptions {
@@ -208,12 +212,107 @@ impl Default for ApproachOptions {
             curriculum: None,
             solver_iterations: crate::model::SOLVER_ITERATIONS,
             rear_fraction: 0.0,
+            arrival: None,
         }
     }
 }
 
 /// Time limit, s.
 pub const TIME_LIMIT: f32 = 20.0;
+
+/// The arrival rule (option; paper: none). The paper's approach succeeds
+/// the moment the scoop centre comes within 10 cm, at whatever speed: the
+/// shipped expert arrives at about 1.1 m/s, and scoop_toss's demonstrated
+/// motion starts from a standing robot with the cube 5 cm in front of the
+/// scoop tip. With this rule an episode succeeds only when the cube lies
+/// within `radius` of [`ready_point`], the trunk moves slower than `speed`
+/// and the joints are within `pose` (mean absolute, rad) of the default
+/// pose, the stance the demonstrated motion starts from (the shipped
+/// expert's gait is 0.49 rad off it, and holding the default pose from
+/// there moves the robot about 10 cm); the limits tighten from the
+/// `start_*` ones over `levels`
+/// curriculum levels, one level each time the pooled success rate reaches
+/// `threshold` over at least `min_episodes` episodes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Arrival {
+    /// Final distance limit, m.
+    pub radius: f32,
+    /// Final horizontal trunk speed limit, m/s.
+    pub speed: f32,
+    /// Distance limit at level 0, m.
+    pub start_radius: f32,
+    /// Speed limit at level 0, m/s.
+    pub start_speed: f32,
+    /// Final limit on the mean |q - default pose|, rad (infinite: none).
+    pub pose: f32,
+    /// Pose limit at level 0, rad.
+    pub start_pose: f32,
+    /// Levels from the start limits to the final ones (0: final at once).
+    pub levels: u32,
+    /// Success rate that tightens the limits.
+    pub threshold: f32,
+    /// Episodes pooled before each decision.
+    pub min_episodes: u64,
+}
+
+impl Arrival {
+    /// (distance, speed, pose) limits at `level`, linear from the start
+    /// limits to the final ones.
+    pub fn limits(&self, level: u32) -> (f32, f32, f32) {
+        if self.levels == 0 || level >= self.levels {
+            return (self.radius, self.speed, self.pose);
+        }
+        let t = level as f32 / self.levels as f32;
+        let lerp = |a: f32, b: f32| if a == b { a } else { a + t * (b - a) };
+        (lerp(self.start_radius, self.radius), lerp(self.start_speed, self.speed), lerp(self.start_pose, self.pose))
+    }
+
+    /// Whether a hand-over at `level` is reached with the cube `error` (m)
+    /// from the ready point, the trunk at `speed` (m/s) and the joints
+    /// `pose_error` (rad, mean absolute) off the default pose.
+    pub fn reached(&self, level: u32, error: [f32; 2], speed: f32, pose_error: f32) -> bool {
+        let (r, v, p) = self.limits(level);
+        error[0].hypot(error[1]) < r && speed < v && pose_error < p
+    }
+}
+
+/// Where scoop_toss wants the cube, in the trunk's heading frame (x ahead,
+/// y left, from the trunk origin), m: 5 cm ahead of the scoop tip at the
+/// default pose, the centre of its training placements
+/// ([`Placement::ScoopFront`]).
+pub fn ready_point() -> [f32; 2] {
+    let tip = crate::world::default_scoop_tip_in_base();
+    [tip[0] + 0.05, tip[1]]
+}
+
+/// Object `i` relative to [`ready_point`] in the trunk's heading frame (m),
+/// and the trunk's horizontal speed (m/s).
+pub fn arrival_error(w: &crate::world::World, i: usize) -> ([f32; 2], f32) {
+    let trunk = w.trunk_pose();
+    let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
+    let yaw = fwd.y.atan2(fwd.x);
+    let (s, c) = yaw.sin_cos();
+    let o = w.object_position(i);
+    let (dx, dy) = (o[0] - trunk.translation.x, o[1] - trunk.translation.y);
+    let r = ready_point();
+    let v = w.physics().bodies[w.handles().trunk].linvel();
+    ([c * dx + s * dy - r[0], -s * dx + c * dy - r[1]], v.x.hypot(v.y))
+}
+
+/// Mean |q - default pose| of the measured joints, rad.
+pub fn pose_error(q: &[f32; NUM_JOINTS]) -> f32 {
+    let d = scoop_toss::robot::DEFAULT_POSE;
+    (0..NUM_JOINTS).map(|j| (q[j] - d[j]).abs()).sum::<f32>() / NUM_JOINTS as f32
+}
+
+/// The ready point in world coordinates (horizontal), m.
+fn ready_point_world(w: &crate::world::World) -> [f32; 2] {
+    let trunk = w.trunk_pose();
+    let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
+    let (s, c) = fwd.y.atan2(fwd.x).sin_cos();
+    let r = ready_point();
+    [trunk.translation.x + c * r[0] - s * r[1], trunk.translation.y + s * r[0] + c * r[1]]
+}
 
 /// The approach task.
 #[derive(Clone, Debug, PartialEq)]
@@ -224,13 +323,15 @@ pub struct Approach {
     pub current_radius: f32,
     /// Episodes and successes pooled toward the next curriculum decision.
     pub pooled: (u64, u64),
+    /// The arrival rule's level (the curriculum's state with [`Arrival`]).
+    pub arrival_level: u32,
 }
 
 impl Approach {
     /// The task with `options`.
     pub fn new(options: ApproachOptions) -> Self {
         let current_radius = options.curriculum.map_or(options.radius, |c| c.start.min(options.radius));
-        Self { options, current_radius, pooled: (0, 0) }
+        Self { options, current_radius, pooled: (0, 0), arrival_level: 0 }
     }
 
     /// The scene with targets within `radius` (evaluation uses the full 5 m).
@@ -249,18 +350,24 @@ impl Approach {
         }
     }
 
-    /// Reward inputs of a step.
-    pub fn inputs(ctx: &StepContext<'_>) -> RewardInputs {
+    /// Reward inputs of a step. With the arrival rule the reference point
+    /// is the ready point instead of the scoop centre, so the velocity term
+    /// pays for walking the ready point to the object.
+    pub fn inputs(&self, ctx: &StepContext<'_>) -> RewardInputs {
         let w = ctx.world;
         let trunk = w.trunk_pose();
         let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
         let v = w.physics().bodies[w.handles().trunk].linvel();
         let scoop = w.scoop_center_fk();
+        let reference = match self.options.arrival {
+            Some(_) => ready_point_world(w),
+            None => [scoop[0], scoop[1]],
+        };
         let object = ctx.info.target.map_or(scoop, |i| w.object_position(i));
         RewardInputs {
             base_velocity: [v.x, v.y],
             base_yaw: fwd.y.atan2(fwd.x),
-            scoop: [scoop[0], scoop[1]],
+            scoop: reference,
             object: [object[0], object[1]],
             dq: ctx.info.state.dq,
             prev_dq: *ctx.prev_dq,
@@ -288,6 +395,21 @@ impl Approach {
     }
 }
 
+impl Approach {
+    /// The episode's success: the paper's 10 cm, or the arrival rule at its
+    /// current level.
+    pub fn succeeded(&self, ctx: &StepContext<'_>) -> bool {
+        match (self.options.arrival, ctx.info.target) {
+            (None, _) => ctx.info.approach,
+            (Some(a), Some(i)) => {
+                let (e, speed) = arrival_error(ctx.world, i);
+                a.reached(self.arrival_level, e, speed, pose_error(&ctx.info.state.q))
+            }
+            (Some(_), None) => false,
+        }
+    }
+}
+
 impl Task for Approach {
     fn name(&self) -> &'static str {
         "approach"
@@ -300,15 +422,23 @@ impl Task for Approach {
     }
 
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome {
-        let terms = reward_terms(&self.options.weights, &Self::inputs(ctx));
+        let terms = reward_terms(&self.options.weights, &self.inputs(ctx));
         // A fall is penalized on the step it ends the episode (or on every
         // fallen step when falls do not terminate).
-        let success = ctx.info.approach;
+        let success = self.succeeded(ctx);
         let reward = self.shaped_reward(&terms, ctx.info.fallen, success);
         Outcome { reward, success }
     }
 
     fn update_curriculum(&mut self, episodes: u64, successes: u64) -> bool {
+        if let Some(a) = self.options.arrival {
+            let Some(rate) = super::pooled_rate(&mut self.pooled, episodes, successes, a.min_episodes) else {
+                return false;
+            };
+            let tighten = rate >= a.threshold && self.arrival_level < a.levels;
+            self.arrival_level += tighten as u32;
+            return tighten;
+        }
         let Some(c) = self.options.curriculum else { return false };
         let Some(rate) = super::pooled_rate(&mut self.pooled, episodes, successes, c.min_episodes) else {
             return false;
@@ -325,19 +455,34 @@ impl Task for Approach {
         self.current_radius
     }
 
+    fn progress_fields(&self) -> super::ProgressFields {
+        super::ProgressFields { level: self.arrival_level, radius: self.current_radius, ..Default::default() }
+    }
+
     fn curriculum_state(&self) -> Vec<f32> {
         // Counts stay exact in f32 up to 2^24 episodes per decision.
-        vec![self.current_radius, self.pooled.0 as f32, self.pooled.1 as f32]
+        let mut s = vec![self.current_radius, self.pooled.0 as f32, self.pooled.1 as f32];
+        if self.options.arrival.is_some() {
+            s.push(self.arrival_level as f32);
+        }
+        s
     }
 
     fn set_curriculum_state(&mut self, state: &[f32]) -> Result<(), String> {
-        match state {
+        let (head, level) = match state {
+            [h @ .., l] if state.len() == 4 && l.is_finite() && *l >= 0.0 => (h, *l as u32),
+            _ => (state, 0),
+        };
+        match head {
             [r, e, s] if r.is_finite() && *r >= 0.0 && *e >= 0.0 && *s >= 0.0 => {
                 self.current_radius = *r;
                 self.pooled = (*e as u64, *s as u64);
+                self.arrival_level = level;
                 Ok(())
             }
-            _ => Err(format!("approach curriculum state {state:?}: expected radius, episodes, successes")),
+            _ => Err(format!(
+                "approach curriculum state {state:?}: expected radius, episodes, successes (and the arrival level)"
+            )),
         }
     }
 
@@ -350,8 +495,23 @@ impl Task for Approach {
             ),
             None => "no curriculum".into(),
         };
+        let arrival = match o.arrival {
+            Some(a) => format!(
+                ", arrival: cube within {} m of the ready point, trunk below {} m/s, joints within {} rad of the default pose (from {} m, {} m/s, {} rad over {} levels at success >= {} over >= {} episodes)",
+                a.radius,
+                a.speed,
+                a.pose,
+                a.start_radius,
+                a.start_speed,
+                a.start_pose,
+                a.levels,
+                a.threshold,
+                a.min_episodes
+            ),
+            None => String::new(),
+        };
         format!(
-            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}",
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}",
             o.radius,
             o.weights,
             o.terminate_on_fall,
@@ -509,5 +669,49 @@ mod tests {
         assert_eq!(s.episode.timeout, 20.0);
         assert!(!s.episode.terminate_on_fall);
         assert_eq!(s.objects, vec![ObjectKind::Cube]);
+    }
+}
+
+#[cfg(test)]
+mod arrival_tests {
+    use super::*;
+
+    #[test]
+    fn the_ready_point_is_where_the_demonstration_starts() {
+        let mut w = crate::world::World::new(SceneConfig::default(), 0);
+        w.restore(&crate::scripted::ground_scoop_starts()[0]);
+        let (e, v) = arrival_error(&w, 0);
+        let (ahead, left) = crate::scripted::object_from_scoop_tip(&w, 0);
+        eprintln!("arrival error {e:?}, speed {v}, from the tip ahead {ahead} left {left}, ready {:?}", ready_point());
+        // The placement's tip is the default pose's on a level trunk; the
+        // settled robot's sits 4 cm further ahead (measured 0.040, 0.004).
+        assert!(e[0].hypot(e[1]) < 0.05, "{e:?}");
+        assert!((ahead - 0.05).abs() < 0.005 && left.abs() < 0.005);
+        assert!(v < 0.2 && pose_error(&w.current_info().state.q) < 0.1);
+    }
+
+    #[test]
+    fn arrival_limits_tighten_linearly_to_the_final_ones() {
+        let a = Arrival {
+            radius: 0.03,
+            speed: 0.1,
+            start_radius: 0.15,
+            start_speed: 1.5,
+            pose: f32::INFINITY,
+            start_pose: f32::INFINITY,
+            levels: 4,
+            threshold: 0.7,
+            min_episodes: 10,
+        };
+        assert_eq!(a.limits(0), (0.15, 1.5, f32::INFINITY));
+        let (r, v, p) = a.limits(2);
+        assert!((r - 0.09).abs() < 1e-6 && (v - 0.8).abs() < 1e-6 && p.is_infinite());
+        assert_eq!(a.limits(4), (0.03, 0.1, f32::INFINITY));
+        assert_eq!(a.limits(9), (0.03, 0.1, f32::INFINITY));
+        assert!(a.reached(4, [0.02, 0.02], 0.05, 3.0));
+        assert!(!a.reached(4, [0.03, 0.0], 0.05, 0.0), "on the radius is out");
+        assert!(!a.reached(4, [0.0, 0.0], 0.1, 0.0), "at the speed limit is out");
+        let posed = Arrival { pose: 0.1, start_pose: 0.5, ..a };
+        assert!(posed.reached(0, [0.0; 2], 0.0, 0.3) && !posed.reached(4, [0.0; 2], 0.0, 0.3));
     }
 }

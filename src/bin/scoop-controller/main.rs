@@ -108,6 +108,11 @@ enum Command {
         /// Pin to this CPU.
         #[arg(long)]
         cpu: Option<usize>,
+        /// Hold /dev/cpu_dma_latency at this many microseconds while running
+        /// (0: CPUs stay out of deep idle states, as cyclictest does; the
+        /// event wake-up of an idle machine is much faster then).
+        #[arg(long, value_name = "US", value_parser = clap::value_parser!(i32).range(0..))]
+        cpu_dma_latency: Option<i32>,
         /// Stop after this many ticks.
         #[arg(long)]
         max_ticks: Option<u64>,
@@ -205,12 +210,16 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             mlock,
             rt_priority,
             cpu,
+            cpu_dma_latency,
             max_ticks,
             print_every,
             latency_plot,
         } => {
             let (mut controller, header) = load(&model)?;
-            for line in realtime::setup_realtime(&RealTime { lock_memory: mlock, fifo_priority: rt_priority, cpu }) {
+            let rt =
+                RealTime { lock_memory: mlock, fifo_priority: rt_priority, cpu, cpu_dma_latency_us: cpu_dma_latency };
+            let (report, _rt_guard) = realtime::setup_realtime(&rt);
+            for line in report {
                 eprintln!("{line}");
             }
             let cfg = LoopConfig {
@@ -228,6 +237,7 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 max_ticks,
                 telemetry_every: 10,
                 print_every,
+                on_tick: None,
             };
             eprintln!("controller on {prefix}/robot/*: waiting for robot/state");
             let s = realtime::run(&mut controller, &cfg)?;
@@ -241,6 +251,20 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 s.expert_switches,
                 realtime::fault_report(&s.faults),
             );
+            if cfg.record.is_some() || s.side.records_dropped > 0 {
+                println!(
+                    "recording: {} records written, {} dropped{}",
+                    s.side.records_written,
+                    s.side.records_dropped,
+                    s.side.recording_error.as_deref().map_or(String::new(), |e| format!(" ({e})"))
+                );
+            }
+            if s.input_failures + s.telemetry_failures + s.side.lines_dropped > 0 {
+                println!(
+                    "side I/O: {} objects/teleop receive failures, {} telemetry publish failures, {} status lines dropped",
+                    s.input_failures, s.telemetry_failures, s.side.lines_dropped
+                );
+            }
             if let Some(path) = latency_plot {
                 let n = s.latency.count().max(1) as f64;
                 let points: Vec<(f64, f64)> =
@@ -285,9 +309,18 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 )
                 .into());
             }
+            // The controller's state carries from tick to tick: a replay is
+            // only exact up to the first record the recorder dropped.
+            let whole = records.iter().enumerate().position(|(i, r)| r.tick != i as u64 + 1).unwrap_or(records.len());
+            if whole < records.len() {
+                println!(
+                    "the recording has a gap after tick {whole} (records were dropped while recording); replaying the {whole} ticks before it"
+                );
+            }
+            let records = &records[..whole];
             let mut first_mismatch = None;
             let mut mismatches = 0usize;
-            for r in &records {
+            for r in records {
                 let cmd = controller.tick(&TickInput { state: &r.state, objects: &r.objects, teleop: &r.teleop });
                 if bytes_of(&cmd) != bytes_of(&r.cmd) {
                     mismatches += 1;
@@ -308,6 +341,24 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
     }
 }
 
+/// The monitor's text for the loop's I/O conditions (empty when none).
+fn io_flags(bits: u8, records_dropped: u32) -> String {
+    use scoop_toss::controller::side::io_status as io;
+    let names = [
+        (io::RECORDING_FAILED, "recording failed"),
+        (io::RECORDS_DROPPED, "records dropped"),
+        (io::LINES_DROPPED, "status lines dropped"),
+        (io::INPUT_FAILED, "objects/teleop input failed"),
+        (io::TELEMETRY_FAILED, "telemetry failed"),
+    ];
+    let set: Vec<String> = names
+        .iter()
+        .filter(|(b, _)| bits & b != 0)
+        .map(|(b, n)| if *b == io::RECORDS_DROPPED { format!("{n} {records_dropped}") } else { (*n).into() })
+        .collect();
+    if set.is_empty() { String::new() } else { format!("  io [{}]", set.join(", ")) }
+}
+
 fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>> {
     use scoop_toss::controller::Fault;
     use scoop_toss::ipc::{node, open_pubsub, receive_newest};
@@ -318,19 +369,7 @@ fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>>
         .subscriber_builder()
         .create()
         .map_err(|e| format!("telemetry subscriber: {e:?}"))?;
-    let mut t = TelemetryMsg {
-        sequence: 0,
-        ticks: 0,
-        latency_p50_ns: 0,
-        latency_p99_ns: 0,
-        latency_max_ns: 0,
-        deadline_misses: 0,
-        expert_switches: 0,
-        faults: [0; 6],
-        mode: 0,
-        expert: 255,
-        _pad: [0; 6],
-    };
+    let mut t = TelemetryMsg::ZERO;
     let mut seen = 0u64;
     let mut last = 0u64;
     eprintln!("watching {}", names.telemetry);
@@ -343,8 +382,9 @@ fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>>
                 .filter(|f| t.faults[**f as usize] > 0)
                 .map(|f| format!("{} {}", f.name(), t.faults[*f as usize]))
                 .collect();
+            let io = io_flags(t.io_status, t.records_dropped);
             println!(
-                "tick {:>8}  mode {}  expert {}  latency p50 {:>6.1} us  p99 {:>6.1} us  max {:>7.1} us  misses {}  switches {}  faults [{}]",
+                "tick {:>8}  mode {}  expert {}  latency p50 {:>6.1} us  p99 {:>6.1} us  max {:>7.1} us  misses {}  switches {}  faults [{}]{io}",
                 t.ticks,
                 t.mode,
                 t.expert,
