@@ -168,7 +168,10 @@ fn udp_peer(sock: UdpSocket, spin: bool, int8: bool, with_controller: bool) -> s
             &model(Role::ScoopToss, int8),
         )
         .unwrap();
-        let mut c = Controller::new(policy, ControllerConfig { mode: RunMode::Auto, auto_start: true });
+        let mut c = Controller::new(
+            policy,
+            ControllerConfig { mode: RunMode::Auto, auto_start: true, ..ControllerConfig::default() },
+        );
         sock.set_nonblocking(spin).unwrap();
         let objects = objects();
         let mut buf = [0u8; 512];

@@ -68,6 +68,27 @@ pub fn scoop_center_from_joints(q: &[f32; crate::robot::NUM_JOINTS]) -> Point3<f
     scoop_center([q[j], q[j + 1], q[j + 2]])
 }
 
+/// Scoop tip (the far end of the floor, its lip) in the base frame at the
+/// default pose, m.
+pub fn default_scoop_tip() -> [f32; 3] {
+    let j = Leg::FrontRight.first_joint();
+    let d = crate::robot::DEFAULT_POSE;
+    let calf = leg_poses(Leg::FrontRight, [d[j], d[j + 1], d[j + 2]]).calf;
+    let (m, f, s) = (scoop::MOUNT, scoop::FLOOR_DIR, scoop::SIDE_WIDTH);
+    let p = calf * Point3::new(m[0] + f[0] * s, m[1] + f[1] * s, m[2] + f[2] * s);
+    [p.x, p.y, p.z]
+}
+
+/// Where an object should lie for scoop_toss, horizontally in the base
+/// frame (x ahead, y left), m: 5 cm ahead of [`default_scoop_tip`], the
+/// centre of scoop_toss's training placements. The approach expert's
+/// arrival rule and the hand-over selector ([`crate::handover`]) both aim
+/// the object here.
+pub fn ready_point() -> [f32; 2] {
+    let tip = default_scoop_tip();
+    [tip[0] + 0.05, tip[1]]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -60,6 +60,9 @@ pub enum Selection {
     Meta,
     /// A fixed expert; the meta network is skipped.
     Forced(Expert),
+    /// The hand-over selector ([`crate::handover`]; an option beside the
+    /// paper's meta-policy); the meta network is skipped.
+    Handover,
 }
 
 /// What one tick of the hierarchy produced.
@@ -197,6 +200,7 @@ pub struct HierarchicalPolicy {
     meta: PolicyNetwork,
     approach: PolicyNetwork,
     scoop_toss: PolicyNetwork,
+    handover: crate::handover::Handover,
 }
 
 /// Precision of a set of model files.
@@ -248,6 +252,7 @@ impl HierarchicalPolicy {
             meta: PolicyNetwork::with_isa(meta, Role::Meta, isa)?,
             approach: PolicyNetwork::with_isa(approach, Role::Approach, isa)?,
             scoop_toss: PolicyNetwork::with_isa(scoop_toss, Role::ScoopToss, isa)?,
+            handover: crate::handover::Handover::new(Default::default()),
         })
     }
 
@@ -263,6 +268,7 @@ impl HierarchicalPolicy {
             meta: PolicyNetwork::with_precision(meta, Role::Meta, precision)?,
             approach: PolicyNetwork::with_precision(approach, Role::Approach, precision)?,
             scoop_toss: PolicyNetwork::with_precision(scoop_toss, Role::ScoopToss, precision)?,
+            handover: crate::handover::Handover::new(Default::default()),
         })
     }
 
@@ -278,6 +284,7 @@ impl HierarchicalPolicy {
     pub fn step(&mut self, obs: &Observation, selection: Selection) -> PolicyOutput {
         let (expert, meta_logits) = match selection {
             Selection::Forced(e) => (e, None),
+            Selection::Handover => (self.handover.choose(obs), None),
             Selection::Meta => {
                 let mut logits = [0.0f32; 2];
                 self.meta.run(obs, &mut logits);
@@ -290,6 +297,18 @@ impl HierarchicalPolicy {
             Expert::ScoopToss => self.scoop_toss.run(obs, &mut action),
         }
         PolicyOutput { expert, action, meta_logits }
+    }
+
+    /// The hand-over selector's rule ([`Selection::Handover`]); its state
+    /// starts over.
+    pub fn set_handover_rule(&mut self, rule: crate::handover::HandoverRule) {
+        self.handover = crate::handover::Handover::new(rule);
+    }
+
+    /// Puts the hand-over selector back to approach's turn (a new episode,
+    /// a fault, a mode change).
+    pub fn reset_handover(&mut self) {
+        self.handover.reset();
     }
 
     /// Evicts all three networks' weights from the CPU caches (benchmarks).

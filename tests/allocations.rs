@@ -119,7 +119,10 @@ fn controller_ticks_and_recording_allocate_nothing() {
         &model(Role::ScoopToss, true, 3),
     )
     .unwrap();
-    let mut c = Controller::new(policy, ControllerConfig { mode: RunMode::Auto, auto_start: true });
+    let mut c = Controller::new(
+        policy,
+        ControllerConfig { mode: RunMode::Auto, auto_start: true, ..ControllerConfig::default() },
+    );
     let dir = tempfile::tempdir().unwrap();
     let header = Header {
         layout_version: scoop_toss::messages::LAYOUT_VERSION,
@@ -200,7 +203,10 @@ fn the_realtime_loop_with_recording_allocates_nothing() {
         &model(Role::ScoopToss, true, 3),
     )
     .unwrap();
-    let mut c = Controller::new(policy, ControllerConfig { mode: RunMode::Auto, auto_start: true });
+    let mut c = Controller::new(
+        policy,
+        ControllerConfig { mode: RunMode::Auto, auto_start: true, ..ControllerConfig::default() },
+    );
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("loop.rec");
     let header = Header {

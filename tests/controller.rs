@@ -19,7 +19,7 @@ fn model(role: Role, seed: u64) -> Model {
 fn controller(mode: RunMode) -> Controller {
     let p =
         HierarchicalPolicy::new(&model(Role::Meta, 1), &model(Role::Approach, 2), &model(Role::ScoopToss, 3)).unwrap();
-    Controller::new(p, ControllerConfig { mode, auto_start: true })
+    Controller::new(p, ControllerConfig { mode, auto_start: true, ..ControllerConfig::default() })
 }
 
 fn state(seq: u64) -> RobotStateMsg {

@@ -109,6 +109,10 @@ enum Cmd {
         /// Service name prefix (default: unique per run).
         #[arg(long)]
         prefix: Option<String>,
+        /// Who picks the expert: the meta-policy network (the paper) or the
+        /// hand-over selector (`src/handover.rs`).
+        #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
+        selector: SelectorArg,
     },
     /// The simulator as the robot side of the iceoryx2 link (pair it with
     /// `scoop-controller run`).
@@ -144,6 +148,10 @@ enum Cmd {
         /// Service name prefix.
         #[arg(long, default_value = "scoop")]
         prefix: String,
+        /// Who picks the expert: the meta-policy network (the paper) or the
+        /// hand-over selector (`src/handover.rs`).
+        #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
+        selector: SelectorArg,
     },
     /// Write the URDF generated from the model.
     Urdf {
@@ -157,6 +165,24 @@ enum Cmd {
     Export(scoop_sim::train::ExportCli),
     /// Evaluate an expert (f32 and int8 through the runtime's kernels).
     Eval(scoop_sim::eval::EvalCli),
+}
+
+/// Expert selector on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SelectorArg {
+    /// The meta-policy network.
+    Meta,
+    /// The hand-over selector.
+    Handover,
+}
+
+impl From<SelectorArg> for scoop_toss::controller::Selector {
+    fn from(s: SelectorArg) -> Self {
+        match s {
+            SelectorArg::Meta => scoop_toss::controller::Selector::Meta,
+            SelectorArg::Handover => scoop_toss::controller::Selector::Handover,
+        }
+    }
 }
 
 /// Model precision on the command line.
@@ -386,7 +412,7 @@ fn main() {
                 }
             }
         }
-        Cmd::Collect { models, precision, objects, episodes, seed, prefix } => {
+        Cmd::Collect { models, precision, objects, episodes, seed, prefix, selector } => {
             let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
             let precision_name = scoop_toss::policy::Precision::from(precision).name();
             // Refuse early, with the reason, if the models are not there.
@@ -398,6 +424,7 @@ fn main() {
             let exe = std::env::current_exe().expect("own executable path");
             let mut controller = std::process::Command::new(exe)
                 .args(["controller", "--models", &models, "--precision", precision_name, "--prefix", &prefix])
+                .args(["--selector", scoop_toss::controller::Selector::from(selector).name()])
                 .spawn()
                 .expect("start the controller process");
             println!("controller process {} paired with the simulator on {prefix}/robot/*", controller.id());
@@ -447,9 +474,9 @@ fn main() {
                 std::process::exit(1);
             }
         }
-        Cmd::Controller { models, precision, prefix } => {
+        Cmd::Controller { models, precision, prefix, selector } => {
             use scoop_toss::controller::realtime::{LoopConfig, Sync, Wake};
-            let cfg = scoop_toss::controller::ControllerConfig::default();
+            let cfg = scoop_toss::controller::ControllerConfig { selector: selector.into(), ..Default::default() };
             let (mut controller, _, _) =
                 match scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {
                     Ok(c) => c,

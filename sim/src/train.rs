@@ -1333,6 +1333,20 @@ pub fn train<T: PolicyTask>(
         settings.seed,
         trainer.env().task().describe()
     );
+    // A checkpoint restarts every episode (resumes are bit-identical only
+    // from episode starts) and with them the curriculum's cohort, which
+    // completes only when its slowest episode ends: after a level change
+    // the episodes running then end first, so up to two time limits.
+    let between = drive.checkpoint_every as f32 * settings.steps_per_env as f32 * scoop_toss::robot::CONTROL_DT;
+    let limit = 2.0 * trainer.env().task().scene().episode.timeout;
+    if between < limit {
+        println!(
+            "warning: checkpoints every {between:.1} s of episode time restart every episode, sooner than twice the \
+             episode time limit ({limit} s): curriculum decisions need every episode of a cohort to end, so a curriculum may never move; \
+             use --checkpoint-every {} or more",
+            (limit / (settings.steps_per_env as f32 * scoop_toss::robot::CONTROL_DT)).ceil()
+        );
+    }
     let t0 = Instant::now();
     let mut csv = std::fs::OpenOptions::new().append(true).open(paths.csv()).map_err(|e| e.to_string())?;
     while trainer.iteration() < drive.iterations {

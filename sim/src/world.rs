@@ -794,15 +794,10 @@ impl Core {
     }
 }
 
-/// Scoop tip (far end of the floor) in the base frame at the default pose.
+/// Scoop tip (far end of the floor) in the base frame at the default pose
+/// ([`scoop_toss::kinematics::default_scoop_tip`]).
 pub fn default_scoop_tip_in_base() -> [f32; 3] {
-    let j = Leg::FrontRight.first_joint();
-    let calf = leg_poses(Leg::FrontRight, [DEFAULT_POSE[j], DEFAULT_POSE[j + 1], DEFAULT_POSE[j + 2]]).calf;
-    let d = scoop::FLOOR_DIR;
-    let m = scoop::MOUNT;
-    let s = scoop::SIDE_WIDTH;
-    let p = calf * nalgebra::Point3::new(m[0] + d[0] * s, m[1] + d[1] * s, m[2] + d[2] * s);
-    [p.x, p.y, p.z]
+    scoop_toss::kinematics::default_scoop_tip()
 }
 
 /// Where an object's centre rests on the scoop floor (2 mm above it, at

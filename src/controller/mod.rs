@@ -104,11 +104,33 @@ pub struct ControllerConfig {
     /// Stand up by itself when a good state arrives, and again after a
     /// cleared fault.
     pub auto_start: bool,
+    /// Who picks the expert in auto mode.
+    pub selector: Selector,
+}
+
+/// Who picks the expert in auto mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Selector {
+    /// The meta-policy network (the paper).
+    #[default]
+    Meta,
+    /// The hand-over selector ([`crate::handover`]; an option).
+    Handover,
+}
+
+impl Selector {
+    /// Name on the command line and in recordings.
+    pub fn name(self) -> &'static str {
+        match self {
+            Selector::Meta => "meta",
+            Selector::Handover => "handover",
+        }
+    }
 }
 
 impl Default for ControllerConfig {
     fn default() -> Self {
-        Self { mode: RunMode::Auto, auto_start: true }
+        Self { mode: RunMode::Auto, auto_start: true, selector: Selector::Meta }
     }
 }
 
@@ -183,6 +205,7 @@ pub struct Controller {
     cmd_sequence: u64,
     counters: Counters,
     max_step: [f32; NUM_JOINTS],
+    selector: Selector,
 }
 
 /// One tick's input: the newest samples available.
@@ -212,6 +235,7 @@ impl Controller {
             cmd_sequence: 0,
             counters: Counters::default(),
             max_step: max_step(),
+            selector: config.selector,
         }
     }
 
@@ -299,8 +323,9 @@ impl Controller {
         }
         if expert.is_none() {
             // Holding the default pose is action 0: the next policy tick must
-            // not see a stale previous action.
+            // not see a stale previous action; the hand-over starts over.
             self.prev_action = [0.0; NUM_JOINTS];
+            self.policy.reset_handover();
         }
         if expert.is_some() && self.last_expert.is_some() && expert != self.last_expert {
             self.counters.expert_switches += 1;
@@ -351,7 +376,13 @@ impl Controller {
         let (selection, target) = match run {
             RunMode::Hold => return Ok(None),
             RunMode::Auto => match nearest {
-                Some(t) => (Selection::Meta, t),
+                Some(t) => (
+                    match self.selector {
+                        Selector::Meta => Selection::Meta,
+                        Selector::Handover => Selection::Handover,
+                    },
+                    t,
+                ),
                 None => return Ok(None),
             },
             RunMode::Forced(e) => match nearest {

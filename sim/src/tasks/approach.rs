@@ -279,10 +279,10 @@ impl Arrival {
 /// Where scoop_toss wants the cube, in the trunk's heading frame (x ahead,
 /// y left, from the trunk origin), m: 5 cm ahead of the scoop tip at the
 /// default pose, the centre of its training placements
-/// ([`Placement::ScoopFront`]).
+/// ([`Placement::ScoopFront`]); the controller's hand-over uses the same
+/// point ([`scoop_toss::kinematics::ready_point`]).
 pub fn ready_point() -> [f32; 2] {
-    let tip = crate::world::default_scoop_tip_in_base();
-    [tip[0] + 0.05, tip[1]]
+    scoop_toss::kinematics::ready_point()
 }
 
 /// Object `i` relative to [`ready_point`] in the trunk's heading frame (m),

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 use scoop_toss::controller::realtime::{self, LoopConfig, RealTime, Sync, Wake};
 use scoop_toss::controller::recorder::{self, Header, bytes_of};
-use scoop_toss::controller::{Controller, ControllerConfig, RunMode, TickInput};
+use scoop_toss::controller::{Controller, ControllerConfig, RunMode, Selector, TickInput};
 use scoop_toss::messages::{LAYOUT_VERSION, ServiceNames};
 use scoop_toss::policy::{Expert, Precision};
 
@@ -78,6 +78,19 @@ struct ModelArgs {
     /// (use on hardware).
     #[arg(long)]
     no_auto_start: bool,
+    /// Who picks the expert in auto mode: the meta-policy network (the
+    /// paper), or the hand-over selector (approach until the object lies at
+    /// the ready point and the robot stands still, then scoop_toss).
+    #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
+    selector: SelectorArg,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SelectorArg {
+    /// The meta-policy network.
+    Meta,
+    /// The hand-over selector (`src/handover.rs`).
+    Handover,
 }
 
 #[derive(Subcommand)]
@@ -183,7 +196,11 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         ModeArg::Approach => RunMode::Forced(Expert::Approach),
         ModeArg::ScoopToss => RunMode::Forced(Expert::ScoopToss),
     };
-    let config = ControllerConfig { mode, auto_start: !args.no_auto_start };
+    let selector = match args.selector {
+        SelectorArg::Meta => Selector::Meta,
+        SelectorArg::Handover => Selector::Handover,
+    };
+    let config = ControllerConfig { mode, auto_start: !args.no_auto_start, selector };
     let (controller, models, lines) = scoop_toss::controller::load(&args.models, precision, config)?;
     for l in lines {
         eprintln!("{l}");
@@ -191,7 +208,12 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
     let header = Header {
         layout_version: LAYOUT_VERSION,
         record_size: recorder::RECORD_SIZE,
-        mode: format!("{mode:?}"),
+        // The selector only matters in auto mode; recordings made with the
+        // meta-policy keep the plain mode name.
+        mode: match (mode, selector) {
+            (RunMode::Auto, Selector::Handover) => format!("{mode:?}/handover"),
+            _ => format!("{mode:?}"),
+        },
         auto_start: config.auto_start,
         models,
         precision: precision.name().to_string(),

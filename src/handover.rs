@@ -1,0 +1,135 @@
+//! The hand-over selector: a small state machine that picks the expert from
+//! the observation, as an option beside the paper's meta-policy (which picks
+//! by network every tick). Approach walks until the target object lies at
+//! the ready point ([`crate::kinematics::ready_point`]) with the robot
+//! standing still near its default pose; then scoop_toss runs for its
+//! motion's length; then the rule looks again (the next target after a
+//! load, the same one after a miss).
+//!
+//! Every number it reads is in the observation the networks get (the
+//! target in the base frame, joint positions and velocities), so a
+//! meta-policy network can be trained to imitate it.
+
+use crate::observation::{JOINT_POSITIONS, JOINT_VELOCITIES, Observation, TARGET_POSITION};
+use crate::policy::Expert;
+
+/// When approach hands over, and for how long scoop_toss then runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandoverRule {
+    /// The target within this distance of the ready point (horizontal,
+    /// base frame), m.
+    pub radius: f32,
+    /// Joints within this mean |q - default pose|, rad.
+    pub pose: f32,
+    /// Joints slower than this mean |dq|, rad/s (the robot stands still).
+    pub joint_speed: f32,
+    /// Ticks scoop_toss runs once it takes over (its motion and the toss).
+    pub scoop_ticks: u32,
+    /// Ticks the target may stay within twice `radius` without the rule
+    /// being met before scoop_toss takes over anyway (a robot that stops a
+    /// little off, or never quite still).
+    pub patience_ticks: u32,
+}
+
+impl Default for HandoverRule {
+    fn default() -> Self {
+        Self { radius: 0.05, pose: 0.15, joint_speed: 0.5, scoop_ticks: 110, patience_ticks: 100 }
+    }
+}
+
+/// The selector's state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Handover {
+    /// Its rule.
+    pub rule: HandoverRule,
+    /// Ticks of scoop_toss left (0: approach's turn).
+    scoop_left: u32,
+    /// Ticks the target has been near without the rule being met.
+    near: u32,
+}
+
+impl Handover {
+    /// A selector starting in approach's turn.
+    pub fn new(rule: HandoverRule) -> Self {
+        Self { rule, scoop_left: 0, near: 0 }
+    }
+
+    /// Back to approach's turn (a new episode, a fault).
+    pub fn reset(&mut self) {
+        self.scoop_left = 0;
+        self.near = 0;
+    }
+
+    /// The expert for this tick.
+    pub fn choose(&mut self, obs: &Observation) -> Expert {
+        if self.scoop_left > 0 {
+            self.scoop_left -= 1;
+            return Expert::ScoopToss;
+        }
+        let (distance, pose, speed) = measure(obs);
+        let r = &self.rule;
+        let arrived = distance < r.radius && pose < r.pose && speed < r.joint_speed;
+        self.near = if distance < 2.0 * r.radius { self.near + 1 } else { 0 };
+        if arrived || self.near > r.patience_ticks {
+            self.near = 0;
+            self.scoop_left = r.scoop_ticks.saturating_sub(1);
+            return Expert::ScoopToss;
+        }
+        Expert::Approach
+    }
+}
+
+/// (target's distance from the ready point m, mean |q - default| rad, mean
+/// |dq| rad/s) from an observation.
+pub fn measure(obs: &Observation) -> (f32, f32, f32) {
+    let x = &obs.0;
+    let ready = crate::kinematics::ready_point();
+    let t = &x[TARGET_POSITION];
+    let distance = (t[0] - ready[0]).hypot(t[1] - ready[1]);
+    let mean_abs = |s: &[f32]| s.iter().map(|v| v.abs()).sum::<f32>() / s.len() as f32;
+    (distance, mean_abs(&x[JOINT_POSITIONS]), mean_abs(&x[JOINT_VELOCITIES]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::observation::OBS_DIM;
+
+    fn obs(target: [f32; 2], dq: f32) -> Observation {
+        let mut o = Observation([0.0; OBS_DIM]);
+        o.0[TARGET_POSITION.start] = target[0];
+        o.0[TARGET_POSITION.start + 1] = target[1];
+        for v in &mut o.0[JOINT_VELOCITIES] {
+            *v = dq;
+        }
+        o
+    }
+
+    #[test]
+    fn approach_until_arrived_then_scoop_toss_for_its_ticks() {
+        let rule = HandoverRule { scoop_ticks: 5, ..HandoverRule::default() };
+        let mut h = Handover::new(rule);
+        let r = crate::kinematics::ready_point();
+        assert_eq!(h.choose(&obs([1.0, 0.0], 0.0)), Expert::Approach, "far");
+        assert_eq!(h.choose(&obs(r, 2.0)), Expert::Approach, "at the point but still walking");
+        let picks: Vec<Expert> = (0..6).map(|_| h.choose(&obs(r, 0.0))).collect();
+        assert!(picks[..5].iter().all(|&e| e == Expert::ScoopToss), "{picks:?}");
+        assert_eq!(picks[5], Expert::ScoopToss, "still arrived: scoops again");
+        // The motion moves the cube away: scoop_toss keeps its ticks.
+        let mut h = Handover::new(rule);
+        assert_eq!(h.choose(&obs(r, 0.0)), Expert::ScoopToss);
+        let during: Vec<Expert> = (0..4).map(|_| h.choose(&obs([2.0, 2.0], 3.0))).collect();
+        assert!(during.iter().all(|&e| e == Expert::ScoopToss));
+        assert_eq!(h.choose(&obs([2.0, 2.0], 3.0)), Expert::Approach, "its ticks are over");
+    }
+
+    #[test]
+    fn a_robot_that_hovers_near_the_point_gets_scoop_toss_after_its_patience() {
+        let rule = HandoverRule { patience_ticks: 3, ..HandoverRule::default() };
+        let mut h = Handover::new(rule);
+        let r = crate::kinematics::ready_point();
+        let near = obs([r[0] + 0.07, r[1]], 2.0);
+        let picks: Vec<Expert> = (0..4).map(|_| h.choose(&near)).collect();
+        assert_eq!(picks, [Expert::Approach, Expert::Approach, Expert::Approach, Expert::ScoopToss]);
+    }
+}
