@@ -379,7 +379,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             f(ticks);
         }
     }
-    let side = side.finish(Duration::from_millis(200));
+    let side = side.finish(Duration::from_secs(2));
     let c = controller.counters();
     Ok(Summary {
         ticks,

@@ -16,9 +16,10 @@
 //!   blocked write only delays or loses lines.
 //!
 //! What a stop leaves on disk: on a clean stop (signal, tick limit) every
-//! record the queue accepted; on a kill or a crash, the records up to the
-//! recorder's last flush, which it does whenever its queue runs empty (in
-//! practice all but the last few milliseconds).
+//! record the queue accepted, unless the writes are blocked (then the stop
+//! waits a bounded time and says what is lost); on a kill or a crash, the
+//! records up to the recorder's last flush, which it does whenever its
+//! queue runs empty (in practice all but the last few milliseconds).
 
 use std::io::Write;
 use std::sync::Arc;
@@ -230,23 +231,24 @@ impl Side {
     }
 
     /// Stops the threads: the recorder writes what its queue holds and
-    /// flushes; the printer gets up to `printer_wait` to print its queue (a
-    /// printer blocked on a full stderr is left behind, not waited for).
-    pub fn finish(mut self, printer_wait: Duration) -> SideReport {
+    /// flushes, the printer prints its queue; each gets up to `wait`. A
+    /// thread blocked longer (a write to a stalled pipe or disk, a full
+    /// stderr) is left behind, not waited for: its records count as
+    /// dropped and the report says so.
+    pub fn finish(mut self, wait: Duration) -> SideReport {
         self.shared.stop.store(true, Ordering::Release);
-        let recording_error = self.recorder.take().and_then(|h| {
-            h.thread().unpark();
-            h.join().unwrap_or_else(|_| Some("the recorder thread panicked".into()))
-        });
+        let deadline = Instant::now() + wait;
+        let recording_error = match self.recorder.take().map(|h| join_by(h, deadline)) {
+            None => None,
+            Some(Some(Ok(e))) => e,
+            Some(Some(Err(_))) => Some("the recorder thread panicked".into()),
+            Some(None) => Some(format!(
+                "the recording's writes were still blocked {} ms after the stop; its last records are lost",
+                wait.as_millis()
+            )),
+        };
         if let Some(h) = self.printer.take() {
-            h.thread().unpark();
-            let t0 = Instant::now();
-            while !h.is_finished() && t0.elapsed() < printer_wait {
-                std::thread::sleep(Duration::from_millis(1));
-            }
-            if h.is_finished() {
-                let _ = h.join();
-            }
+            let _ = join_by(h, deadline + Duration::from_millis(50));
         }
         SideReport {
             records_written: self.shared.records_written.load(Ordering::Acquire),
@@ -255,6 +257,15 @@ impl Side {
             recording_error,
         }
     }
+}
+
+/// Joins `h` if it finishes by `deadline`; `None` if it is still running.
+fn join_by<T>(h: JoinHandle<T>, deadline: Instant) -> Option<std::thread::Result<T>> {
+    h.thread().unpark();
+    while !h.is_finished() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    h.is_finished().then(|| h.join())
 }
 
 /// The recorder thread: writes until stopped and drained; flushes whenever
@@ -390,5 +401,31 @@ mod tests {
         let err = report.recording_error.expect("the error is reported");
         assert!(err.contains("No space left"), "{err}");
         assert!(report.records_dropped > 0);
+    }
+
+    #[test]
+    fn a_stalled_writer_costs_the_caller_nothing_and_the_stop_is_bounded() {
+        use std::os::unix::fs::OpenOptionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("stalled");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        // A reader that never reads: the pipe fills and the writer blocks.
+        let _reader = std::fs::OpenOptions::new().read(true).custom_flags(libc::O_NONBLOCK).open(&fifo).unwrap();
+        let mut side = Side::start(Some(Recorder::create(&fifo, &header()).unwrap())).unwrap();
+        let n = 3 * RECORD_QUEUE as u64;
+        for t in 1..=n {
+            side.record(rec(t));
+            if t % 500 == 0 {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+        }
+        assert!(side.records_dropped() > 0, "the queue filled behind the blocked writer");
+        assert_ne!(side.io_status() & io_status::RECORDS_DROPPED, 0);
+        let report = side.finish(Duration::from_millis(100));
+        let err = report.recording_error.expect("the blocked stop is reported");
+        assert!(err.contains("still blocked"), "{err}");
+        assert!(report.records_written < n);
     }
 }
