@@ -389,3 +389,53 @@ fn a_closed_or_full_stderr_does_not_stop_the_loop() {
         assert_eq!(field(&summary, "answered"), 1500, "stderr {name}: {summary}");
     }
 }
+
+/// The robot side in this process: states every 20 ms until it stops
+/// publishing; returns the time from its last state to the first damping
+/// command (stale link) the controller sends.
+fn time_to_damping(prefix: &str) -> Duration {
+    use scoop_toss::ipc::{RobotPorts, publish, receive_newest};
+    use scoop_toss::messages::{JointCmdMsg, ObjectEntry, ObjectsMsg, RobotStateMsg, ServiceNames};
+    use scoop_toss::observation::RobotState;
+    let ports = RobotPorts::open("stale-test-robot", &ServiceNames::new(prefix)).unwrap();
+    let mut objects = ObjectsMsg::EMPTY;
+    objects.count = 1;
+    objects.objects[0] = ObjectEntry { position: [1.0, 0.3, -0.28], collected: 0 };
+    let mut cmd = JointCmdMsg::ZERO;
+    let mut last = std::time::Instant::now();
+    // 3 s of states: the stand-up (2 s) and some auto ticks.
+    for seq in 1..=150u64 {
+        publish(&ports.objects, objects).unwrap();
+        ports.publish_state(RobotStateMsg::from_state(seq, 0, &RobotState::standing(), 0)).unwrap();
+        last = std::time::Instant::now();
+        std::thread::sleep(Duration::from_millis(20));
+        while receive_newest(&ports.joint_cmd, &mut cmd).unwrap() {}
+    }
+    assert_eq!(cmd.mode, 3, "running auto before the link goes silent");
+    loop {
+        if receive_newest(&ports.joint_cmd, &mut cmd).unwrap() && cmd.fault_flags & Fault::Stale.bit() != 0 {
+            return last.elapsed();
+        }
+        assert!(last.elapsed() < Duration::from_secs(2), "no damping command after the link went silent");
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
+#[test]
+fn a_silent_link_is_damped_within_three_periods_in_both_wake_modes() {
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    for wake in ["event", "busy-poll"] {
+        let p = prefix(&format!("stale-{wake}"));
+        let ctl = controller(dir.path(), &p, &["--wake", wake]);
+        std::thread::sleep(Duration::from_millis(300));
+        let t = time_to_damping(&p);
+        let ctl = terminate(ctl);
+        assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
+        eprintln!("{wake}: damping {t:?} after the last state");
+        // The rule: stale 3 periods (60 ms) after the last state; the slack
+        // is the robot side's own polling and scheduling.
+        assert!(t >= Duration::from_millis(55), "{wake}: damped after {t:?}, before the link was stale");
+        assert!(t <= Duration::from_millis(75), "{wake}: damped {t:?} after the last state (rule: 60 ms)");
+    }
+}

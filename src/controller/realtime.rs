@@ -246,11 +246,20 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
     let period = Duration::from_secs_f32(CONTROL_DT);
     let mut telemetry_seq = 0u64;
     let mut ticks = 0u64;
-    let mut silent_periods = 0u32;
+    // Lockstep: when the last state came; the link is stale STALE_TICKS
+    // periods after it.
+    let mut last_state_at = Instant::now();
+    let stale_after = period * STALE_TICKS;
     let mut last_print = Instant::now();
 
     while !stop.load(Ordering::Relaxed) && cfg.max_ticks.is_none_or(|m| ticks < m) {
-        // Wait for the next tick's reason to run.
+        // Wait for the next tick's reason to run. Lockstep waits one period
+        // at most, and no longer than the moment the link turns stale, so
+        // the damping command goes out on time.
+        let wait = match last_state_at.checked_add(stale_after).and_then(|t| t.checked_duration_since(Instant::now())) {
+            Some(left) if state.sequence != 0 && !left.is_zero() => left.min(period),
+            _ => period,
+        };
         let got_state = match cfg.sync {
             Sync::FreeRun => {
                 deadline.sleep();
@@ -260,9 +269,9 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
                 Wake::BusyPoll => {
                     let t0 = Instant::now();
                     let mut got = false;
-                    // Spin, but tick anyway after one period without a state,
+                    // Spin, but tick anyway after the wait without a state,
                     // so a dead peer is detected as stale.
-                    while !got && t0.elapsed() < period && !stop.load(Ordering::Relaxed) {
+                    while !got && t0.elapsed() < wait && !stop.load(Ordering::Relaxed) {
                         got = receive_newest(&ports.state, &mut state)?;
                         if !got {
                             core::hint::spin_loop();
@@ -273,7 +282,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
                 Wake::Event => {
                     let mut got = receive_newest(&ports.state, &mut state)?;
                     if !got {
-                        wait_event(&ports.state_ready, period)?;
+                        wait_event(&ports.state_ready, wait)?;
                         got = receive_newest(&ports.state, &mut state)?;
                     }
                     got
@@ -284,15 +293,15 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             break;
         }
         // Lockstep ticks once per state, so a run is deterministic whatever
-        // the timing. A silent link ticks only after more than STALE_TICKS
-        // periods, with the last state marked stale (damping at once).
+        // the timing. A silent link ticks once STALE_TICKS periods have
+        // passed since the last state, and every period after, with the last
+        // state marked stale (damping at once).
         let mut input_state = state;
         if cfg.sync == Sync::Lockstep {
             if got_state {
-                silent_periods = 0;
+                last_state_at = Instant::now();
             } else {
-                silent_periods += 1;
-                if state.sequence == 0 || silent_periods <= STALE_TICKS {
+                if state.sequence == 0 || last_state_at.elapsed() < stale_after {
                     continue;
                 }
                 input_state.status |= status::STALE_LINK;
