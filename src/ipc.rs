@@ -38,18 +38,19 @@ pub enum IpcError {
         reason: String,
     },
     /// Opening a service or port failed (e.g. the peer uses another layout).
-    #[error(
-        "cannot open {service:?} for {type_name} ({size} bytes): {reason} (a peer built with another message layout version?)"
-    )]
+    #[error("cannot open {service:?} for {type_name} ({size} bytes): {reason}{hint}")]
     Open {
         /// Service name.
         service: String,
-        /// The payload type this build uses.
+        /// The payload's iceoryx2 type name this build uses (versioned, e.g.
+        /// `scoop_toss::RobotStateMsg/v1`: the name both sides must give).
         type_name: &'static str,
         /// Its size.
         size: usize,
         /// iceoryx2's error.
         reason: String,
+        /// What that error usually means here (may be empty).
+        hint: String,
     },
     /// Sending or receiving failed.
     #[error("{0}")]
@@ -72,12 +73,51 @@ fn service_name(name: &str) -> Result<ServiceName, IpcError> {
     ServiceName::new(name).map_err(|e| IpcError::Name { name: name.into(), reason: format!("{e:?}") })
 }
 
-fn open_err<T>(service: &str, e: impl Debug) -> IpcError {
+/// The service settings every peer must use (README, "Pairing a robot
+/// side"): publish-subscribe services keep the newest sample for a late
+/// subscriber and drop the oldest when a subscriber falls behind.
+pub mod settings {
+    /// Samples a new subscriber gets from before it subscribed.
+    pub const HISTORY_SIZE: usize = 1;
+    /// Samples a subscriber's buffer holds (the oldest dropped when full).
+    pub const SUBSCRIBER_BUFFER: usize = 4;
+    /// Publishers per publish-subscribe service.
+    pub const MAX_PUBLISHERS: usize = 4;
+    /// Subscribers per publish-subscribe service.
+    pub const MAX_SUBSCRIBERS: usize = 8;
+    /// Nodes per service (both kinds).
+    pub const MAX_NODES: usize = 16;
+    /// The largest event id of the event services (one id: 0).
+    pub const EVENT_ID_MAX: usize = 1;
+    /// Notifiers per event service.
+    pub const MAX_NOTIFIERS: usize = 4;
+    /// Listeners per event service.
+    pub const MAX_LISTENERS: usize = 4;
+}
+
+fn open_err<T: ZeroCopySend>(service: &str, e: impl Debug) -> IpcError {
+    use settings::*;
+    let reason = format!("{e:?}");
+    let hint = if reason.contains("IncompatibleTypes") {
+        " (the peer's payload has another type name or layout: both sides must use the versioned type name above)"
+            .to_string()
+    } else if reason.contains("DoesNotSupport") || reason.contains("IncompatibleOverflow") {
+        format!(
+            " (the service exists with other settings, e.g. created by a peer with iceoryx2's defaults: every peer \
+             must use history {HISTORY_SIZE}, subscriber buffer {SUBSCRIBER_BUFFER}, safe overflow on, at most \
+             {MAX_PUBLISHERS} publishers, {MAX_SUBSCRIBERS} subscribers and {MAX_NODES} nodes; event services event \
+             id max {EVENT_ID_MAX}, {MAX_NOTIFIERS} notifiers, {MAX_LISTENERS} listeners)"
+        )
+    } else {
+        String::new()
+    };
     IpcError::Open {
         service: service.into(),
-        type_name: core::any::type_name::<T>(),
+        // SAFETY: `type_name` only reads the name the derive attribute gave.
+        type_name: unsafe { <T as ZeroCopySend>::type_name() },
         size: core::mem::size_of::<T>(),
-        reason: format!("{e:?}"),
+        reason,
+        hint,
     }
 }
 
@@ -90,12 +130,12 @@ pub fn open_pubsub<T: Debug + ZeroCopySend + Copy + 'static>(
 ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<Svc, T, ()>, IpcError> {
     node.service_builder(&service_name(name)?)
         .publish_subscribe::<T>()
-        .history_size(1)
-        .subscriber_max_buffer_size(4)
+        .history_size(settings::HISTORY_SIZE)
+        .subscriber_max_buffer_size(settings::SUBSCRIBER_BUFFER)
         .enable_safe_overflow(true)
-        .max_publishers(4)
-        .max_subscribers(8)
-        .max_nodes(16)
+        .max_publishers(settings::MAX_PUBLISHERS)
+        .max_subscribers(settings::MAX_SUBSCRIBERS)
+        .max_nodes(settings::MAX_NODES)
         .open_or_create()
         .map_err(|e| open_err::<T>(name, e))
 }
@@ -108,10 +148,10 @@ pub fn open_event(
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, IpcError> {
     node.service_builder(&service_name(name)?)
         .event()
-        .event_id_max_value(1)
-        .max_notifiers(4)
-        .max_listeners(4)
-        .max_nodes(16)
+        .event_id_max_value(settings::EVENT_ID_MAX)
+        .max_notifiers(settings::MAX_NOTIFIERS)
+        .max_listeners(settings::MAX_LISTENERS)
+        .max_nodes(settings::MAX_NODES)
         .open_or_create()
         .map_err(|e| open_err::<u8>(name, e))
 }

@@ -75,7 +75,7 @@ pub mod status {
     /// starts by itself, no memory of the last action or target.
     pub const EPISODE_START: u32 = 1 << 3;
     /// Never sent by a peer: the controller's lockstep loop sets it on its
-    /// copy of the last state when the link has been silent for more than
+    /// copy of the last state once the link has been silent for
     /// [`crate::controller::STALE_TICKS`] periods, so the tick (and a
     /// recording of it) sees the staleness without a clock.
     pub const STALE_LINK: u32 = 1 << 31;

@@ -439,3 +439,49 @@ fn a_silent_link_is_damped_within_three_periods_in_both_wake_modes() {
         assert!(t <= Duration::from_millis(75), "{wake}: damped {t:?} after the last state (rule: 60 ms)");
     }
 }
+
+#[test]
+fn a_peer_that_created_the_services_with_iceoryx2_defaults_gets_the_settings_in_the_error() {
+    use iceoryx2::prelude::*;
+    let p = prefix("defaults");
+    let node = scoop_toss::ipc::node("defaults-test").unwrap();
+    let names = scoop_toss::messages::ServiceNames::new(&p);
+    let name = ServiceName::new(&names.state).unwrap();
+    let _svc = node.service_builder(&name).publish_subscribe::<scoop_toss::messages::RobotStateMsg>().create().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let out = wait_with_timeout(controller(dir.path(), &p, &["--max-ticks", "5"]), 30);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("scoop_toss::RobotStateMsg/v1"), "the versioned type name: {err}");
+    assert!(err.contains("other settings") && err.contains("history 1"), "the settings to use: {err}");
+    assert!(!err.contains("another type name or layout"), "not a layout problem: {err}");
+}
+
+#[test]
+fn the_controller_says_it_is_ready_with_a_telemetry_sample_of_sequence_zero() {
+    use scoop_toss::ipc::{node, open_pubsub, receive_newest};
+    use scoop_toss::messages::{ServiceNames, TelemetryMsg};
+    let dir = tempfile::tempdir().unwrap();
+    models(dir.path());
+    let p = prefix("ready");
+    let ctl = controller(dir.path(), &p, &[]);
+    // A robot side that subscribes after the controller started still gets
+    // the ready sample (history 1).
+    std::thread::sleep(Duration::from_millis(500));
+    let n = node("ready-test").unwrap();
+    let sub = open_pubsub::<TelemetryMsg>(&n, &ServiceNames::new(&p).telemetry)
+        .unwrap()
+        .subscriber_builder()
+        .create()
+        .unwrap();
+    let mut t = TelemetryMsg { sequence: u64::MAX, ..TelemetryMsg::ZERO };
+    let t0 = std::time::Instant::now();
+    while !receive_newest(&sub, &mut t).unwrap() {
+        assert!(t0.elapsed() < Duration::from_secs(10), "no ready sample");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let ctl = terminate(ctl);
+    assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
+    assert_eq!((t.sequence, t.ticks), (0, 0), "the ready sample");
+}

@@ -292,6 +292,12 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 4)]
     #[serde(default)]
     pub arrival_levels: u32,
+    /// Option (approach): weight of the arrival rule's penalty near the
+    /// object (pose error plus trunk speed, see
+    /// `tasks::approach::Arrival::shaping`; 0: none).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub arrival_shaping: f32,
     /// Option (approach): success rate that tightens the arrival limits.
     #[arg(long, default_value_t = 0.7)]
     #[serde(default)]
@@ -373,6 +379,7 @@ impl RunSettings {
                     levels: if staged { self.arrival_levels } else { 0 },
                     threshold: self.arrival_threshold,
                     min_episodes: self.curriculum_episodes.unwrap_or(500),
+                    shaping: self.arrival_shaping,
                 }
             }),
             ..ApproachOptions::default()

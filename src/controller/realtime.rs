@@ -22,6 +22,7 @@ use super::{Controller, Fault, STALE_TICKS, TickInput};
 use crate::ipc::{ControllerPorts, IpcError, publish, receive_newest, wait_event};
 use crate::messages::{ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg, status};
 use crate::robot::CONTROL_DT;
+use iceoryx2::port::update_connections::UpdateConnections;
 
 /// How the loop is clocked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -224,6 +225,10 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
     }
     crate::ipc::cleanup_dead_nodes();
     let ports = ControllerPorts::open(&cfg.node_name, &cfg.names)?;
+    // The ready signal of the handshake: one telemetry sample with sequence
+    // 0 once every port is open (history 1 keeps it for a robot side that
+    // subscribes later).
+    publish(&ports.telemetry, TelemetryMsg { mode: controller.mode().code(), ..TelemetryMsg::ZERO })?;
     let recorder = match &cfg.record {
         Some((path, header)) => Some(
             Recorder::create(path, header)
@@ -301,7 +306,14 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             if got_state {
                 last_state_at = Instant::now();
             } else {
-                if state.sequence == 0 || last_state_at.elapsed() < stale_after {
+                if state.sequence == 0 {
+                    // Until a robot side talks, deliver the ready sample to
+                    // telemetry subscribers that arrived since (iceoryx2
+                    // hands history over on a publisher's update).
+                    let _ = ports.telemetry.update_connections();
+                    continue;
+                }
+                if last_state_at.elapsed() < stale_after {
                     continue;
                 }
                 input_state.status |= status::STALE_LINK;

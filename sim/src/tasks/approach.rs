@@ -253,7 +253,15 @@ pub struct Arrival {
     pub threshold: f32,
     /// Episodes pooled before each decision.
     pub min_episodes: u64,
+    /// Weight of a penalty near the object (0: none, the success bonus
+    /// alone): `-shaping * (pose error + trunk speed) * exp(-(d / 0.15 m)^2)`
+    /// per step, `d` the object's distance from the ready point, so the
+    /// last steps toward the object pay for stopping in the default stance.
+    pub shaping: f32,
 }
+
+/// Length scale of [`Arrival::shaping`], m.
+pub const SHAPING_RANGE: f32 = 0.15;
 
 impl Arrival {
     /// (distance, speed, pose) limits at `level`, linear from the start
@@ -426,7 +434,15 @@ impl Task for Approach {
         // A fall is penalized on the step it ends the episode (or on every
         // fallen step when falls do not terminate).
         let success = self.succeeded(ctx);
-        let reward = self.shaped_reward(&terms, ctx.info.fallen, success);
+        let mut reward = self.shaped_reward(&terms, ctx.info.fallen, success);
+        if let (Some(a), Some(i)) = (self.options.arrival, ctx.info.target)
+            && a.shaping != 0.0
+        {
+            let (e, speed) = arrival_error(ctx.world, i);
+            let near = (-(e[0].hypot(e[1]) / SHAPING_RANGE).powi(2)).exp();
+            let r = -a.shaping * (pose_error(&ctx.info.state.q) + speed) * near;
+            reward += if self.options.dt_scale { r * CONTROL_DT } else { r };
+        }
         Outcome { reward, success }
     }
 
@@ -497,7 +513,7 @@ impl Task for Approach {
         };
         let arrival = match o.arrival {
             Some(a) => format!(
-                ", arrival: cube within {} m of the ready point, trunk below {} m/s, joints within {} rad of the default pose (from {} m, {} m/s, {} rad over {} levels at success >= {} over >= {} episodes)",
+                ", arrival: cube within {} m of the ready point, trunk below {} m/s, joints within {} rad of the default pose (from {} m, {} m/s, {} rad over {} levels at success >= {} over >= {} episodes), shaping {}",
                 a.radius,
                 a.speed,
                 a.pose,
@@ -506,7 +522,8 @@ impl Task for Approach {
                 a.start_pose,
                 a.levels,
                 a.threshold,
-                a.min_episodes
+                a.min_episodes,
+                a.shaping
             ),
             None => String::new(),
         };
@@ -702,6 +719,7 @@ mod arrival_tests {
             levels: 4,
             threshold: 0.7,
             min_episodes: 10,
+            shaping: 0.0,
         };
         assert_eq!(a.limits(0), (0.15, 1.5, f32::INFINITY));
         let (r, v, p) = a.limits(2);
