@@ -32,8 +32,14 @@ pub struct HandoverRule {
 }
 
 impl Default for HandoverRule {
+    /// Matched to the shipped approach expert's arrival (the simulator's
+    /// rule: the cube within 4.5 cm of the ready point, the trunk below 0.2
+    /// m/s, the joints within 0.33 rad of the default pose; measured there
+    /// by `sim/examples/arrival_loads.rs`: mean |dq| 1.65-2.31 rad/s, 10th
+    /// to 90th percentile), and to the shipped scoop_toss (25 steps at the
+    /// default pose, the 80-step motion, 25 steps to land the toss).
     fn default() -> Self {
-        Self { radius: 0.05, pose: 0.15, joint_speed: 0.5, scoop_ticks: 110, patience_ticks: 100 }
+        Self { radius: 0.045, pose: 0.33, joint_speed: 2.5, scoop_ticks: 130, patience_ticks: 100 }
     }
 }
 
@@ -111,7 +117,7 @@ mod tests {
         let mut h = Handover::new(rule);
         let r = crate::kinematics::ready_point();
         assert_eq!(h.choose(&obs([1.0, 0.0], 0.0)), Expert::Approach, "far");
-        assert_eq!(h.choose(&obs(r, 2.0)), Expert::Approach, "at the point but still walking");
+        assert_eq!(h.choose(&obs(r, 4.0)), Expert::Approach, "at the point but still walking");
         let picks: Vec<Expert> = (0..6).map(|_| h.choose(&obs(r, 0.0))).collect();
         assert!(picks[..5].iter().all(|&e| e == Expert::ScoopToss), "{picks:?}");
         assert_eq!(picks[5], Expert::ScoopToss, "still arrived: scoops again");
@@ -128,7 +134,7 @@ mod tests {
         let rule = HandoverRule { patience_ticks: 3, ..HandoverRule::default() };
         let mut h = Handover::new(rule);
         let r = crate::kinematics::ready_point();
-        let near = obs([r[0] + 0.07, r[1]], 2.0);
+        let near = obs([r[0] + 0.07, r[1]], 4.0);
         let picks: Vec<Expert> = (0..4).map(|_| h.choose(&near)).collect();
         assert_eq!(picks, [Expert::Approach, Expert::Approach, Expert::Approach, Expert::ScoopToss]);
     }

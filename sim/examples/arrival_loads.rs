@@ -59,8 +59,9 @@ struct Args {
 }
 
 /// Cube from the scoop tip (ahead, left), trunk speed, and the cube from
-/// the ready point (ahead, left), mean |q - default pose| (rad) at a moment.
-type Where = (f32, f32, f32, f32, f32, f32);
+/// the ready point (ahead, left), mean |q - default pose| (rad), mean |dq|
+/// (rad/s) at a moment.
+type Where = (f32, f32, f32, f32, f32, f32, f32);
 
 struct Handover {
     at: Where,
@@ -84,7 +85,9 @@ fn load(path: &str, role: Role) -> PolicyNetwork {
 fn where_now(w: &World) -> Where {
     let (a, l) = object_from_scoop_tip(w, 0);
     let (e, v) = arrival_error(w, 0);
-    (a, l, v, e[0], e[1], pose_error(&w.current_info().state.q))
+    let s = w.current_info().state;
+    let dq = s.dq.iter().map(|v| v.abs()).sum::<f32>() / NUM_JOINTS as f32;
+    (a, l, v, e[0], e[1], pose_error(&s.q), dq)
 }
 
 fn main() {
@@ -168,13 +171,14 @@ fn main() {
     let moments: [Moment; 2] = [("at the hand-over", |h| h.at), ("after the settle", |h| h.settled)];
     for (name, get) in moments {
         println!(
-            "{name}, 10/50/90%: cube from the scoop tip ahead {} m, left {} m; from the ready point ahead {} m, left {} m; trunk speed {} m/s; pose error {} rad",
+            "{name}, 10/50/90%: cube from the scoop tip ahead {} m, left {} m; from the ready point ahead {} m, left {} m; trunk speed {} m/s; pose error {} rad; joint speed {} rad/s",
             pct(&|h| get(h).0),
             pct(&|h| get(h).1),
             pct(&|h| get(h).3),
             pct(&|h| get(h).4),
             pct(&|h| get(h).2),
-            pct(&|h| get(h).5)
+            pct(&|h| get(h).5),
+            pct(&|h| get(h).6)
         );
     }
     let loads = arr.iter().filter(|x| x.loaded).count();

@@ -70,6 +70,13 @@ struct Args {
     /// Steps at the default pose between the hand-over and the motion.
     #[arg(long, default_value_t = 25)]
     arrival_settle: usize,
+    /// The motion recorded from the hand-over states (a JSON file of
+    /// `robust_demo_search`; default `Motion::DEMO`).
+    #[arg(long)]
+    arrival_motion: Option<String>,
+    /// Rollouts from the hand-over states (default `--rollouts`).
+    #[arg(long)]
+    arrival_rollouts: Option<usize>,
 }
 
 fn main() {
@@ -94,7 +101,24 @@ fn main() {
         );
         arrived = states.len();
         let start = RecordStart::States(&states, a.arrival_settle);
-        data.extend(record_motion(&Motion::DEMO, start, a.noise, a.rollouts, 100, 13, a.only_loaded));
+        let motion = match &a.arrival_motion {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{p}: {e}"));
+                let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{p}: {e}"));
+                Motion::from_json(&v).unwrap_or_else(|e| panic!("{p}: {e}"))
+            }
+            None => Motion::DEMO,
+        };
+        let n = a.arrival_rollouts.unwrap_or(a.rollouts);
+        let d = record_motion(&motion, start, a.noise, n, 100, 13, a.only_loaded);
+        println!(
+            "hand-over rollouts: {} of {} loaded, {} fell ({} states)",
+            d.loads,
+            d.rollouts,
+            d.falls,
+            states.len()
+        );
+        data.extend(d);
     }
     if let Some(lib) = &a.library {
         let text = std::fs::read_to_string(lib).unwrap_or_else(|e| panic!("{lib}: {e}"));
@@ -134,8 +158,13 @@ fn main() {
     };
     let from = match a.arrival.as_deref() {
         Some(r) => format!(
-            "{from} and {arrived} hand-over states of {} (arrival within {} m below {} m/s, {} settle steps)",
-            a.approach, r[0], r[1], a.arrival_settle
+            "{from} and {arrived} hand-over states of {} (arrival within {} m below {} m/s, pose {}, {} settle steps, motion {})",
+            a.approach,
+            r[0],
+            r[1],
+            r.get(2).map_or("-".into(), |p| p.to_string()),
+            a.arrival_settle,
+            a.arrival_motion.as_deref().unwrap_or("Motion::DEMO")
         ),
         None => from,
     };

@@ -11,14 +11,21 @@
 //! The final motion is measured on held-out placements and printed (and,
 //! with an output path, written as one JSON object: scoop, toss, rates).
 //!
-//! With `seed.json` (a motion this tool wrote), the search starts from it
+//! With `seed.json` (a motion this tool wrote, or `demo` for
+//! `Motion::DEMO`), the search starts from it
 //! instead, at a quarter of the initial std. With `noise` > 0 every run
 //! also adds Gaussian noise of that std to every action (the same draws for
 //! all candidates of a generation): a motion robust to it can be recorded
 //! with that much DART noise and still load, and its clone then tolerates
 //! the exploration noise of PPO.
 //!
-//! `cargo run -p scoop-sim --release --example robust_demo_search -- [generations] [population] [placements] [jitter_m] [out.json] [seed.json] [noise]`
+//! With `approach.f32` (and `settle`, `rule` as `radius,speed,pose`), the
+//! starts are where that approach expert hands over under the arrival rule
+//! (`sti::arrival_states`, cubes within 1.5 m), then the default pose is
+//! held `settle` steps before the motion: a motion for the main job's
+//! hand-over instead of the settled robot. `jitter` is then unused.
+//!
+//! `cargo run -p scoop-sim --release --example robust_demo_search -- [generations] [population] [placements] [jitter_m] [out.json] [seed.json] [noise] [approach.f32] [settle] [rule]`
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -60,9 +67,19 @@ fn sigma0() -> [f32; N] {
     })
 }
 
-/// (loaded, in the scoop when the scoop ended, fell).
-fn run(w: &mut World, start: &Snapshot, m: &Motion, noise: (f32, u64)) -> (bool, bool, bool) {
+/// (loaded, in the scoop when the scoop ended, fell). A hand-over start
+/// (`hold` given) begins a fresh episode and holds the default pose `hold`
+/// steps before the motion.
+fn run(w: &mut World, start: &Snapshot, m: &Motion, noise: (f32, u64), hold: Option<usize>) -> (bool, bool, bool) {
     w.restore(start);
+    if let Some(hold) = hold {
+        w.start_fresh_episode();
+        for _ in 0..hold {
+            if w.step(&[0.0; scoop_toss::robot::NUM_JOINTS]).fallen {
+                return (false, false, true);
+            }
+        }
+    }
     let mut scooped = false;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(noise.1);
     for k in 0..DEMO_STEPS + 25 {
@@ -100,13 +117,13 @@ fn placements(seed: u64, n: usize, jitter: f32) -> Vec<Snapshot> {
 
 /// Per motion: (loads, scooped, falls) over the starts, with action noise
 /// of std `noise.0` drawn from seed `noise.1` and the start's index.
-fn score(ms: &[Motion], starts: &[Snapshot], noise: (f32, u64)) -> Vec<(usize, usize, usize)> {
+fn score(ms: &[Motion], starts: &[Snapshot], noise: (f32, u64), hold: Option<usize>) -> Vec<(usize, usize, usize)> {
     let jobs: Vec<(usize, usize)> = (0..ms.len()).flat_map(|i| (0..starts.len()).map(move |j| (i, j))).collect();
     let r: Vec<(bool, bool, bool)> = jobs
         .par_iter()
         .map_init(
             || world_with_cube_at(AHEAD, 0.0, 0.0),
-            |w, &(i, j)| run(w, &starts[j], &ms[i], (noise.0, noise.1 ^ (j as u64) << 20)),
+            |w, &(i, j)| run(w, &starts[j], &ms[i], (noise.0, noise.1 ^ (j as u64) << 20), hold),
         )
         .collect();
     let mut out = vec![(0, 0, 0); ms.len()];
@@ -138,22 +155,63 @@ fn main() {
     let elite = (pop / 4).max(2);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     let (mut mean, mut sigma) = match a.get(5) {
+        Some(p) if p == "demo" => (from_motion(&Motion::DEMO), sigma0().map(|s| 0.25 * s)),
         Some(p) if p != "-" => (from_motion(&read_motion(p)), sigma0().map(|s| 0.25 * s)),
         _ => (from_motion(&Motion::FIRST), sigma0()),
     };
     let t = std::time::Instant::now();
-    let held = placements(999, 200, jitter);
-    let base = score(&[Motion::FIRST], &held, (0.0, 0))[0];
-    println!("Motion::FIRST on 200 held-out placements: loads {} scooped {} falls {}", base.0, base.1, base.2);
+    // Hand-over starts: a pool drawn once (held-out ones from other seeds).
+    let arrivals = a.get(7).filter(|p| *p != "-").map(|p| {
+        let m = scoop_toss::model::Model::load(p).unwrap_or_else(|e| panic!("{p}: {e}"));
+        let net = scoop_toss::policy::PolicyNetwork::new(&m, scoop_toss::model::Role::Approach)
+            .unwrap_or_else(|e| panic!("{p}: {e}"));
+        let rule: Vec<f32> = a
+            .get(9)
+            .map_or("0.045,0.275,inf".into(), |s| s.clone())
+            .split(',')
+            .map(|v| v.parse().expect("rule"))
+            .collect();
+        let collect = |n, seed| scoop_sim::sti::arrival_states(&net, (rule[0], rule[1], rule[2]), 1.5, n, 20.0, seed);
+        let (pool, held) = (collect((gens * k) as u64 * 5 / 4, 50_000), collect(250, 900_000));
+        println!(
+            "{} hand-over starts for the search, {} held out ({:.0} s)",
+            pool.len(),
+            held.len(),
+            t.elapsed().as_secs_f32()
+        );
+        (pool, held)
+    });
+    let hold = arrivals.is_some().then(|| arg(8, 25.0) as usize);
+    let held = match &arrivals {
+        Some((_, h)) => h[..h.len().min(200)].to_vec(),
+        None => placements(999, 200, jitter),
+    };
+    let draw = |g: usize| match &arrivals {
+        Some((pool, _)) => (0..k).map(|i| pool[(g * k + i) % pool.len()].clone()).collect(),
+        None => placements(g as u64 + 1, k, jitter),
+    };
+    let start_motion = match a.get(5) {
+        Some(p) if p == "demo" => Motion::DEMO,
+        Some(p) if p != "-" => read_motion(p),
+        _ => Motion::FIRST,
+    };
+    let base = score(&[start_motion], &held, (0.0, 0), hold)[0];
+    println!(
+        "the starting motion on {} held-out starts: loads {} scooped {} falls {}",
+        held.len(),
+        base.0,
+        base.1,
+        base.2
+    );
     println!("gen | mean: loads scooped falls of {k} | best candidate | sigma (scoop rad) | s");
     for g in 0..gens {
-        let starts = placements(g as u64 + 1, k, jitter);
+        let starts: Vec<Snapshot> = draw(g);
         let mut xs = vec![mean];
         for _ in 1..pop {
             xs.push(core::array::from_fn(|i| mean[i] + gauss(&mut rng) * sigma[i]));
         }
         let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
-        let sc = score(&ms, &starts, (noise, g as u64 + 1));
+        let sc = score(&ms, &starts, (noise, g as u64 + 1), hold);
         let mut order: Vec<usize> = (0..pop).collect();
         order.sort_by(|&i, &j| fitness(sc[j]).total_cmp(&fitness(sc[i])));
         // Weighted recombination of the elite (log weights, as CMA-ES).
@@ -180,13 +238,14 @@ fn main() {
         );
     }
     let m = to_motion(&mean);
-    let r = score(&[m], &held, (0.0, 0))[0];
-    let rn = score(&[m], &held, (noise, 999))[0];
+    let r = score(&[m], &held, (0.0, 0), hold)[0];
+    let rn = score(&[m], &held, (noise, 999), hold)[0];
     if noise > 0.0 {
         println!("final mean with action noise {noise}: loads {} scooped {} falls {}", rn.0, rn.1, rn.2);
     }
     println!(
-        "final mean on 200 held-out placements: loads {} scooped {} falls {} ({:.0} s)",
+        "final mean on {} held-out starts: loads {} scooped {} falls {} ({:.0} s)",
+        held.len(),
         r.0,
         r.1,
         r.2,
@@ -196,7 +255,8 @@ fn main() {
     if let Some(p) = out {
         let mut line = m.to_json();
         line["jitter_m"] = jitter.into();
-        line["held_out"] = serde_json::json!({"placements": 200, "loads": r.0, "scooped": r.1, "falls": r.2});
+        line["held_out"] = serde_json::json!({"placements": held.len(), "loads": r.0, "scooped": r.1, "falls": r.2});
+        line["hand_over"] = serde_json::json!({"approach": a.get(7), "settle": hold, "rule": a.get(9)});
         line["action_noise"] = noise.into();
         line["held_out_noisy"] = serde_json::json!({"loads": rn.0, "scooped": rn.1, "falls": rn.2});
         std::fs::write(p, format!("{line}\n")).unwrap_or_else(|e| panic!("{p}: {e}"));

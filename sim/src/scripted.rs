@@ -346,6 +346,41 @@ pub const LEVEL0_SCOOP: [f32; NP] = [
 pub const LEVEL0_TOSS: TossParams =
     TossParams([-0.44169524, -1.577709, -0.025234114, 15.042752, -0.35101363, -1.6849914, 1.1051952, -0.0006911234]);
 
+/// The hand-over's scoop ([`Motion::HANDOVER`]): [`LEVEL0_SCOOP`] refined
+/// for where the approach expert hands over: `examples/robust_demo_search.rs
+/// -- 40 24 24 0.02 OUT demo 0 APPROACH 25 0.045,0.2,0.33` (each generation
+/// scored on 24 hand-over states of the approach expert shipped in
+/// `models/`, cubes within 1.5 m, the arrival rule: within 4.5 cm of the
+/// ready point, trunk below 0.2 m/s, joints within 0.33 rad of the default
+/// pose; the default pose held 25 steps, then the motion; 313 s on 2
+/// cores). On 200 held-out hand-overs it loads 145 (1 fall);
+/// [`Motion::DEMO`] loads 10 of them. The search's output, with these
+/// figures, is `sim/assets/handover_motion.json`.
+#[rustfmt::skip]
+pub const HANDOVER_SCOOP: [f32; NP] = [
+    -0.564596772, -0.541502774, -2.59835124, 1.26238394, -2.04206491, 1.6154753, -2.00421929, // key 1
+    0.334756047, 1.7203995, -1.10542071, 0.562818348, -1.77211869, 1.17267799, -1.06328428, // key 2
+    0.445180774, -0.558028936, -2.11005378, 0.0534905568, -1.32873487, 0.897024751, -1.39392221, // key 3
+    0.293734461, 0.625207722, -1.12082553, 0.418449551, -2.26428032, 0.545231819, -2.36010671, // key 4
+    3.16182995, 24.1929665, 7.0345726, 8.95442104, // ramp durations, steps
+];
+
+/// The toss that continues [`HANDOVER_SCOOP`], found with it.
+pub const HANDOVER_TOSS: TossParams = TossParams([
+    -0.453350902,
+    -1.56768751,
+    -0.0299672168,
+    14.9563217,
+    -0.422450006,
+    -1.71351457,
+    1.10130525,
+    0.0275849886,
+]);
+
+/// Steps at the default pose between the hand-over and
+/// [`Motion::HANDOVER`] (the robot stops swaying from its gait).
+pub const HANDOVER_SETTLE_STEPS: usize = 25;
+
 /// Policy steps of the demonstration's motion ([`demo_targets`]); from
 /// there on it stands at the default pose, the cube held in the tray.
 pub const DEMO_STEPS: usize = SCOOP_STEPS + 36;
@@ -369,6 +404,10 @@ impl Motion {
 
     /// The demonstration: [`LEVEL0_SCOOP`] then [`LEVEL0_TOSS`].
     pub const DEMO: Self = Self { scoop: LEVEL0_SCOOP, toss: LEVEL0_TOSS };
+
+    /// The hand-over's motion: [`HANDOVER_SCOOP`] then [`HANDOVER_TOSS`],
+    /// after [`HANDOVER_SETTLE_STEPS`] at the default pose.
+    pub const HANDOVER: Self = Self { scoop: HANDOVER_SCOOP, toss: HANDOVER_TOSS };
 
     /// The motion's numbers as JSON fields `scoop` and `toss` (the form
     /// the motion searches write).
@@ -443,5 +482,14 @@ mod tests {
         short["toss"] = serde_json::json!([1.0, 2.0]);
         assert_eq!(Motion::from_json(&short), Err("toss needs 8 values".into()));
         assert!(Motion::from_json(&serde_json::json!({})).is_err());
+    }
+
+    #[test]
+    fn the_handover_motion_is_the_searched_one_on_file() {
+        let text =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/handover_motion.json")).unwrap();
+        let m = Motion::from_json(&serde_json::from_str(&text).unwrap()).unwrap();
+        let close = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);
+        assert!(close(&m.scoop, &Motion::HANDOVER.scoop) && close(&m.toss.0, &Motion::HANDOVER.toss.0));
     }
 }

@@ -1,0 +1,89 @@
+//! The main job's episodes in-process with the hand-over selector
+//! (`scoop_toss::handover`), told as events: each hand-over and what came
+//! of it (loaded, missed), each fall with the expert that ran and the steps
+//! since the last switch. Shows which side of the hand-over fails.
+//!
+//! `cargo run -p scoop-sim --release --example handover_episodes -- --models models --episodes 8`
+
+use clap::Parser;
+use rayon::prelude::*;
+use scoop_sim::World;
+use scoop_toss::model::{Model, Role};
+use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
+use scoop_toss::robot::CONTROL_DT;
+
+#[derive(Parser)]
+struct Args {
+    /// Directory with the model files.
+    #[arg(long, default_value = "models")]
+    models: String,
+    /// Episodes (seeds 900..).
+    #[arg(long, default_value_t = 8)]
+    episodes: u64,
+    /// Cubes per episode.
+    #[arg(long, default_value_t = 10)]
+    objects: usize,
+    /// Run the int8 files instead of the f32 ones.
+    #[arg(long)]
+    int8: bool,
+}
+
+fn main() {
+    let a = Args::parse();
+    let p = if a.int8 { Precision::Int8 } else { Precision::F32 };
+    let load = |r| {
+        let path = std::path::Path::new(&a.models).join(p.file_name(r));
+        Model::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    };
+    let policy =
+        HierarchicalPolicy::with_precision(&load(Role::Meta), &load(Role::Approach), &load(Role::ScoopToss), p)
+            .expect("models");
+    let stories: Vec<(String, u32, u32, u32, Option<(Expert, u64)>)> = (0..a.episodes)
+        .into_par_iter()
+        .map(|e| {
+            let seed = 900 + e;
+            let mut policy = policy.clone();
+            let mut w = World::new(scoop_sim::serve::collect_scene(a.objects), seed);
+            let mut info = w.reset(seed);
+            let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
+            let (mut story, mut handovers, mut loads_at_start) = (String::new(), 0u32, 0u32);
+            while info.done.is_none() {
+                let step = policy.step(&info.observation, Selection::Handover);
+                if step.expert != last {
+                    let t = k as f32 * CONTROL_DT;
+                    if step.expert == Expert::ScoopToss {
+                        handovers += 1;
+                        loads_at_start = info.metrics.loaded_objects;
+                        story += &format!(" {t:.1}s hand-over;");
+                    } else {
+                        let got = info.metrics.loaded_objects > loads_at_start;
+                        story += &format!(" {t:.1}s {};", if got { "loaded" } else { "missed" });
+                    }
+                    last = step.expert;
+                    since = 0;
+                }
+                info = w.step(&step.action);
+                k += 1;
+                since += 1;
+            }
+            let fell = info.metrics.fell.then_some((last, since));
+            if let Some((e, s)) = fell {
+                story += &format!(" {:.1}s FELL ({}, {s} steps after the switch)", k as f32 * CONTROL_DT, e.name());
+            }
+            (story, info.metrics.loaded_objects, handovers, k as u32, fell)
+        })
+        .collect();
+    let mut falls = [0u32; 2];
+    for (e, (story, loaded, handovers, steps, fell)) in stories.iter().enumerate() {
+        println!("episode {e}: {loaded} loaded, {handovers} hand-overs, {:.1} s:{story}", *steps as f32 * CONTROL_DT);
+        if let Some((x, _)) = fell {
+            falls[*x as usize] += 1;
+        }
+    }
+    let loaded: u32 = stories.iter().map(|s| s.1).sum();
+    let handovers: u32 = stories.iter().map(|s| s.2).sum();
+    println!(
+        "{} episodes: {loaded} loaded in {handovers} hand-overs; falls while approach ran {}, while scoop_toss ran {}",
+        a.episodes, falls[0], falls[1]
+    );
+}
