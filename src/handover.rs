@@ -72,6 +72,12 @@ impl Handover {
             self.scoop_left -= 1;
             return Expert::ScoopToss;
         }
+        // The target rides in the tray until it counts as collected:
+        // scoop_toss holds the default pose there (its motion ends so);
+        // approach would chase a target on the robot's own back.
+        if target_in_tray(obs) {
+            return Expert::ScoopToss;
+        }
         let (distance, pose, speed) = measure(obs);
         let r = &self.rule;
         let arrived = distance < r.radius && pose < r.pose && speed < r.joint_speed;
@@ -85,13 +91,47 @@ impl Handover {
     }
 }
 
+/// The target in the trunk's heading frame (ahead, left; m): the base-frame
+/// target with the trunk's pitch and roll taken out (from the projected
+/// gravity). The ready point lives in that frame; in the base frame a
+/// trunk pitched 10 degrees moves a target on the ground about 5 cm.
+pub fn level_target(obs: &Observation) -> (f32, f32) {
+    let x = &obs.0;
+    let g = &x[crate::observation::GRAVITY];
+    let t = &x[TARGET_POSITION];
+    let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    if !(n > 0.5) {
+        return (t[0], t[1]);
+    }
+    // Up in the base frame, and the base's x axis made horizontal.
+    let u = [-g[0] / n, -g[1] / n, -g[2] / n];
+    let f = [1.0 - u[0] * u[0], -u[0] * u[1], -u[0] * u[2]];
+    let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+    if !(fl > 1e-3) {
+        return (t[0], t[1]);
+    }
+    let f = [f[0] / fl, f[1] / fl, f[2] / fl];
+    let l = [u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]];
+    let dot = |a: &[f32; 3]| a[0] * t[0] + a[1] * t[1] + a[2] * t[2];
+    (dot(&f), dot(&l))
+}
+
+/// Whether the target lies over the tray (base frame, within its walls'
+/// footprint and above the trunk's middle).
+pub fn target_in_tray(obs: &Observation) -> bool {
+    use crate::robot::tray;
+    let t = &obs.0[TARGET_POSITION];
+    let half = tray::WIDTH * 0.5 + 0.02;
+    (t[0] - tray::FLOOR_CENTER[0]).abs() < half && (t[1] - tray::FLOOR_CENTER[1]).abs() < half && t[2] > 0.0
+}
+
 /// (target's distance from the ready point m, mean |q - default| rad, mean
 /// |dq| rad/s) from an observation.
 pub fn measure(obs: &Observation) -> (f32, f32, f32) {
     let x = &obs.0;
     let ready = crate::kinematics::ready_point();
-    let t = &x[TARGET_POSITION];
-    let distance = (t[0] - ready[0]).hypot(t[1] - ready[1]);
+    let (ahead, left) = level_target(obs);
+    let distance = (ahead - ready[0]).hypot(left - ready[1]);
     let mean_abs = |s: &[f32]| s.iter().map(|v| v.abs()).sum::<f32>() / s.len() as f32;
     (distance, mean_abs(&x[JOINT_POSITIONS]), mean_abs(&x[JOINT_VELOCITIES]))
 }
@@ -103,6 +143,7 @@ mod tests {
 
     fn obs(target: [f32; 2], dq: f32) -> Observation {
         let mut o = Observation([0.0; OBS_DIM]);
+        o.0[crate::observation::GRAVITY.start + 2] = -1.0;
         o.0[TARGET_POSITION.start] = target[0];
         o.0[TARGET_POSITION.start + 1] = target[1];
         for v in &mut o.0[JOINT_VELOCITIES] {
@@ -127,6 +168,39 @@ mod tests {
         let during: Vec<Expert> = (0..4).map(|_| h.choose(&obs([2.0, 2.0], 3.0))).collect();
         assert!(during.iter().all(|&e| e == Expert::ScoopToss));
         assert_eq!(h.choose(&obs([2.0, 2.0], 3.0)), Expert::Approach, "its ticks are over");
+    }
+
+    #[test]
+    fn the_target_is_levelled_by_the_trunk_pitch() {
+        // Trunk pitched nose-down by 10 deg: gravity in the base frame tilts
+        // toward +x; a target 0.4 m ahead and 0.28 m below the trunk on a
+        // level ground reads differently in the base frame.
+        let p = 10f32.to_radians();
+        let mut o = obs([0.0, 0.0], 0.0);
+        let g = crate::observation::GRAVITY.start;
+        o.0[g] = p.sin();
+        o.0[g + 2] = -p.cos();
+        // World (heading frame) target (0.4, 0, -0.28) into the base frame
+        // (rotation about y by the pitch).
+        let (xw, zw) = (0.4f32, -0.28f32);
+        o.0[TARGET_POSITION.start] = p.cos() * xw - p.sin() * zw;
+        o.0[TARGET_POSITION.start + 2] = p.sin() * xw + p.cos() * zw;
+        let (ahead, left) = level_target(&o);
+        assert!((ahead - 0.4).abs() < 1e-4 && left.abs() < 1e-4, "{ahead} {left}");
+        assert!((o.0[TARGET_POSITION.start] - 0.4).abs() > 0.04, "the base frame is off by about 5 cm");
+    }
+
+    #[test]
+    fn a_target_in_the_tray_keeps_scoop_toss_holding() {
+        let mut h = Handover::new(HandoverRule::default());
+        let t = crate::robot::tray::FLOOR_CENTER;
+        let mut o = obs([t[0], t[1]], 3.0);
+        o.0[TARGET_POSITION.start + 2] = t[2] + 0.03;
+        assert!(target_in_tray(&o));
+        assert_eq!(h.choose(&o), Expert::ScoopToss);
+        o.0[TARGET_POSITION.start + 2] = -0.3;
+        assert!(!target_in_tray(&o), "on the ground behind the robot is not in the tray");
+        assert_eq!(h.choose(&o), Expert::Approach);
     }
 
     #[test]

@@ -54,7 +54,17 @@ fn main() {
                     if step.expert == Expert::ScoopToss {
                         handovers += 1;
                         loads_at_start = info.metrics.loaded_objects;
-                        story += &format!(" {t:.1}s hand-over;");
+                        // Where the simulator sees the cube and the trunk.
+                        let (e, v) = match info.target {
+                            Some(i) => scoop_sim::tasks::approach::arrival_error(&w, i),
+                            None => ([f32::NAN; 2], f32::NAN),
+                        };
+                        let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
+                        story += &format!(
+                            " {t:.1}s hand-over (cube {:+.0} {:+.0} cm off the ready point, trunk {v:.2} m/s, pose {pose:.2});",
+                            100.0 * e[0],
+                            100.0 * e[1]
+                        );
                     } else {
                         let got = info.metrics.loaded_objects > loads_at_start;
                         story += &format!(" {t:.1}s {};", if got { "loaded" } else { "missed" });
