@@ -100,14 +100,14 @@ pub fn level_target(obs: &Observation) -> (f32, f32) {
     let g = &x[crate::observation::GRAVITY];
     let t = &x[TARGET_POSITION];
     let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    if !(n > 0.5) {
+    if n.is_nan() || n <= 0.5 {
         return (t[0], t[1]);
     }
     // Up in the base frame, and the base's x axis made horizontal.
     let u = [-g[0] / n, -g[1] / n, -g[2] / n];
     let f = [1.0 - u[0] * u[0], -u[0] * u[1], -u[0] * u[2]];
     let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
-    if !(fl > 1e-3) {
+    if fl.is_nan() || fl <= 1e-3 {
         return (t[0], t[1]);
     }
     let f = [f[0] / fl, f[1] / fl, f[2] / fl];

@@ -26,7 +26,15 @@ struct Args {
     /// Run the int8 files instead of the f32 ones.
     #[arg(long)]
     int8: bool,
+    /// The selector's rule: radius (m), pose (rad), joint speed (rad/s)
+    /// (default `HandoverRule::default()`).
+    #[arg(long, value_names = ["RADIUS", "POSE", "JOINT_SPEED"], num_args = 3)]
+    rule: Option<Vec<f32>>,
 }
+
+/// One episode: its events, objects loaded, hand-overs, steps, and the fall
+/// (the expert that ran, steps since the last switch).
+type Story = (String, u32, u32, u32, Option<(Expert, u64)>);
 
 fn main() {
     let a = Args::parse();
@@ -35,10 +43,19 @@ fn main() {
         let path = std::path::Path::new(&a.models).join(p.file_name(r));
         Model::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
     };
-    let policy =
+    let mut policy =
         HierarchicalPolicy::with_precision(&load(Role::Meta), &load(Role::Approach), &load(Role::ScoopToss), p)
             .expect("models");
-    let stories: Vec<(String, u32, u32, u32, Option<(Expert, u64)>)> = (0..a.episodes)
+    if let Some(r) = &a.rule {
+        let d = scoop_toss::handover::HandoverRule::default();
+        policy.set_handover_rule(scoop_toss::handover::HandoverRule {
+            radius: r[0],
+            pose: r[1],
+            joint_speed: r[2],
+            ..d
+        });
+    }
+    let stories: Vec<Story> = (0..a.episodes)
         .into_par_iter()
         .map(|e| {
             let seed = 900 + e;
