@@ -436,6 +436,7 @@ fn main() {
                 clock: scoop_sim::serve::Clock::Lockstep,
                 give_up_after: std::time::Duration::from_secs(30),
                 verbose: false,
+                print_loads: true,
             };
             let result = scoop_sim::serve::serve(&serve, print_episode);
             // SIGTERM: the controller leaves its loop and exits cleanly.
@@ -468,6 +469,7 @@ fn main() {
                 clock: if realtime { scoop_sim::serve::Clock::RealTime } else { scoop_sim::serve::Clock::Lockstep },
                 give_up_after: std::time::Duration::from_secs_f32(give_up_after),
                 verbose: true,
+                print_loads: true,
             };
             if let Err(e) = scoop_sim::serve::serve(&serve, print_episode) {
                 eprintln!("scoop-sim serve: {e}");

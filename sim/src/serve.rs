@@ -50,6 +50,8 @@ pub struct ServeConfig {
     pub give_up_after: Duration,
     /// Print a line when waiting for a controller.
     pub verbose: bool,
+    /// Print a line as each object is loaded (and retained).
+    pub print_loads: bool,
 }
 
 /// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
@@ -138,10 +140,11 @@ pub fn run_episode(
     seq: &mut u64,
     clock_ns: impl Fn() -> u64,
     mut answer: impl FnMut(&RobotStateMsg, &ObjectsMsg) -> Result<Option<JointCmdMsg>, IpcError>,
+    mut on_load: impl FnMut(u32, f32),
 ) -> Result<EpisodeReport, IpcError> {
     let max_ticks = (world.config().episode.timeout / CONTROL_DT).ceil() as u64 + 1;
     let mut info: StepInfo = world.reset(seed);
-    let (mut ticks, mut unanswered) = (0u64, 0u64);
+    let (mut ticks, mut unanswered, mut loaded) = (0u64, 0u64, 0u32);
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     while ticks < max_ticks && info.done.is_none() {
         *seq += 1;
@@ -163,6 +166,10 @@ pub fn run_episode(
         };
         hash = fingerprint(hash, &info.state);
         ticks += 1;
+        if info.metrics.loaded_objects > loaded {
+            loaded = info.metrics.loaded_objects;
+            on_load(loaded, ticks as f32 * CONTROL_DT);
+        }
     }
     let m = info.metrics;
     Ok(EpisodeReport {
@@ -190,42 +197,54 @@ pub fn serve(cfg: &ServeConfig, mut on_episode: impl FnMut(&EpisodeReport)) -> R
     for episode in 0..cfg.episodes {
         let seed = cfg.seed + episode as u64;
         let mut world = World::new(cfg.scene.clone(), seed);
-        let report = run_episode(&mut world, episode, seed, &mut seq, clock, |state, objects| {
-            publish(&ports.objects, *objects)?;
-            ports.publish_state(*state)?;
-            match cfg.clock {
-                Clock::RealTime => {
-                    let got = wait_answer(&ports, state.sequence, &mut cmd, Duration::from_secs_f32(CONTROL_DT))?;
-                    let next = start + Duration::from_secs_f64(state.sequence as f64 * CONTROL_DT as f64);
-                    if let Some(d) = next.checked_duration_since(Instant::now()) {
-                        std::thread::sleep(d);
+        let report = run_episode(
+            &mut world,
+            episode,
+            seed,
+            &mut seq,
+            clock,
+            |state, objects| {
+                publish(&ports.objects, *objects)?;
+                ports.publish_state(*state)?;
+                match cfg.clock {
+                    Clock::RealTime => {
+                        let got = wait_answer(&ports, state.sequence, &mut cmd, Duration::from_secs_f32(CONTROL_DT))?;
+                        let next = start + Duration::from_secs_f64(state.sequence as f64 * CONTROL_DT as f64);
+                        if let Some(d) = next.checked_duration_since(Instant::now()) {
+                            std::thread::sleep(d);
+                        }
+                        Ok(got.then_some(cmd))
                     }
-                    Ok(got.then_some(cmd))
-                }
-                Clock::Lockstep => {
-                    let waiting = Instant::now();
-                    let mut told = false;
-                    loop {
-                        if wait_answer(&ports, state.sequence, &mut cmd, Duration::from_millis(200))? {
-                            return Ok(Some(cmd));
+                    Clock::Lockstep => {
+                        let waiting = Instant::now();
+                        let mut told = false;
+                        loop {
+                            if wait_answer(&ports, state.sequence, &mut cmd, Duration::from_millis(200))? {
+                                return Ok(Some(cmd));
+                            }
+                            if waiting.elapsed() > cfg.give_up_after {
+                                return Err(IpcError::Transfer(format!(
+                                    "no controller answered on {}/robot/joint_cmd for {:?}",
+                                    cfg.prefix, cfg.give_up_after
+                                )));
+                            }
+                            if cfg.verbose && !told {
+                                eprintln!("scoop-sim: waiting for a controller on {}/robot/*", cfg.prefix);
+                                told = true;
+                            }
+                            // Again, for a controller that connected meanwhile.
+                            publish(&ports.objects, *objects)?;
+                            ports.publish_state(*state)?;
                         }
-                        if waiting.elapsed() > cfg.give_up_after {
-                            return Err(IpcError::Transfer(format!(
-                                "no controller answered on {}/robot/joint_cmd for {:?}",
-                                cfg.prefix, cfg.give_up_after
-                            )));
-                        }
-                        if cfg.verbose && !told {
-                            eprintln!("scoop-sim: waiting for a controller on {}/robot/*", cfg.prefix);
-                            told = true;
-                        }
-                        // Again, for a controller that connected meanwhile.
-                        publish(&ports.objects, *objects)?;
-                        ports.publish_state(*state)?;
                     }
                 }
-            }
-        })?;
+            },
+            |n, t| {
+                if cfg.print_loads {
+                    println!("episode {episode}: object {n} loaded at {t:.1} s");
+                }
+            },
+        )?;
         on_episode(&report);
         reports.push(report);
     }
@@ -254,6 +273,7 @@ pub fn in_process(
                 &mut seq,
                 || 0,
                 |state, objects| Ok(Some(controller.tick(&TickInput { state, objects, teleop: &TeleopMsg::IDLE }))),
+                |_, _| {},
             )
             .expect("no IPC in-process")
         })
