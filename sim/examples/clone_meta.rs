@@ -48,6 +48,11 @@ struct Args {
     /// Held-out episodes for the report.
     #[arg(long, default_value_t = 12)]
     eval_episodes: usize,
+    /// Extra copies of each tick where the selector starts a hand-over (a
+    /// few per episode among thousands: without them the clone learns to
+    /// keep scoop_toss going but never to start it).
+    #[arg(long, default_value_t = 0)]
+    start_copies: usize,
 }
 
 fn load(dir: &str, precision: Precision, role: Role) -> Model {
@@ -65,6 +70,7 @@ fn record(
     net: Option<&PolicyNetwork>,
     objects: usize,
     seed: u64,
+    start_copies: usize,
 ) -> (Vec<f32>, Vec<f32>, u32) {
     let scales = scoop_sim::rl::training_scales();
     let mut policy = policy.clone();
@@ -73,12 +79,18 @@ fn record(
     let mut w = World::new(scoop_sim::serve::collect_scene(objects), seed);
     let mut info = w.reset(seed);
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    let mut previous = Expert::Approach;
     while info.done.is_none() {
         let label = rule.choose(&info.observation);
         let mut x = [0.0; OBS_DIM];
         scales.apply(&info.observation, &mut x);
-        xs.extend_from_slice(&x);
-        ys.extend_from_slice(if label == Expert::ScoopToss { &[-1.0, 1.0] } else { &[1.0, -1.0] });
+        let y: &[f32] = if label == Expert::ScoopToss { &[-1.0, 1.0] } else { &[1.0, -1.0] };
+        let copies = if label == Expert::ScoopToss && previous == Expert::Approach { 1 + start_copies } else { 1 };
+        for _ in 0..copies {
+            xs.extend_from_slice(&x);
+            ys.extend_from_slice(y);
+        }
+        previous = label;
         let run = match net.as_mut() {
             Some(n) => {
                 let mut logits = [0.0; 2];
@@ -113,7 +125,7 @@ fn main() {
     for round in 0..=a.rounds {
         let runs: Vec<_> = (0..a.episodes)
             .into_par_iter()
-            .map(|e| record(&hq, net.as_ref(), a.objects, 10_000 * (round as u64 + 1) + e as u64))
+            .map(|e| record(&hq, net.as_ref(), a.objects, 10_000 * (round as u64 + 1) + e as u64, a.start_copies))
             .collect();
         let loaded: u32 = runs.iter().map(|r| r.2).sum();
         for (x, y, _) in runs {
