@@ -392,8 +392,8 @@ fn a_closed_or_full_stderr_does_not_stop_the_loop() {
 
 /// The robot side in this process: states every 20 ms until it stops
 /// publishing; returns the time from its last state to the first damping
-/// command (stale link) the controller sends.
-fn time_to_damping(prefix: &str) -> Duration {
+/// command (stale link) the controller sends, or what went wrong.
+fn time_to_damping(prefix: &str) -> Result<Duration, String> {
     use scoop_toss::ipc::{RobotPorts, publish, receive_newest};
     use scoop_toss::messages::{JointCmdMsg, ObjectEntry, ObjectsMsg, RobotStateMsg, ServiceNames};
     use scoop_toss::observation::RobotState;
@@ -411,12 +411,16 @@ fn time_to_damping(prefix: &str) -> Duration {
         std::thread::sleep(Duration::from_millis(20));
         while receive_newest(&ports.joint_cmd, &mut cmd).unwrap() {}
     }
-    assert_eq!(cmd.mode, 3, "running auto before the link goes silent");
+    if cmd.mode != 3 {
+        return Err(format!("mode {} before the link went silent, not auto", cmd.mode));
+    }
     loop {
         if receive_newest(&ports.joint_cmd, &mut cmd).unwrap() && cmd.fault_flags & Fault::Stale.bit() != 0 {
-            return last.elapsed();
+            return Ok(last.elapsed());
         }
-        assert!(last.elapsed() < Duration::from_secs(2), "no damping command after the link went silent");
+        if last.elapsed() > Duration::from_secs(2) {
+            return Err("no damping command after the link went silent".into());
+        }
         std::thread::sleep(Duration::from_micros(200));
     }
 }
@@ -432,6 +436,7 @@ fn a_silent_link_is_damped_within_three_periods_in_both_wake_modes() {
         let t = time_to_damping(&p);
         let ctl = terminate(ctl);
         assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
+        let t = t.unwrap_or_else(|e| panic!("{wake}: {e}"));
         eprintln!("{wake}: damping {t:?} after the last state");
         // The rule: stale 3 periods (60 ms) after the last state; the slack
         // is the robot side's own polling and scheduling.
@@ -477,11 +482,14 @@ fn the_controller_says_it_is_ready_with_a_telemetry_sample_of_sequence_zero() {
         .unwrap();
     let mut t = TelemetryMsg { sequence: u64::MAX, ..TelemetryMsg::ZERO };
     let t0 = std::time::Instant::now();
-    while !receive_newest(&sub, &mut t).unwrap() {
-        assert!(t0.elapsed() < Duration::from_secs(10), "no ready sample");
+    let mut got = false;
+    // No assert before the controller is stopped: a panic would leave it running.
+    while !got && t0.elapsed() < Duration::from_secs(10) {
+        got = receive_newest(&sub, &mut t).unwrap_or(false);
         std::thread::sleep(Duration::from_millis(10));
     }
     let ctl = terminate(ctl);
+    assert!(got, "no ready sample");
     assert!(ctl.status.success(), "{}", String::from_utf8_lossy(&ctl.stderr));
     assert_eq!((t.sequence, t.ticks), (0, 0), "the ready sample");
 }
