@@ -16,7 +16,7 @@
 use clap::Parser;
 use rayon::prelude::*;
 use scoop_sim::scripted::{Motion, action_for_targets, object_from_scoop_tip};
-use scoop_sim::tasks::approach::{arrival_error, pose_error};
+use scoop_sim::tasks::approach::{Arrival, arrival_error, pose_error};
 use scoop_sim::{Placement, SceneConfig, World};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
@@ -98,13 +98,10 @@ fn main() {
         SceneConfig { placement: Placement::AroundBase { radius: a.radius, min: 0.3 }, ..SceneConfig::default() };
     cfg.episode.load_time_limit = 600.0;
     cfg.episode.timeout = 600.0;
-    let handed_over = |w: &World, scoop_distance: f32| match a.arrival.as_deref() {
-        Some(r) => {
-            let (e, v) = arrival_error(w, 0);
-            let p = pose_error(&w.current_info().state.q);
-            e[0].hypot(e[1]) < r[0] && v < r[1] && p < r.get(2).copied().unwrap_or(f32::INFINITY)
-        }
-        None => scoop_distance < a.handover,
+    let rule = a.arrival.as_deref().map(|r| Arrival::fixed(r[0], r[1], r.get(2).copied().unwrap_or(f32::INFINITY)));
+    let handed_over = |w: &World, info: &scoop_sim::StepInfo| match &rule {
+        Some(r) => r.reached_in(0, w, 0, &info.state.q),
+        None => info.scoop_distance < a.handover,
     };
     let runs: Vec<Option<Handover>> = (0..a.episodes)
         .into_par_iter()
@@ -116,7 +113,7 @@ fn main() {
                 let mut act = [0.0; NUM_JOINTS];
                 let mut arrived = false;
                 for _ in 0..(a.approach_time / CONTROL_DT) as usize {
-                    if handed_over(&w, info.scoop_distance) {
+                    if handed_over(&w, &info) {
                         arrived = true;
                         break;
                     }

@@ -102,8 +102,7 @@ pub fn collect(
 /// the starts the STI appendix describes with the target's position kept,
 /// so scoop_toss starts where approach leaves it. One episode per seed
 /// `seed..seed + episodes`; episodes that fall or do not arrive within
-/// `time_limit` s leave no state. Returns the states and how many episodes
-/// arrived.
+/// `time_limit` s leave no state.
 pub fn arrival_states(
     approach: &PolicyNetwork,
     (radius, speed, pose): (f32, f32, f32),
@@ -119,6 +118,7 @@ pub fn arrival_states(
     };
     cfg.episode.load_time_limit = f32::INFINITY;
     cfg.episode.timeout = f32::INFINITY;
+    let rule = crate::tasks::approach::Arrival::fixed(radius, speed, pose);
     (seed..seed + episodes)
         .into_par_iter()
         .map_init(
@@ -128,9 +128,7 @@ pub fn arrival_states(
                 let mut info = w.current_info();
                 let mut act = [0.0; NUM_JOINTS];
                 for _ in 0..(time_limit / scoop_toss::robot::CONTROL_DT) as usize {
-                    let (e, v) = crate::tasks::approach::arrival_error(&w, 0);
-                    let p = crate::tasks::approach::pose_error(&info.state.q);
-                    if e[0].hypot(e[1]) < radius && v < speed && p < pose {
+                    if rule.reached_in(0, &w, 0, &info.state.q) {
                         return Some(w.snapshot());
                     }
                     net.run(&info.observation, &mut act);

@@ -282,6 +282,29 @@ impl Arrival {
         let (r, v, p) = self.limits(level);
         error[0].hypot(error[1]) < r && speed < v && pose_error < p
     }
+
+    /// The rule at fixed limits (no levels, no shaping): where the
+    /// simulator's tools hand over.
+    pub fn fixed(radius: f32, speed: f32, pose: f32) -> Self {
+        Self {
+            radius,
+            speed,
+            start_radius: radius,
+            start_speed: speed,
+            pose,
+            start_pose: pose,
+            levels: 0,
+            threshold: 1.0,
+            min_episodes: 0,
+            shaping: 0.0,
+        }
+    }
+
+    /// [`Arrival::reached`] for world `w`'s object `i`, its joints at `q`.
+    pub fn reached_in(&self, level: u32, w: &crate::world::World, i: usize, q: &[f32; NUM_JOINTS]) -> bool {
+        let (e, speed) = arrival_error(w, i);
+        self.reached(level, e, speed, pose_error(q))
+    }
 }
 
 /// Where scoop_toss wants the cube, in the trunk's heading frame (x ahead,
@@ -293,13 +316,17 @@ pub fn ready_point() -> [f32; 2] {
     scoop_toss::kinematics::ready_point()
 }
 
+/// The trunk's heading: the yaw of its x axis, rad.
+fn trunk_yaw(w: &crate::world::World) -> f32 {
+    let fwd = w.trunk_pose().rotation * rapier3d::prelude::Vec3::X;
+    fwd.y.atan2(fwd.x)
+}
+
 /// Object `i` relative to [`ready_point`] in the trunk's heading frame (m),
 /// and the trunk's horizontal speed (m/s).
 pub fn arrival_error(w: &crate::world::World, i: usize) -> ([f32; 2], f32) {
     let trunk = w.trunk_pose();
-    let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
-    let yaw = fwd.y.atan2(fwd.x);
-    let (s, c) = yaw.sin_cos();
+    let (s, c) = trunk_yaw(w).sin_cos();
     let o = w.object_position(i);
     let (dx, dy) = (o[0] - trunk.translation.x, o[1] - trunk.translation.y);
     let r = ready_point();
@@ -316,8 +343,7 @@ pub fn pose_error(q: &[f32; NUM_JOINTS]) -> f32 {
 /// The ready point in world coordinates (horizontal), m.
 fn ready_point_world(w: &crate::world::World) -> [f32; 2] {
     let trunk = w.trunk_pose();
-    let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
-    let (s, c) = fwd.y.atan2(fwd.x).sin_cos();
+    let (s, c) = trunk_yaw(w).sin_cos();
     let r = ready_point();
     [trunk.translation.x + c * r[0] - s * r[1], trunk.translation.y + s * r[0] + c * r[1]]
 }
@@ -363,8 +389,6 @@ impl Approach {
     /// pays for walking the ready point to the object.
     pub fn inputs(&self, ctx: &StepContext<'_>) -> RewardInputs {
         let w = ctx.world;
-        let trunk = w.trunk_pose();
-        let fwd = trunk.rotation * rapier3d::prelude::Vec3::X;
         let v = w.physics().bodies[w.handles().trunk].linvel();
         let scoop = w.scoop_center_fk();
         let reference = match self.options.arrival {
@@ -374,7 +398,7 @@ impl Approach {
         let object = ctx.info.target.map_or(scoop, |i| w.object_position(i));
         RewardInputs {
             base_velocity: [v.x, v.y],
-            base_yaw: fwd.y.atan2(fwd.x),
+            base_yaw: trunk_yaw(w),
             scoop: reference,
             object: [object[0], object[1]],
             dq: ctx.info.state.dq,
@@ -403,21 +427,6 @@ impl Approach {
     }
 }
 
-impl Approach {
-    /// The episode's success: the paper's 10 cm, or the arrival rule at its
-    /// current level.
-    pub fn succeeded(&self, ctx: &StepContext<'_>) -> bool {
-        match (self.options.arrival, ctx.info.target) {
-            (None, _) => ctx.info.approach,
-            (Some(a), Some(i)) => {
-                let (e, speed) = arrival_error(ctx.world, i);
-                a.reached(self.arrival_level, e, speed, pose_error(&ctx.info.state.q))
-            }
-            (Some(_), None) => false,
-        }
-    }
-}
-
 impl Task for Approach {
     fn name(&self) -> &'static str {
         "approach"
@@ -433,15 +442,20 @@ impl Task for Approach {
         let terms = reward_terms(&self.options.weights, &self.inputs(ctx));
         // A fall is penalized on the step it ends the episode (or on every
         // fallen step when falls do not terminate).
-        let success = self.succeeded(ctx);
+        // Success: the paper's 10 cm, or the arrival rule at its level.
+        let (success, shaping) = match (self.options.arrival, ctx.info.target) {
+            (None, _) => (ctx.info.approach, 0.0),
+            (Some(_), None) => (false, 0.0),
+            (Some(a), Some(i)) => {
+                let (e, speed) = arrival_error(ctx.world, i);
+                let pose = pose_error(&ctx.info.state.q);
+                let near = (-(e[0].hypot(e[1]) / SHAPING_RANGE).powi(2)).exp();
+                (a.reached(self.arrival_level, e, speed, pose), -a.shaping * (pose + speed) * near)
+            }
+        };
         let mut reward = self.shaped_reward(&terms, ctx.info.fallen, success);
-        if let (Some(a), Some(i)) = (self.options.arrival, ctx.info.target)
-            && a.shaping != 0.0
-        {
-            let (e, speed) = arrival_error(ctx.world, i);
-            let near = (-(e[0].hypot(e[1]) / SHAPING_RANGE).powi(2)).exp();
-            let r = -a.shaping * (pose_error(&ctx.info.state.q) + speed) * near;
-            reward += if self.options.dt_scale { r * CONTROL_DT } else { r };
+        if shaping != 0.0 {
+            reward += if self.options.dt_scale { shaping * CONTROL_DT } else { shaping };
         }
         Outcome { reward, success }
     }
@@ -699,7 +713,6 @@ mod arrival_tests {
         w.restore(&crate::scripted::ground_scoop_starts()[0]);
         let (e, v) = arrival_error(&w, 0);
         let (ahead, left) = crate::scripted::object_from_scoop_tip(&w, 0);
-        eprintln!("arrival error {e:?}, speed {v}, from the tip ahead {ahead} left {left}, ready {:?}", ready_point());
         // The placement's tip is the default pose's on a level trunk; the
         // settled robot's sits 4 cm further ahead (measured 0.040, 0.004).
         assert!(e[0].hypot(e[1]) < 0.05, "{e:?}");
