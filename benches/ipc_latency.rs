@@ -17,7 +17,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use scoop_toss::controller::recorder::bytes_of;
-use scoop_toss::controller::{Controller, ControllerConfig, RunMode, TickInput};
+use scoop_toss::controller::{Controller, ControllerConfig, TickInput};
 use scoop_toss::ipc::{RobotPorts, publish, receive_newest, wait_event};
 use scoop_toss::messages::{JointCmdMsg, ObjectEntry, ObjectsMsg, RobotStateMsg, ServiceNames, TeleopMsg};
 use scoop_toss::mlp::DenseMlp;
@@ -168,10 +168,7 @@ fn udp_peer(sock: UdpSocket, spin: bool, int8: bool, with_controller: bool) -> s
             &model(Role::ScoopToss, int8),
         )
         .unwrap();
-        let mut c = Controller::new(
-            policy,
-            ControllerConfig { mode: RunMode::Auto, auto_start: true, ..ControllerConfig::default() },
-        );
+        let mut c = Controller::new(policy, ControllerConfig::default());
         sock.set_nonblocking(spin).unwrap();
         let objects = objects();
         let mut buf = [0u8; 512];

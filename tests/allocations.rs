@@ -107,31 +107,27 @@ fn the_counter_counts() {
     drop(v);
 }
 
-#[test]
-fn controller_ticks_and_recording_allocate_nothing() {
-    use scoop_toss::controller::recorder::{Header, Record, Recorder};
-    use scoop_toss::controller::{Controller, ControllerConfig, RunMode, TickInput};
-    use scoop_toss::messages::{ObjectEntry, ObjectsMsg, RobotStateMsg, TeleopMsg};
-
+/// A controller in auto mode over random int8 networks of the real shapes.
+fn int8_controller() -> scoop_toss::controller::Controller {
+    use scoop_toss::controller::{Controller, ControllerConfig};
     let policy = HierarchicalPolicy::new(
         &model(Role::Meta, true, 1),
         &model(Role::Approach, true, 2),
         &model(Role::ScoopToss, true, 3),
     )
     .unwrap();
-    let mut c = Controller::new(
-        policy,
-        ControllerConfig { mode: RunMode::Auto, auto_start: true, ..ControllerConfig::default() },
-    );
+    Controller::new(policy, ControllerConfig::default())
+}
+
+#[test]
+fn controller_ticks_and_recording_allocate_nothing() {
+    use scoop_toss::controller::TickInput;
+    use scoop_toss::controller::recorder::{Header, Record, Recorder};
+    use scoop_toss::messages::{ObjectEntry, ObjectsMsg, RobotStateMsg, TeleopMsg};
+
+    let mut c = int8_controller();
     let dir = tempfile::tempdir().unwrap();
-    let header = Header {
-        layout_version: scoop_toss::messages::LAYOUT_VERSION,
-        record_size: scoop_toss::controller::recorder::RECORD_SIZE,
-        mode: "auto".into(),
-        auto_start: true,
-        models: Default::default(),
-        precision: "int8".into(),
-    };
+    let header = Header::new("auto", true, Default::default(), "int8");
     let mut rec = Recorder::create(dir.path().join("r.rec"), &header).unwrap();
     let mut objects = ObjectsMsg::EMPTY;
     objects.count = 1;
@@ -169,7 +165,6 @@ fn controller_ticks_and_recording_allocate_nothing() {
 fn the_realtime_loop_with_recording_allocates_nothing() {
     use scoop_toss::controller::realtime::{self, LoopConfig, Sync, Wake};
     use scoop_toss::controller::recorder::Header;
-    use scoop_toss::controller::{Controller, ControllerConfig, RunMode};
     use scoop_toss::messages::ServiceNames;
 
     const FROM: u64 = 500;
@@ -197,26 +192,10 @@ fn the_realtime_loop_with_recording_allocates_nothing() {
         }
     }
     let _robot = Kill(robot);
-    let policy = HierarchicalPolicy::new(
-        &model(Role::Meta, true, 1),
-        &model(Role::Approach, true, 2),
-        &model(Role::ScoopToss, true, 3),
-    )
-    .unwrap();
-    let mut c = Controller::new(
-        policy,
-        ControllerConfig { mode: RunMode::Auto, auto_start: true, ..ControllerConfig::default() },
-    );
+    let mut c = int8_controller();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("loop.rec");
-    let header = Header {
-        layout_version: scoop_toss::messages::LAYOUT_VERSION,
-        record_size: scoop_toss::controller::recorder::RECORD_SIZE,
-        mode: "auto".into(),
-        auto_start: true,
-        models: Default::default(),
-        precision: "int8".into(),
-    };
+    let header = Header::new("auto", true, Default::default(), "int8");
     let cfg = LoopConfig {
         names: ServiceNames::new(&prefix),
         node_name: "alloc-test-controller".into(),

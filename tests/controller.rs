@@ -227,14 +227,7 @@ fn a_million_fuzzed_states_never_give_a_bad_target() {
 fn record_and_replay_are_bit_identical() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.rec");
-    let header = Header {
-        layout_version: scoop_toss::messages::LAYOUT_VERSION,
-        record_size: recorder::RECORD_SIZE,
-        mode: "auto".into(),
-        auto_start: true,
-        models: Default::default(),
-        precision: "int8".into(),
-    };
+    let header = Header::new("auto", true, Default::default(), "int8");
     // A header written before the precision field still reads (empty).
     let old: Header =
         serde_json::from_str(r#"{"layout_version":1,"record_size":8,"mode":"auto","auto_start":true,"models":{}}"#)

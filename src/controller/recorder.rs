@@ -56,6 +56,26 @@ pub struct Header {
     pub precision: String,
 }
 
+impl Header {
+    /// A header for this build's layouts ([`LAYOUT_VERSION`],
+    /// [`RECORD_SIZE`]).
+    pub fn new(
+        mode: impl Into<String>,
+        auto_start: bool,
+        models: std::collections::BTreeMap<String, String>,
+        precision: &str,
+    ) -> Self {
+        Self {
+            layout_version: LAYOUT_VERSION,
+            record_size: RECORD_SIZE,
+            mode: mode.into(),
+            auto_start,
+            models,
+            precision: precision.into(),
+        }
+    }
+}
+
 /// Message types stored as raw bytes.
 ///
 /// # Safety

@@ -13,7 +13,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use scoop_toss::controller::realtime::{self, LoopConfig, RealTime, Sync, Wake};
 use scoop_toss::controller::recorder::{self, Header, bytes_of};
 use scoop_toss::controller::{Controller, ControllerConfig, RunMode, Selector, TickInput};
-use scoop_toss::messages::{LAYOUT_VERSION, ServiceNames};
+use scoop_toss::messages::ServiceNames;
 use scoop_toss::policy::{Expert, Precision};
 
 /// The Scoop-and-Toss onboard controller.
@@ -205,19 +205,13 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
     for l in lines {
         eprintln!("{l}");
     }
-    let header = Header {
-        layout_version: LAYOUT_VERSION,
-        record_size: recorder::RECORD_SIZE,
-        // The selector only matters in auto mode; recordings made with the
-        // meta-policy keep the plain mode name.
-        mode: match (mode, selector) {
-            (RunMode::Auto, Selector::Handover) => format!("{mode:?}/handover"),
-            _ => format!("{mode:?}"),
-        },
-        auto_start: config.auto_start,
-        models,
-        precision: precision.name().to_string(),
+    // The selector only matters in auto mode; recordings made with the
+    // meta-policy keep the plain mode name.
+    let mode_name = match (mode, selector) {
+        (RunMode::Auto, Selector::Handover) => format!("{mode:?}/handover"),
+        _ => format!("{mode:?}"),
     };
+    let header = Header::new(mode_name, config.auto_start, models, precision.name());
     Ok((controller, header))
 }
 
