@@ -390,8 +390,6 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
                 faults: c.faults.iter().sum(),
                 expert_switches: c.expert_switches,
                 window_s: last_print.elapsed().as_secs_f32(),
-                io_status: 0,
-                records_dropped: 0,
             });
             window.clear();
             last_print = Instant::now();

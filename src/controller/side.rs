@@ -74,16 +74,13 @@ pub struct StatusLine {
     pub expert_switches: u64,
     /// Seconds since the last line.
     pub window_s: f32,
-    /// [`io_status`] bits.
-    pub io_status: u8,
-    /// Records dropped so far.
-    pub records_dropped: u64,
 }
 
 /// What the printer prints.
 #[derive(Debug)]
 enum Line {
-    Status(StatusLine),
+    /// A status line and the records dropped so far.
+    Status(StatusLine, u64),
     /// A fixed notice from the loop (no allocation there).
     Notice(&'static str),
     /// A message from the recorder thread.
@@ -94,7 +91,7 @@ fn print(line: &Line) {
     let mut err = std::io::stderr().lock();
     // Errors (closed stderr) are ignored: nothing depends on these lines.
     let _ = match line {
-        Line::Status(s) => writeln!(
+        Line::Status(s, records_dropped) => writeln!(
             err,
             "tick {}: mode {}, expert {}, latency p50 {:.1} us p99 {:.1} us max {:.1} us, misses {}, faults {}, switches {}{} ({:.1} s)",
             s.ticks,
@@ -106,7 +103,7 @@ fn print(line: &Line) {
             s.deadline_misses,
             s.faults,
             s.expert_switches,
-            if s.records_dropped > 0 { format!(", records dropped {}", s.records_dropped) } else { String::new() },
+            if *records_dropped > 0 { format!(", records dropped {records_dropped}") } else { String::new() },
             s.window_s,
         ),
         Line::Notice(n) => writeln!(err, "{n}"),
@@ -141,7 +138,6 @@ pub struct Side {
     shared: Arc<Shared>,
     recorder: Option<JoinHandle<Option<String>>>,
     printer: Option<JoinHandle<()>>,
-    recording: bool,
     records_dropped: u64,
     lines_dropped: u64,
     io_status: u8,
@@ -157,7 +153,6 @@ impl Side {
             recording_failed: AtomicBool::new(false),
             records_written: AtomicU64::new(0),
         });
-        let recording = recorder.is_some();
         let recorder = match recorder {
             Some(r) => {
                 let s = Arc::clone(&shared);
@@ -167,21 +162,16 @@ impl Side {
         };
         let s = Arc::clone(&shared);
         let printer = Some(std::thread::Builder::new().name("scoop-printer".into()).spawn(move || print_loop(&s))?);
-        Ok(Self { shared, recorder, printer, recording, records_dropped: 0, lines_dropped: 0, io_status: 0 })
+        Ok(Self { shared, recorder, printer, records_dropped: 0, lines_dropped: 0, io_status: 0 })
     }
 
     /// Hands a record to the recorder (dropped and counted if its queue is
     /// full or the recording failed). No-op without a recording.
     pub fn record(&mut self, r: Record) {
-        if !self.recording {
+        if self.recorder.is_none() {
             return;
         }
-        if self.shared.recording_failed.load(Ordering::Relaxed) {
-            self.io_status |= io_status::RECORDING_FAILED;
-            self.drop_record();
-            return;
-        }
-        if self.shared.records.push(r).is_err() {
+        if self.shared.recording_failed.load(Ordering::Relaxed) || self.shared.records.push(r).is_err() {
             self.drop_record();
         }
     }
@@ -196,10 +186,8 @@ impl Side {
 
     /// Hands a status line to the printer (dropped and counted if it is
     /// behind).
-    pub fn status(&mut self, mut s: StatusLine) {
-        s.io_status = self.io_status;
-        s.records_dropped = self.records_dropped;
-        self.push(Line::Status(s));
+    pub fn status(&mut self, s: StatusLine) {
+        self.push(Line::Status(s, self.records_dropped));
     }
 
     /// Hands a fixed notice to the printer.
@@ -354,14 +342,7 @@ mod tests {
     }
 
     fn header() -> Header {
-        Header {
-            layout_version: crate::messages::LAYOUT_VERSION,
-            record_size: crate::controller::recorder::RECORD_SIZE,
-            mode: "auto".into(),
-            auto_start: true,
-            models: Default::default(),
-            precision: "int8".into(),
-        }
+        Header::new("auto", true, Default::default(), "int8")
     }
 
     #[test]
