@@ -204,6 +204,10 @@ impl From<PrecisionArg> for scoop_toss::policy::Precision {
     }
 }
 
+fn print_load(episode: u32, n: u32, t: f32) {
+    println!("episode {episode}: object {n} loaded at {t:.1} s");
+}
+
 fn print_episode(r: &scoop_sim::serve::EpisodeReport) {
     let per = if r.loaded > 0 { format!("{:.1} s", r.seconds / r.loaded as f32) } else { "-".into() };
     println!(
@@ -436,9 +440,8 @@ fn main() {
                 clock: scoop_sim::serve::Clock::Lockstep,
                 give_up_after: std::time::Duration::from_secs(30),
                 verbose: false,
-                print_loads: true,
             };
-            let result = scoop_sim::serve::serve(&serve, print_episode);
+            let result = scoop_sim::serve::serve(&serve, print_load, print_episode);
             // SIGTERM: the controller leaves its loop and exits cleanly.
             // SAFETY: kill(2) on our own child process.
             unsafe { libc::kill(controller.id() as i32, libc::SIGTERM) };
@@ -469,9 +472,8 @@ fn main() {
                 clock: if realtime { scoop_sim::serve::Clock::RealTime } else { scoop_sim::serve::Clock::Lockstep },
                 give_up_after: std::time::Duration::from_secs_f32(give_up_after),
                 verbose: true,
-                print_loads: true,
             };
-            if let Err(e) = scoop_sim::serve::serve(&serve, print_episode) {
+            if let Err(e) = scoop_sim::serve::serve(&serve, print_load, print_episode) {
                 eprintln!("scoop-sim serve: {e}");
                 std::process::exit(1);
             }

@@ -50,8 +50,6 @@ pub struct ServeConfig {
     pub give_up_after: Duration,
     /// Print a line when waiting for a controller.
     pub verbose: bool,
-    /// Print a line as each object is loaded (and retained).
-    pub print_loads: bool,
 }
 
 /// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
@@ -184,9 +182,14 @@ pub fn run_episode(
     })
 }
 
-/// Runs the episodes against a controller over iceoryx2; calls
-/// `on_episode` after each.
-pub fn serve(cfg: &ServeConfig, mut on_episode: impl FnMut(&EpisodeReport)) -> Result<Vec<EpisodeReport>, IpcError> {
+/// Runs the episodes against a controller over iceoryx2; calls `on_load`
+/// (episode, objects loaded so far, time s) as each object is loaded and
+/// retained, and `on_episode` after each episode.
+pub fn serve(
+    cfg: &ServeConfig,
+    mut on_load: impl FnMut(u32, u32, f32),
+    mut on_episode: impl FnMut(&EpisodeReport),
+) -> Result<Vec<EpisodeReport>, IpcError> {
     scoop_toss::ipc::cleanup_dead_nodes();
     let ports = RobotPorts::open("scoop-sim", &ServiceNames::new(&cfg.prefix))?;
     let start = Instant::now();
@@ -239,11 +242,7 @@ pub fn serve(cfg: &ServeConfig, mut on_episode: impl FnMut(&EpisodeReport)) -> R
                     }
                 }
             },
-            |n, t| {
-                if cfg.print_loads {
-                    println!("episode {episode}: object {n} loaded at {t:.1} s");
-                }
-            },
+            |n, t| on_load(episode, n, t),
         )?;
         on_episode(&report);
         reports.push(report);
