@@ -102,11 +102,7 @@ fn main() {
         arrived = states.len();
         let start = RecordStart::States(&states, a.arrival_settle);
         let motion = match &a.arrival_motion {
-            Some(p) => {
-                let text = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{p}: {e}"));
-                let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{p}: {e}"));
-                Motion::from_json(&v).unwrap_or_else(|e| panic!("{p}: {e}"))
-            }
+            Some(p) => Motion::read(p).unwrap_or_else(|e| panic!("{e}")),
             None => Motion::DEMO,
         };
         let n = a.arrival_rollouts.unwrap_or(a.rollouts);

@@ -139,13 +139,6 @@ fn fitness(t: (usize, usize, usize)) -> f32 {
     t.0 as f32 + 0.3 * t.1 as f32 - 0.5 * t.2 as f32
 }
 
-/// A motion written by this tool.
-fn read_motion(path: &str) -> Motion {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
-    Motion::from_json(&v).unwrap_or_else(|e| panic!("{path}: {e}"))
-}
-
 fn main() {
     let a: Vec<String> = std::env::args().skip(1).collect();
     let arg = |i: usize, d: f32| a.get(i).and_then(|s| s.parse().ok()).unwrap_or(d);
@@ -154,10 +147,17 @@ fn main() {
     let noise: f32 = a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let elite = (pop / 4).max(2);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-    let (mut mean, mut sigma) = match a.get(5) {
-        Some(p) if p == "demo" => (from_motion(&Motion::DEMO), sigma0().map(|s| 0.25 * s)),
-        Some(p) if p != "-" => (from_motion(&read_motion(p)), sigma0().map(|s| 0.25 * s)),
-        _ => (from_motion(&Motion::FIRST), sigma0()),
+    // The seed motion (a file this tool wrote, or `demo`): searched from at
+    // a quarter of the initial std; without one, Motion::FIRST at full std.
+    let seed_motion = match a.get(5) {
+        Some(p) if p == "demo" => Some(Motion::DEMO),
+        Some(p) if p != "-" => Some(Motion::read(p).unwrap_or_else(|e| panic!("{e}"))),
+        _ => None,
+    };
+    let start_motion = seed_motion.unwrap_or(Motion::FIRST);
+    let (mut mean, mut sigma) = match seed_motion {
+        Some(m) => (from_motion(&m), sigma0().map(|s| 0.25 * s)),
+        None => (from_motion(&Motion::FIRST), sigma0()),
     };
     let t = std::time::Instant::now();
     // Hand-over starts: a pool drawn once (held-out ones from other seeds).
@@ -189,11 +189,6 @@ fn main() {
     let draw = |g: usize| match &arrivals {
         Some((pool, _)) => (0..k).map(|i| pool[(g * k + i) % pool.len()].clone()).collect(),
         None => placements(g as u64 + 1, k, jitter),
-    };
-    let start_motion = match a.get(5) {
-        Some(p) if p == "demo" => Motion::DEMO,
-        Some(p) if p != "-" => read_motion(p),
-        _ => Motion::FIRST,
     };
     let base = score(&[start_motion], &held, (0.0, 0), hold)[0];
     println!(

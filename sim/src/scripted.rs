@@ -420,6 +420,15 @@ impl Motion {
         Ok(Self { scoop, toss: TossParams(toss) })
     }
 
+    /// A motion from a JSON file of the motion searches (its `scoop` and
+    /// `toss`; other fields are ignored).
+    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Self, String> {
+        let p = path.as_ref();
+        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+        Self::from_json(&v).map_err(|e| format!("{}: {e}", p.display()))
+    }
+
     /// Joint targets at policy step `k`.
     pub fn targets(&self, k: usize) -> [f32; NUM_JOINTS] {
         match k {
