@@ -5,10 +5,9 @@
 use iceoryx2::prelude::ZeroCopySend;
 use scoop_toss::controller::side::io_status;
 use scoop_toss::controller::state_machine::{FAULT_CLEAR_TICKS, ModeRequest};
-use scoop_toss::controller::{Fault, Mode, RunMode, STALE_TICKS};
+use scoop_toss::controller::{Fault, Mode, STALE_TICKS};
 use scoop_toss::ipc::settings;
 use scoop_toss::messages::{JointCmdMsg, ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg, status};
-use scoop_toss::policy::Expert;
 
 fn contract() -> String {
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
@@ -63,18 +62,7 @@ fn service_settings() {
 #[test]
 fn mode_request_fault_and_status_codes() {
     let doc = contract();
-    let modes = [
-        Mode::Passive,
-        Mode::StandUp { tick: 0 },
-        Mode::Run(RunMode::Hold),
-        Mode::Run(RunMode::Auto),
-        Mode::Run(RunMode::Teleop),
-        Mode::Run(RunMode::Forced(Expert::Approach)),
-        Mode::Run(RunMode::Forced(Expert::ScoopToss)),
-        Mode::SitDown { tick: 0 },
-        Mode::Damping { clear_ticks: 0 },
-    ];
-    for m in modes {
+    for m in Mode::KINDS {
         has(&doc, &format!("| {} | {} |", m.code(), m.name()));
     }
     for code in 1..=7u32 {

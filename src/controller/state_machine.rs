@@ -64,6 +64,20 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// One mode of each kind (the data-carrying ones at their start), in
+    /// code order: for documentation and tests that list every code.
+    pub const KINDS: [Mode; 9] = [
+        Mode::Passive,
+        Mode::StandUp { tick: 0 },
+        Mode::Run(RunMode::Hold),
+        Mode::Run(RunMode::Auto),
+        Mode::Run(RunMode::Teleop),
+        Mode::Run(RunMode::Forced(Expert::Approach)),
+        Mode::Run(RunMode::Forced(Expert::ScoopToss)),
+        Mode::SitDown { tick: 0 },
+        Mode::Damping { clear_ticks: 0 },
+    ];
+
     /// Stable code used in messages and recordings.
     pub fn code(self) -> u8 {
         match self {
@@ -335,19 +349,13 @@ mod tests {
 
     #[test]
     fn codes_are_distinct_and_requests_decode() {
-        let modes = [
-            Mode::Passive,
-            Mode::StandUp { tick: 3 },
-            Mode::Run(RunMode::Hold),
-            Mode::Run(RunMode::Auto),
-            Mode::Run(RunMode::Teleop),
-            Mode::Run(RunMode::Forced(Expert::Approach)),
-            Mode::Run(RunMode::Forced(Expert::ScoopToss)),
-            Mode::SitDown { tick: 1 },
-            Mode::Damping { clear_ticks: 2 },
-        ];
+        let modes = Mode::KINDS;
         let codes: std::collections::HashSet<u8> = modes.iter().map(|m| m.code()).collect();
         assert_eq!(codes.len(), modes.len());
+        assert!(modes.iter().enumerate().all(|(i, m)| m.code() as usize == i), "in code order");
+        // A mode's data does not change its code.
+        assert_eq!(Mode::StandUp { tick: 3 }.code(), Mode::StandUp { tick: 0 }.code());
+        assert_eq!(Mode::Damping { clear_ticks: 2 }.code(), Mode::Damping { clear_ticks: 0 }.code());
         assert_eq!(ModeRequest::from_code(3), Some(ModeRequest::Run(RunMode::Auto)));
         assert_eq!(ModeRequest::from_code(0), None);
         assert_eq!(ModeRequest::from_code(99), None);
