@@ -96,24 +96,18 @@ impl Handover {
 /// gravity). The ready point lives in that frame; in the base frame a
 /// trunk pitched 10 degrees moves a target on the ground about 5 cm.
 pub fn level_target(obs: &Observation) -> (f32, f32) {
+    use nalgebra::Vector3;
     let x = &obs.0;
-    let g = &x[crate::observation::GRAVITY];
-    let t = &x[TARGET_POSITION];
-    let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    if n.is_nan() || n <= 0.5 {
-        return (t[0], t[1]);
-    }
-    // Up in the base frame, and the base's x axis made horizontal.
-    let u = [-g[0] / n, -g[1] / n, -g[2] / n];
-    let f = [1.0 - u[0] * u[0], -u[0] * u[1], -u[0] * u[2]];
-    let fl = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
-    if fl.is_nan() || fl <= 1e-3 {
-        return (t[0], t[1]);
-    }
-    let f = [f[0] / fl, f[1] / fl, f[2] / fl];
-    let l = [u[1] * f[2] - u[2] * f[1], u[2] * f[0] - u[0] * f[2], u[0] * f[1] - u[1] * f[0]];
-    let dot = |a: &[f32; 3]| a[0] * t[0] + a[1] * t[1] + a[2] * t[2];
-    (dot(&f), dot(&l))
+    let t = Vector3::from_column_slice(&x[TARGET_POSITION]);
+    // Up in the base frame, then the base's x axis made horizontal; a
+    // gravity reading too short (or not finite) leaves the base frame.
+    let up = (-Vector3::from_column_slice(&x[crate::observation::GRAVITY]))
+        .try_normalize(0.5)
+        .filter(|u| u.iter().all(|v| v.is_finite()));
+    let Some((up, ahead)) = up.and_then(|u| (Vector3::x() - u * u.x).try_normalize(1e-3).map(|f| (u, f))) else {
+        return (t.x, t.y);
+    };
+    (ahead.dot(&t), up.cross(&ahead).dot(&t))
 }
 
 /// Whether the target lies over the tray (base frame, within its walls'

@@ -95,6 +95,13 @@ pub mod settings {
     pub const MAX_LISTENERS: usize = 4;
 }
 
+/// The iceoryx2 type name of a payload (versioned, e.g.
+/// `scoop_toss::RobotStateMsg/v1`): the name a peer's payload must carry.
+pub fn type_name<T: ZeroCopySend>() -> &'static str {
+    // SAFETY: `type_name` only reads the name the derive attribute gave.
+    unsafe { <T as ZeroCopySend>::type_name() }
+}
+
 fn open_err<T: ZeroCopySend>(service: &str, e: impl Debug) -> IpcError {
     use settings::*;
     let reason = format!("{e:?}");
@@ -113,8 +120,7 @@ fn open_err<T: ZeroCopySend>(service: &str, e: impl Debug) -> IpcError {
     };
     IpcError::Open {
         service: service.into(),
-        // SAFETY: `type_name` only reads the name the derive attribute gave.
-        type_name: unsafe { <T as ZeroCopySend>::type_name() },
+        type_name: type_name::<T>(),
         size: core::mem::size_of::<T>(),
         reason,
         hint,

@@ -8,7 +8,7 @@
 
 use core::mem::{offset_of, size_of};
 
-use iceoryx2::prelude::ZeroCopySend;
+use scoop_toss::ipc::type_name;
 use scoop_toss::messages::{
     JointCmdMsg, LAYOUT_VERSION, MAX_OBJECTS, ObjectEntry, ObjectsMsg, RobotStateMsg, TelemetryMsg, TeleopMsg,
 };
@@ -18,11 +18,6 @@ const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/clients/c/scoop_toss_me
 
 /// (C type, field, array length (1: scalar), offset).
 type Field = (&'static str, &'static str, usize, usize);
-
-fn type_name<T: ZeroCopySend>() -> &'static str {
-    // SAFETY: reads the name the derive attribute gave.
-    unsafe { <T as ZeroCopySend>::type_name() }
-}
 
 fn strukt(out: &mut String, c_name: &str, iceoryx: Option<&str>, size: usize, fields: &[Field]) {
     if let Some(n) = iceoryx {

@@ -2,11 +2,11 @@
 //! service names, type names and sizes, service settings, codes and bits,
 //! timing numbers. A change on either side without the other fails here.
 
-use iceoryx2::prelude::ZeroCopySend;
 use scoop_toss::controller::side::io_status;
 use scoop_toss::controller::state_machine::{FAULT_CLEAR_TICKS, ModeRequest};
 use scoop_toss::controller::{Fault, Mode, STALE_TICKS};
 use scoop_toss::ipc::settings;
+use scoop_toss::ipc::type_name;
 use scoop_toss::messages::{JointCmdMsg, ObjectsMsg, RobotStateMsg, ServiceNames, TelemetryMsg, TeleopMsg, status};
 
 fn contract() -> String {
@@ -21,11 +21,6 @@ fn contract() -> String {
 fn has(doc: &str, text: &str) {
     let text = text.split_whitespace().collect::<Vec<_>>().join(" ");
     assert!(doc.contains(&text), "README's peer contract lacks {text:?}");
-}
-
-fn type_name<T: ZeroCopySend>() -> &'static str {
-    // SAFETY: reads the name the derive attribute gave.
-    unsafe { <T as ZeroCopySend>::type_name() }
 }
 
 #[test]
