@@ -11,9 +11,15 @@
 //! arrival rule of `tasks::approach::Arrival` (the cube within RADIUS of the
 //! ready point, the trunk slower than SPEED).
 //!
+//! With `--noise STD`, scoop_toss's actions get independent Gaussian noise
+//! of that std per joint and step (action units), as PPO's exploration adds
+//! it: how much exploration the expert survives.
+//!
 //! `cargo run -p scoop-sim --release --example arrival_loads -- --approach models/approach.f32.safetensors --settle 25`
 
 use clap::Parser;
+use rand::SeedableRng;
+use rand_distr::Distribution;
 use rayon::prelude::*;
 use scoop_sim::scripted::{Motion, action_for_targets, object_from_scoop_tip};
 use scoop_sim::tasks::approach::{Arrival, arrival_error, pose_error};
@@ -56,6 +62,9 @@ struct Args {
     /// Time approach gets, s.
     #[arg(long, default_value_t = 20.0)]
     approach_time: f32,
+    /// Gaussian noise std on scoop_toss's actions (action units).
+    #[arg(long, default_value_t = 0.0)]
+    noise: f32,
 }
 
 /// Cube from the scoop tip (ahead, left), trunk speed, and the cube from
@@ -67,8 +76,24 @@ struct Handover {
     at: Where,
     /// After the settle.
     settled: Where,
+    /// The cube's yaw relative to the trunk's at the hand-over, folded to
+    /// 0..45 deg (0: a face towards the scoop lip, 45: an edge).
+    yaw_deg: f32,
+    /// The cube was in the scoop at some step.
+    scooped: bool,
     loaded: bool,
     fell: bool,
+}
+
+/// The cube's yaw relative to the trunk's, folded to 0..45 deg.
+fn relative_yaw_deg(w: &World) -> f32 {
+    let yaw = |r: rapier3d::prelude::Rotation| {
+        let x = r * rapier3d::prelude::Vec3::X;
+        x.y.atan2(x.x)
+    };
+    let cube = w.physics().bodies[w.handles().objects[0].body].rotation();
+    let d = (yaw(*cube) - yaw(w.trunk_pose().rotation)).to_degrees().rem_euclid(90.0);
+    d.min(90.0 - d)
 }
 
 fn load(path: &str, role: Role) -> PolicyNetwork {
@@ -127,6 +152,7 @@ fn main() {
                     return None;
                 }
                 let at = where_now(&w);
+                let yaw_deg = relative_yaw_deg(&w);
                 let mut fell = false;
                 let q0 = info.state.q;
                 for k in 0..a.settle {
@@ -136,7 +162,9 @@ fn main() {
                     fell |= info.fallen;
                 }
                 let settled = where_now(&w);
-                let mut loaded = false;
+                let (mut loaded, mut scooped) = (false, false);
+                let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
+                let noise = rand_distr::Normal::new(0.0f32, a.noise.max(1e-12)).expect("a finite noise std");
                 for k in 0..(a.limit / CONTROL_DT) as usize {
                     if loaded || fell {
                         break;
@@ -145,11 +173,15 @@ fn main() {
                         Some(st) => st.run(&info.observation, &mut act),
                         None => act = action_for_targets(&Motion::DEMO.targets(k)),
                     }
+                    if a.noise > 0.0 {
+                        act.iter_mut().for_each(|v| *v += noise.sample(&mut rng));
+                    }
                     info = w.step(&act);
                     loaded |= info.loaded;
                     fell |= info.fallen;
+                    scooped |= scoop_sim::scripted::object_in_scoop(&w, 0);
                 }
-                Some(Handover { at, settled, loaded, fell })
+                Some(Handover { at, settled, yaw_deg, scooped, loaded, fell })
             },
         )
         .collect();
@@ -178,12 +210,47 @@ fn main() {
             pct(&|h| get(h).6)
         );
     }
+    // Where it fails: by the cube's place from the ready point at the
+    // hand-over and its yaw, in terciles of the handed-over episodes.
+    type Key = (&'static str, fn(&Handover) -> f32);
+    let keys: [Key; 3] = [("ready ahead m", |h| h.at.3), ("ready left m", |h| h.at.4), ("cube yaw deg", |h| h.yaw_deg)];
+    for (name, key) in keys {
+        let mut v: Vec<f32> = arr.iter().map(|h| key(h)).collect();
+        v.sort_by(f32::total_cmp);
+        if v.len() < 3 {
+            break;
+        }
+        let cuts = [v[v.len() / 3], v[2 * v.len() / 3]];
+        let cells: Vec<String> = (0..3)
+            .map(|b| {
+                let inb: Vec<&&Handover> = arr
+                    .iter()
+                    .filter(|h| {
+                        let x = key(h);
+                        (b == 0 || x >= cuts[b - 1]) && (b == 2 || x < cuts[b])
+                    })
+                    .collect();
+                let (lo, hi) = (if b == 0 { v[0] } else { cuts[b - 1] }, if b == 2 { v[v.len() - 1] } else { cuts[b] });
+                format!(
+                    "[{lo:.3}, {hi:.3}]: {}/{} loaded, {} scooped, {} fell",
+                    inb.iter().filter(|h| h.loaded).count(),
+                    inb.len(),
+                    inb.iter().filter(|h| h.scooped).count(),
+                    inb.iter().filter(|h| h.fell).count()
+                )
+            })
+            .collect();
+        println!("by {name}: {}", cells.join("; "));
+    }
+    let scooped = arr.iter().filter(|x| x.scooped).count();
+    println!("the cube was in the scoop in {scooped} of {n}, loaded in {}", arr.iter().filter(|x| x.loaded).count());
     let loads = arr.iter().filter(|x| x.loaded).count();
     let falls = arr.iter().filter(|x| x.fell).count();
     println!(
-        "{} after the hand-over (settle {} steps, {} s): {loads} of {n} loaded, {falls} fell",
+        "{} after the hand-over (settle {} steps, {} s, action noise {}): {loads} of {n} loaded, {falls} fell",
         if scoop_toss.is_some() { "scoop_toss" } else { "the scripted demonstration" },
         a.settle,
-        a.limit
+        a.limit,
+        a.noise
     );
 }

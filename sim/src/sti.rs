@@ -6,7 +6,10 @@
 //!
 //! A buffer holds only the robot's state ([`RobotSnapshot`]); goals are
 //! sampled as in the initial training ([`crate::world::World`] places the
-//! objects anew around the restored robot). It is rebuilt, deterministically,
+//! objects anew around the restored robot). As an option ([`collect_arrivals`])
+//! it holds whole worlds where approach handed over under an arrival rule,
+//! the target kept where approach left it, so scoop_toss learns to start
+//! where it will start on the robot. A buffer is rebuilt, deterministically,
 //! from the expert's model file and a seed rather than stored: the model
 //! file is 0.2 MB, 10 000 states are 8 MB.
 
@@ -18,28 +21,70 @@ use scoop_toss::robot::NUM_JOINTS;
 
 use crate::config::SceneConfig;
 use crate::vec_env::VecEnv;
-use crate::world::RobotSnapshot;
+use crate::world::{RobotSnapshot, Snapshot};
 
 /// States per buffer (paper: 10 000).
 pub const STI_STATES: usize = 10_000;
 
-/// Robot states of one expert's rollouts.
-#[derive(Clone, Debug, PartialEq)]
+/// States of one expert's rollouts: the robot's alone (the paper's), or
+/// whole worlds with the target kept ([`collect_arrivals`]).
+#[derive(Clone)]
 pub struct StiBuffer {
-    /// The states.
+    /// The robot states (empty for a buffer of whole worlds).
     pub states: Vec<RobotSnapshot>,
-    /// Which expert produced them, and its model's content hash.
+    /// Whole worlds, robot and target (empty for a buffer of robot states).
+    pub worlds: Vec<Snapshot>,
+    /// Which expert produced them, its model's content hash and the rule
+    /// that kept them: two buffers from the same source are the same, as
+    /// collection is deterministic.
     pub source: String,
 }
 
+impl std::fmt::Debug for StiBuffer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "StiBuffer({} robot states, {} worlds, {})", self.states.len(), self.worlds.len(), self.source)
+    }
+}
+
+impl PartialEq for StiBuffer {
+    /// Same source and the same robot states (worlds are compared by their
+    /// count and source: a snapshot of the physics has no equality).
+    fn eq(&self, o: &Self) -> bool {
+        self.source == o.source && self.states == o.states && self.worlds.len() == o.worlds.len()
+    }
+}
+
+/// What an STI buffer starts an episode from.
+#[derive(Clone, Copy)]
+pub enum StiStart<'a> {
+    /// A robot state; the objects are placed anew.
+    Robot(&'a RobotSnapshot),
+    /// A whole world, the target where the other expert left it.
+    World(&'a Snapshot),
+}
+
 impl StiBuffer {
+    /// States in the buffer.
+    pub fn len(&self) -> usize {
+        self.states.len() + self.worlds.len()
+    }
+
+    /// Whether the buffer holds no state.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// The state an episode seed selects (`None` when empty).
-    pub fn pick(&self, seed: u64) -> Option<&RobotSnapshot> {
-        if self.states.is_empty() {
+    pub fn pick(&self, seed: u64) -> Option<StiStart<'_>> {
+        if self.is_empty() {
             return None;
         }
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5354_495f_5049_434b);
-        Some(&self.states[rng.random_range(0..self.states.len())])
+        let k = rng.random_range(0..self.len());
+        Some(match self.states.get(k) {
+            Some(r) => StiStart::Robot(r),
+            None => StiStart::World(&self.worlds[k - self.states.len()]),
+        })
     }
 }
 
@@ -83,6 +128,7 @@ pub fn collect(
         if out.len() >= states {
             return Ok(StiBuffer {
                 states: out,
+                worlds: Vec::new(),
                 source: format!("{} {}", role.name(), model.content_hash().unwrap_or_default()),
             });
         }
@@ -142,4 +188,96 @@ pub fn arrival_states(
         )
         .flatten()
         .collect()
+}
+
+/// An STI buffer of `states` whole worlds where `model` (approach) hands
+/// over under the arrival rule `(radius, speed, pose)`, for cubes within
+/// 1.5 m (Table 1's last curriculum radius): [`arrival_states`] over
+/// episode seeds from `seed` on, in rounds, until enough arrived.
+pub fn collect_arrivals(model: &Model, rule: (f32, f32, f32), states: usize, seed: u64) -> Result<StiBuffer, String> {
+    let net = PolicyNetwork::new(model, Role::Approach).map_err(|e| e.to_string())?;
+    let mut worlds = Vec::with_capacity(states);
+    let round = (states as u64).max(64);
+    let mut next = seed;
+    // A model that never arrives would never fill the buffer.
+    for _ in 0..20 {
+        let got = arrival_states(&net, rule, ARRIVAL_PLACEMENT_RADIUS, round, ARRIVAL_TIME_LIMIT, next);
+        next += round;
+        worlds.extend(got);
+        if worlds.len() >= states {
+            worlds.truncate(states);
+            return Ok(StiBuffer {
+                states: Vec::new(),
+                worlds,
+                source: format!(
+                    "approach {} arrivals within {} m below {} m/s, pose {} rad (seed {seed})",
+                    model.content_hash().unwrap_or_default(),
+                    rule.0,
+                    rule.1,
+                    rule.2
+                ),
+            });
+        }
+    }
+    Err(format!("STI arrivals: only {} of {states} in {} approach episodes", worlds.len(), next - seed))
+}
+
+/// Where [`collect_arrivals`] places the cubes: within this radius of the
+/// base, m (Table 1's 1.5 m).
+pub const ARRIVAL_PLACEMENT_RADIUS: f32 = 1.5;
+
+/// Approach episodes that do not arrive within this time leave no state, s.
+pub const ARRIVAL_TIME_LIMIT: f32 = 20.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::{StartKind, World};
+
+    /// A buffer of whole worlds: a start restores the robot *and* the
+    /// target where they were, as a fresh episode.
+    #[test]
+    fn world_starts_keep_the_target_where_it_was() {
+        let mut w = crate::scripted::world_with_cube_at(0.07, 0.01, 0.3);
+        crate::scripted::settle(&mut w, 5);
+        let cube = w.object_position(0);
+        let trunk = w.trunk_pose();
+        let buf = StiBuffer { states: Vec::new(), worlds: vec![w.snapshot()], source: "test".into() };
+        assert!(matches!(buf.pick(9), Some(StiStart::World(_))));
+        let cfg = SceneConfig { sti: Some(std::sync::Arc::new(buf)), ..SceneConfig::default() };
+        for seed in [1, 2] {
+            let mut s = World::new(cfg.clone(), seed);
+            assert_eq!(s.object_position(0), cube, "the target is where the buffer's world had it");
+            assert_eq!(s.trunk_pose().translation, trunk.translation);
+            assert_eq!(s.start_kind(), StartKind::Sti);
+            assert_eq!(s.steps(), 0, "a fresh episode");
+            let m = s.metrics();
+            assert!(m.load.is_none() && m.scoop.is_none() && !m.fell && m.loaded_objects == 0, "{m:?}");
+            assert_eq!(m.toss_height, cube[2], "the toss height starts at the cube's");
+            // A default-config world, placed at the origin, differs.
+            let plain = World::new(SceneConfig::default(), seed);
+            assert_ne!(plain.object_position(0), cube);
+            s.reset(seed + 10);
+            assert_eq!(s.object_position(0), cube, "reset starts from the buffer too");
+        }
+    }
+
+    /// Mixed buffers draw from both kinds, by index.
+    #[test]
+    fn picks_cover_robot_states_and_worlds() {
+        let w = World::new(SceneConfig::default(), 0);
+        let buf = StiBuffer { states: vec![w.robot_snapshot()], worlds: vec![w.snapshot()], source: "mix".into() };
+        assert_eq!(buf.len(), 2);
+        let (mut robots, mut worlds) = (0, 0);
+        for seed in 0..64 {
+            match buf.pick(seed) {
+                Some(StiStart::Robot(_)) => robots += 1,
+                Some(StiStart::World(_)) => worlds += 1,
+                None => unreachable!("not empty"),
+            }
+        }
+        assert!(robots > 10 && worlds > 10, "{robots} robot states, {worlds} worlds");
+        let empty = StiBuffer { states: Vec::new(), worlds: Vec::new(), source: String::new() };
+        assert!(empty.pick(0).is_none() && empty.is_empty());
+    }
 }

@@ -63,7 +63,11 @@ pub trait PolicyTask: Task + Sized {
         let (role, scene) = Self::sti_source().ok_or_else(|| format!("{}: no STI for this task", Self::NAME))?;
         let model = Model::load(path).map_err(|e| format!("STI source {}: {e}", path.display()))?;
         let n = settings.sti_states.unwrap_or(crate::sti::STI_STATES);
-        let buffer = crate::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?;
+        let buffer = match settings.sti_arrival_rule() {
+            Some(rule) if role == Role::Approach => crate::sti::collect_arrivals(&model, rule, n, settings.seed)?,
+            Some(_) => return Err(format!("{}: --sti-arrival needs approach as the STI source", Self::NAME)),
+            None => crate::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?,
+        };
         Ok(env.with_sti(buffer))
     }
     /// The card's "What" paragraph.
@@ -337,6 +341,14 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub sti_states: Option<usize>,
+    /// Option (scoop_toss STI): the buffer holds whole worlds where the
+    /// approach expert hands over under this arrival rule (cube within
+    /// RADIUS m of the ready point, trunk slower than SPEED m/s, joints
+    /// within POSE rad of the default pose), the target kept where approach
+    /// left it (paper: robot states only, objects placed anew).
+    #[arg(long, value_names = ["RADIUS", "SPEED", "POSE"], num_args = 3)]
+    #[serde(default)]
+    pub sti_arrival: Option<Vec<f32>>,
     /// Changes made to a run when it was resumed (`--set-entropy-coef`),
     /// in order: "iteration N: what".
     #[arg(skip)]
@@ -349,6 +361,11 @@ pub struct RunSettings {
 }
 
 impl RunSettings {
+    /// `--sti-arrival` as (radius, speed, pose).
+    pub fn sti_arrival_rule(&self) -> Option<(f32, f32, f32)> {
+        self.sti_arrival.as_deref().map(|r| (r[0], r[1], r[2]))
+    }
+
     /// The approach options these settings define.
     pub fn approach_options(&self) -> ApproachOptions {
         ApproachOptions {
@@ -732,11 +749,19 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
         } else {
             format!(", changed on resume: {}", settings.changes.join("; "))
         },
-        settings.sti_from.as_ref().map_or(String::new(), |p| format!(
-            ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
-            settings.sti_states.unwrap_or(crate::sti::STI_STATES),
-            p.display()
-        ))
+        settings.sti_from.as_ref().map_or(String::new(), |p| match settings.sti_arrival_rule() {
+            Some((r, v, q)) => format!(
+                ", STI fine-tuning: every episode starts from one of {} worlds where the other expert ({}) handed over under the arrival rule (cube within {r} m of the ready point, trunk below {v} m/s, pose within {q} rad; cubes within {} m), the target kept",
+                settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                p.display(),
+                crate::sti::ARRIVAL_PLACEMENT_RADIUS
+            ),
+            None => format!(
+                ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
+                settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                p.display()
+            ),
+        })
     )
 }
 

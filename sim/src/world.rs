@@ -292,14 +292,19 @@ impl World {
         self.info(false)
     }
 
-    /// Puts the robot into the STI buffer's state that `seed` selects.
+    /// Puts the robot (or, for a buffer of whole worlds, the robot and the
+    /// target) into the STI buffer's state that `seed` selects.
     fn apply_sti(&mut self, seed: u64) {
-        if let Some(buf) = self.config.sti.clone()
-            && let Some(robot) = buf.pick(seed)
-        {
-            self.place_robot(robot);
-            self.core.episode.start = StartKind::Sti;
+        let Some(buf) = self.config.sti.clone() else { return };
+        match buf.pick(seed) {
+            Some(crate::sti::StiStart::Robot(robot)) => self.place_robot(robot),
+            Some(crate::sti::StiStart::World(world)) => {
+                self.restore(world);
+                self.start_fresh_episode();
+            }
+            None => return,
         }
+        self.core.episode.start = StartKind::Sti;
     }
 
     fn fresh(config: &SceneConfig, seed: u64) -> (Core, IntegrationParameters) {

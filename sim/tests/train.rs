@@ -148,6 +148,7 @@ fn tiny() -> RunSettings {
         experts: None,
         sti_from: None,
         sti_states: None,
+        sti_arrival: None,
         ablation: scoop_sim::tasks::scoop_toss::Ablation::None,
         changes: Vec::new(),
     }
@@ -281,7 +282,7 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     };
     for seed in [3, 77] {
         let w = scoop_sim::World::new(cfg.clone(), seed);
-        let want = buf.pick(seed).unwrap();
+        let Some(scoop_sim::sti::StiStart::Robot(want)) = buf.pick(seed) else { panic!("a robot state") };
         assert_eq!(w.robot_snapshot().bodies, want.bodies, "the world starts in the buffer's state");
         let mut again = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);
         again.set_config(cfg.clone());
