@@ -33,8 +33,8 @@ struct Args {
     /// The approach expert (f32 model file).
     #[arg(long, default_value = "models/approach.f32.safetensors")]
     approach: String,
-    /// The scoop_toss expert (f32 model file), or `demo` for the scripted
-    /// demonstration (`scripted::Motion::DEMO`).
+    /// The scoop_toss expert (f32 model file), or `demo` for a scripted
+    /// motion (`--motion`).
     #[arg(long, default_value = "models/scoop_toss.f32.safetensors")]
     scoop_toss: String,
     /// Cubes (episodes), each at its own seed.
@@ -62,6 +62,14 @@ struct Args {
     /// Time approach gets, s.
     #[arg(long, default_value_t = 20.0)]
     approach_time: f32,
+    /// With `--scoop-toss demo`: the motion file (`robust_demo_search`'s
+    /// JSON; default `scripted::Motion::DEMO`).
+    #[arg(long)]
+    motion: Option<String>,
+    /// Write one row per hand-over (cube from the ready point, yaw,
+    /// scooped, loaded, fell) to this CSV file.
+    #[arg(long)]
+    csv: Option<String>,
     /// Gaussian noise std on scoop_toss's actions (action units).
     #[arg(long, default_value_t = 0.0)]
     noise: f32,
@@ -81,6 +89,11 @@ struct Handover {
     yaw_deg: f32,
     /// The cube was in the scoop at some step.
     scooped: bool,
+    /// The cube rose above the tray floor's centre (the paper's toss).
+    tossed: bool,
+    /// The cube from the tray floor's centre (base frame: ahead, left, up)
+    /// when it came closest to it, m.
+    closest: [f32; 3],
     loaded: bool,
     fell: bool,
 }
@@ -119,6 +132,13 @@ fn main() {
     let a = Args::parse();
     let approach = load(&a.approach, Role::Approach);
     let scoop_toss = (a.scoop_toss != "demo").then(|| load(&a.scoop_toss, Role::ScoopToss));
+    let motion = match &a.motion {
+        Some(p) => Motion::read(p).unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        }),
+        None => Motion::DEMO,
+    };
     let mut cfg =
         SceneConfig { placement: Placement::AroundBase { radius: a.radius, min: 0.3 }, ..SceneConfig::default() };
     cfg.episode.load_time_limit = 600.0;
@@ -163,6 +183,7 @@ fn main() {
                 }
                 let settled = where_now(&w);
                 let (mut loaded, mut scooped) = (false, false);
+                let mut closest = (f32::INFINITY, [0.0f32; 3]);
                 let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(seed);
                 let noise = rand_distr::Normal::new(0.0f32, a.noise.max(1e-12)).expect("a finite noise std");
                 for k in 0..(a.limit / CONTROL_DT) as usize {
@@ -171,7 +192,7 @@ fn main() {
                     }
                     match st {
                         Some(st) => st.run(&info.observation, &mut act),
-                        None => act = action_for_targets(&Motion::DEMO.targets(k)),
+                        None => act = action_for_targets(&motion.targets(k)),
                     }
                     if a.noise > 0.0 {
                         act.iter_mut().for_each(|v| *v += noise.sample(&mut rng));
@@ -180,12 +201,28 @@ fn main() {
                     loaded |= info.loaded;
                     fell |= info.fallen;
                     scooped |= scoop_sim::scripted::object_in_scoop(&w, 0);
+                    if info.object_tray_distance < closest.0 {
+                        let c = scoop_toss::robot::tray::FLOOR_CENTER;
+                        let b = info.target_in_base;
+                        closest = (info.object_tray_distance, [b[0] - c[0], b[1] - c[1], b[2] - c[2]]);
+                    }
                 }
-                Some(Handover { at, settled, yaw_deg, scooped, loaded, fell })
+                let tossed = info.metrics.toss.is_some();
+                Some(Handover { at, settled, yaw_deg, scooped, tossed, closest: closest.1, loaded, fell })
             },
         )
         .collect();
     let arr: Vec<&Handover> = runs.iter().flatten().collect();
+    if let Some(path) = &a.csv {
+        let mut out = String::from("ready_ahead_m,ready_left_m,trunk_speed_m_s,yaw_deg,scooped,loaded,fell\n");
+        for h in &arr {
+            out += &format!(
+                "{},{},{},{},{},{},{}\n",
+                h.at.3, h.at.4, h.at.2, h.yaw_deg, h.scooped as u8, h.loaded as u8, h.fell as u8
+            );
+        }
+        std::fs::write(path, out).unwrap_or_else(|e| panic!("{path}: {e}"));
+    }
     let n = arr.len();
     println!("{n} of {} cubes within {} m handed over by approach", a.episodes, a.radius);
     let pct = |f: &dyn Fn(&Handover) -> f32| -> String {
@@ -241,6 +278,22 @@ fn main() {
             })
             .collect();
         println!("by {name}: {}", cells.join("; "));
+    }
+    let missed: Vec<&&Handover> = arr.iter().filter(|h| h.scooped && !h.loaded && !h.fell).collect();
+    if !missed.is_empty() {
+        let med = |k: usize| {
+            let mut v: Vec<f32> = missed.iter().map(|h| h.closest[k]).collect();
+            v.sort_by(f32::total_cmp);
+            format!("{:.3} {:.3} {:.3}", v[v.len() / 10], v[v.len() / 2], v[v.len() * 9 / 10])
+        };
+        println!(
+            "scooped, not loaded: {} ({} rose above the tray floor's centre); closest to the tray floor's centre, 10/50/90%: ahead {} m, left {} m, up {} m",
+            missed.len(),
+            missed.iter().filter(|h| h.tossed).count(),
+            med(0),
+            med(1),
+            med(2)
+        );
     }
     let scooped = arr.iter().filter(|x| x.scooped).count();
     println!("the cube was in the scoop in {scooped} of {n}, loaded in {}", arr.iter().filter(|x| x.loaded).count());

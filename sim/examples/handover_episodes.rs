@@ -30,6 +30,9 @@ struct Args {
     /// (default `HandoverRule::default()`).
     #[arg(long, value_names = ["RADIUS", "POSE", "JOINT_SPEED"], num_args = 3)]
     rule: Option<Vec<f32>>,
+    /// The selector's patience, ticks (default `HandoverRule::default()`).
+    #[arg(long)]
+    patience: Option<u32>,
 }
 
 /// One episode: its events, objects loaded, hand-overs, steps, and the fall
@@ -46,15 +49,14 @@ fn main() {
     let mut policy =
         HierarchicalPolicy::with_precision(&load(Role::Meta), &load(Role::Approach), &load(Role::ScoopToss), p)
             .expect("models");
+    let mut rule = scoop_toss::handover::HandoverRule::default();
     if let Some(r) = &a.rule {
-        let d = scoop_toss::handover::HandoverRule::default();
-        policy.set_handover_rule(scoop_toss::handover::HandoverRule {
-            radius: r[0],
-            pose: r[1],
-            joint_speed: r[2],
-            ..d
-        });
+        (rule.radius, rule.pose, rule.joint_speed) = (r[0], r[1], r[2]);
     }
+    if let Some(p) = a.patience {
+        rule.patience_ticks = p;
+    }
+    policy.set_handover_rule(rule);
     let stories: Vec<Story> = (0..a.episodes)
         .into_par_iter()
         .map(|e| {
@@ -84,7 +86,8 @@ fn main() {
                         );
                     } else {
                         let got = info.metrics.loaded_objects > loads_at_start;
-                        story += &format!(" {t:.1}s {};", if got { "loaded" } else { "missed" });
+                        let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
+                        story += &format!(" {t:.1}s {} (pose {pose:.2});", if got { "loaded" } else { "missed" });
                     }
                     last = step.expert;
                     since = 0;

@@ -273,6 +273,89 @@ pub fn outcomes_by_start(
         .collect()
 }
 
+/// Self-imitation (filtered behaviour cloning, as in expert iteration):
+/// rollouts of `net` from each of `states` (`per_state` times: the first
+/// deterministic, the others with Gaussian action noise `noise`), `limit` s
+/// each; the pairs (scaled observation, executed action) of the rollouts
+/// that loaded without a fall, up to `hold` steps after the load, are kept.
+/// Refitting the actor to them moves its mean towards the actions that
+/// loaded from where it failed before. Counts cover every rollout.
+pub fn record_successes(
+    net: &scoop_toss::policy::PolicyNetwork,
+    states: &[crate::world::Snapshot],
+    per_state: usize,
+    noise: f32,
+    limit: f32,
+    hold: usize,
+    seed: u64,
+) -> DemoData {
+    let scales = crate::rl::training_scales();
+    let steps = (limit / scoop_toss::robot::CONTROL_DT) as usize;
+    let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..states.len() * per_state)
+        .into_par_iter()
+        .map_init(
+            || net.clone(),
+            |net, r| {
+                let mut w = World::new(SceneConfig::default(), 0);
+                w.restore(&states[r / per_state]);
+                w.start_fresh_episode();
+                let noisy = r % per_state > 0 && noise > 0.0;
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ (r as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+                let normal = Normal::new(0.0f32, noise.max(1e-12)).expect("finite std");
+                let (mut obs, mut act) = (Vec::new(), Vec::new());
+                let mut info = w.current_info();
+                let mut a = [0.0; NUM_JOINTS];
+                let mut left = None;
+                for _ in 0..steps + hold {
+                    let mut x = [0.0; OBS_DIM];
+                    scales.apply(&info.observation, &mut x);
+                    net.run(&info.observation, &mut a);
+                    if noisy {
+                        a.iter_mut().for_each(|v| *v = (*v + normal.sample(&mut rng)).clamp(-ACTION_CLIP, ACTION_CLIP));
+                    }
+                    obs.extend_from_slice(&x);
+                    act.extend_from_slice(&a);
+                    info = w.step(&a);
+                    if info.fallen {
+                        return (obs, act, true, false);
+                    }
+                    if left.is_none() && info.loaded {
+                        left = Some(hold);
+                    }
+                    match &mut left {
+                        Some(0) => break,
+                        Some(n) => *n -= 1,
+                        None if obs.len() >= steps * OBS_DIM => break,
+                        None => {}
+                    }
+                }
+                (obs, act, false, left.is_some())
+            },
+        )
+        .collect();
+    let mut d = DemoData { rollouts: runs.len(), ..DemoData::default() };
+    for (o, a, fell, loaded) in runs {
+        if loaded {
+            d.obs.extend(o);
+            d.actions.extend(a);
+        }
+        d.falls += fell as usize;
+        d.loads += loaded as usize;
+    }
+    d
+}
+
+/// Loads and falls of `net` (deterministic) from each of `states`, `limit`
+/// s each.
+pub fn loads_from_states(
+    net: &scoop_toss::policy::PolicyNetwork,
+    states: &[crate::world::Snapshot],
+    limit: f32,
+) -> StartOutcome {
+    let d = record_successes(net, states, 1, 0.0, limit, 0, 0);
+    StartOutcome { trials: d.rollouts as u64, loads: d.loads as u64, falls: d.falls as u64 }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
