@@ -197,6 +197,9 @@ pub struct BuildSpec {
     pub objects: Vec<(ObjectKind, Pose)>,
     /// Armature-like inertia added to each leg link, kg m^2.
     pub armature: f32,
+    /// Friction and mass changes from nominal (robustness; nominal builds
+    /// exactly the nominal robot).
+    pub dynamics: crate::dynamics::Dynamics,
 }
 
 /// Builds a world from `spec`.
@@ -215,8 +218,15 @@ pub fn build(spec: &BuildSpec) -> (Physics, Handles) {
 
     let robot = groups(GROUP_ROBOT);
     // Trunk: mass from the Go1 inertial; the box collider carries none.
-    let trunk = bodies
-        .insert(RigidBodyBuilder::dynamic().pose(spec.trunk).additional_mass_properties(link_mass(&model::TRUNK, 0.0)));
+    let d = &spec.dynamics;
+    let trunk_inertial = model::Inertial {
+        mass: model::TRUNK.mass * d.mass_scale + d.payload_kg,
+        inertia: model::TRUNK.inertia.map(|i| i * d.mass_scale),
+        ..model::TRUNK
+    };
+    let trunk = bodies.insert(
+        RigidBodyBuilder::dynamic().pose(spec.trunk).additional_mass_properties(link_mass(&trunk_inertial, 0.0)),
+    );
     let h = model::TRUNK_HALF_EXTENTS;
     let trunk_collider = colliders.insert_with_parent(
         with_material(ColliderBuilder::cuboid(h[0], h[1], h[2]), model::LINK).density(0.0).collision_groups(robot),
@@ -291,11 +301,17 @@ pub fn build(spec: &BuildSpec) -> (Physics, Handles) {
             calf,
             &mut bodies,
         );
+        // A changed foot friction multiplies with the ground's 1.0, so it is
+        // the effective foot-ground coefficient.
+        let foot = match d.foot_friction {
+            Some(f) => ColliderBuilder::ball(geometry::FOOT_RADIUS)
+                .friction(f)
+                .friction_combine_rule(CoefficientCombineRule::Multiply)
+                .restitution(model::FOOT.restitution),
+            None => with_material(ColliderBuilder::ball(geometry::FOOT_RADIUS), model::FOOT),
+        };
         feet[leg as usize] = colliders.insert_with_parent(
-            with_material(ColliderBuilder::ball(geometry::FOOT_RADIUS), model::FOOT)
-                .translation(Vec3::new(0.0, 0.0, -lc))
-                .density(0.0)
-                .collision_groups(robot),
+            foot.translation(Vec3::new(0.0, 0.0, -lc)).density(0.0).collision_groups(robot),
             calf,
             &mut bodies,
         );

@@ -88,6 +88,12 @@ pub struct SceneConfig {
     /// drawn from this buffer (objects placed anew around it); `None`: the
     /// default pose.
     pub sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
+    /// Changes from the nominal world every episode runs under (an
+    /// evaluation's `--friction` and the like; default nominal).
+    pub dynamics: crate::dynamics::Dynamics,
+    /// Domain randomisation: each episode draws its dynamics from these
+    /// ranges (by its seed) instead of using `dynamics`.
+    pub randomization: Option<crate::dynamics::Randomization>,
 }
 
 impl Default for SceneConfig {
@@ -106,11 +112,18 @@ impl Default for SceneConfig {
             demo_first_state: 0,
             rear_fraction: 0.0,
             sti: None,
+            dynamics: crate::dynamics::Dynamics::NOMINAL,
+            randomization: None,
         }
     }
 }
 
 impl SceneConfig {
+    /// The dynamics of the episode that `seed` starts.
+    pub fn dynamics_for(&self, seed: u64) -> crate::dynamics::Dynamics {
+        self.randomization.map_or(self.dynamics, |r| r.draw(seed))
+    }
+
     /// The robot alone (benchmarks of the bare robot, stand tests).
     pub fn robot_only() -> Self {
         Self { objects: Vec::new(), ..Self::default() }

@@ -8,6 +8,7 @@ use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
 use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
 
+use crate::dynamics::Dynamics;
 use crate::tasks::approach::{Approach, ApproachOptions, TIME_LIMIT};
 use crate::vec_env::VecEnv;
 use crate::world::DoneReason;
@@ -28,13 +29,87 @@ pub struct EpisodeResult {
     pub mean_speed: f32,
     /// The robot fell.
     pub fell: bool,
+    /// How the robot moved.
+    pub gait: Gait,
 }
 
-/// Runs `model` on `episodes` targets within `radius` m, seeds from `seed`.
-/// The episode ends at success, a fall, or 20 s.
-pub fn evaluate(model: &Model, episodes: usize, radius: f32, seed: u64) -> Result<Vec<EpisodeResult>, String> {
+/// Gait quality over one episode (until it ended).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Gait {
+    /// Lowest and highest trunk height, m.
+    pub min_height: f32,
+    /// See [`Gait::min_height`].
+    pub max_height: f32,
+    /// Longest run of steps with all four feet off the ground, s.
+    pub longest_airborne_s: f32,
+    /// Steps with all four feet off the ground, s in all.
+    pub airborne_s: f32,
+    /// Largest |joint velocity|, rad/s.
+    pub peak_joint_speed: f32,
+    /// Largest |joint torque|, N m.
+    pub peak_torque: f32,
+    /// Mean |action| over the joints and steps (action units).
+    pub mean_abs_action: f32,
+    /// Policy steps run.
+    pub steps: u32,
+}
+
+impl Default for Gait {
+    fn default() -> Self {
+        Self {
+            min_height: f32::INFINITY,
+            max_height: f32::NEG_INFINITY,
+            longest_airborne_s: 0.0,
+            airborne_s: 0.0,
+            peak_joint_speed: 0.0,
+            peak_torque: 0.0,
+            mean_abs_action: 0.0,
+            steps: 0,
+        }
+    }
+}
+
+impl Gait {
+    /// Adds one policy step (`run_s`: the current airborne run, s).
+    fn add(
+        &mut self,
+        w: &crate::world::World,
+        info: &crate::world::StepInfo,
+        action: &[f32; NUM_JOINTS],
+        run_s: &mut f32,
+    ) {
+        let z = w.trunk_pose().translation.z;
+        self.min_height = self.min_height.min(z);
+        self.max_height = self.max_height.max(z);
+        if w.feet_on_ground().iter().any(|&c| c) {
+            *run_s = 0.0;
+        } else {
+            *run_s += CONTROL_DT;
+            self.airborne_s += CONTROL_DT;
+            self.longest_airborne_s = self.longest_airborne_s.max(*run_s);
+        }
+        let peak = |v: &[f32]| v.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        self.peak_joint_speed = self.peak_joint_speed.max(peak(&info.state.dq));
+        self.peak_torque = self.peak_torque.max(peak(&info.torques));
+        let a = action.iter().map(|x| x.abs()).sum::<f32>() / NUM_JOINTS as f32;
+        self.steps += 1;
+        self.mean_abs_action += (a - self.mean_abs_action) / self.steps as f32;
+    }
+}
+
+/// Runs `model` on `episodes` targets within `radius` m, seeds from `seed`,
+/// in a world changed by `dynamics` (nominal: the training world). The
+/// episode ends at success, a fall, or 20 s.
+pub fn evaluate(
+    model: &Model,
+    episodes: usize,
+    radius: f32,
+    seed: u64,
+    dynamics: Dynamics,
+) -> Result<Vec<EpisodeResult>, String> {
     let task = Approach::new(ApproachOptions { terminate_on_fall: true, ..ApproachOptions::default() });
-    let mut env = VecEnv::new(task.scene_with_radius(radius), episodes, seed);
+    let scene = crate::config::SceneConfig { dynamics, ..task.scene_with_radius(radius) };
+    let mut env = VecEnv::new(scene, episodes, seed);
     env.auto_reset = false;
     let net = PolicyNetwork::new(model, Role::Approach).map_err(|e| e.to_string())?;
     let mut nets = vec![net; episodes];
@@ -53,9 +128,11 @@ pub fn evaluate(model: &Model, episodes: usize, radius: f32, seed: u64) -> Resul
                 time_s: None,
                 mean_speed: 0.0,
                 fell: false,
+                gait: Gait::default(),
             }
         })
         .collect();
+    let mut airborne_run = vec![0.0f32; episodes];
     let mut path = vec![0.0f32; episodes];
     let mut active = vec![true; episodes];
     let mut actions = vec![[0.0f32; NUM_JOINTS]; episodes];
@@ -79,6 +156,7 @@ pub fn evaluate(model: &Model, episodes: usize, radius: f32, seed: u64) -> Resul
             last_pos[i] = p;
             let r = &mut results[i];
             r.mean_speed = path[i] / t;
+            r.gait.add(&env.worlds()[i], info, &actions[i], &mut airborne_run[i]);
             if info.metrics.fell {
                 r.fell = true;
                 active[i] = false;
@@ -186,6 +264,74 @@ pub fn table(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
     s
 }
 
+/// Gait quality of f32 and int8 over all episodes: the trunk height range,
+/// the longest and the total time with all four feet off the ground, peak
+/// joint speed and torque, mean |action|.
+pub fn gait_table(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
+    let cells = |r: &[EpisodeResult]| {
+        let g = r.iter().map(|e| e.gait);
+        let fold = |init: f32, f: fn(f32, f32) -> f32, get: fn(&Gait) -> f32| g.clone().map(|x| get(&x)).fold(init, f);
+        let steps: u32 = r.iter().map(|e| e.gait.steps).sum();
+        let air: f32 = r.iter().map(|e| e.gait.airborne_s).sum();
+        let act = r.iter().map(|e| e.gait.mean_abs_action * e.gait.steps as f32).sum::<f32>() / steps.max(1) as f32;
+        format!(
+            "{:.3}-{:.3} | {:.2} | {:.2}% | {:.1} | {:.1} | {:.2}",
+            fold(f32::INFINITY, f32::min, |x| x.min_height),
+            fold(f32::NEG_INFINITY, f32::max, |x| x.max_height),
+            fold(0.0, f32::max, |x| x.longest_airborne_s),
+            100.0 * air / (steps.max(1) as f32 * CONTROL_DT),
+            fold(0.0, f32::max, |x| x.peak_joint_speed),
+            fold(0.0, f32::max, |x| x.peak_torque),
+            act
+        )
+    };
+    format!(
+        "| model | trunk height (m) | longest airborne (s) | time airborne | peak joint speed (rad/s) | peak torque (N m) | mean abs(action) |\n|---|---|---|---|---|---|---|\n| f32 | {} |\n| int8 | {} |\n",
+        cells(f32r),
+        cells(int8r)
+    )
+}
+
+/// The robustness table's worlds: nominal, then one change at a time.
+pub fn robustness_worlds() -> Vec<(&'static str, Dynamics)> {
+    let n = Dynamics::NOMINAL;
+    vec![
+        ("nominal", n),
+        ("foot friction 0.6", Dynamics { foot_friction: Some(0.6), ..n }),
+        ("foot friction 1.2", Dynamics { foot_friction: Some(1.2), ..n }),
+        ("trunk mass x0.8", Dynamics { mass_scale: 0.8, ..n }),
+        ("trunk mass x1.2", Dynamics { mass_scale: 1.2, ..n }),
+        ("latency 20 ms", Dynamics { latency_substeps: Dynamics::substeps_for_ms(20.0), ..n }),
+        ("sensor noise x1", Dynamics { obs_noise: 1.0, ..n }),
+    ]
+}
+
+/// The robustness table: success, falls, time and the gait's extremes of
+/// f32 and int8 in each of `worlds`.
+pub fn robustness_table(rows: &[(&str, Vec<EpisodeResult>, Vec<EpisodeResult>)]) -> String {
+    let mut s = String::from(
+        "| world | n | f32 success | f32 falls | f32 time (s) | int8 success | int8 falls | int8 time (s) | f32 trunk height (m) | f32 longest airborne (s) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (name, f, q) in rows {
+        let (a, b) = (Aggregate::of(f, |_| true), Aggregate::of(q, |_| true));
+        let t = |x: &Aggregate| x.mean_time.map_or("-".into(), |t| format!("{t:.1}"));
+        let lo = f.iter().map(|e| e.gait.min_height).fold(f32::INFINITY, f32::min);
+        let hi = f.iter().map(|e| e.gait.max_height).fold(f32::NEG_INFINITY, f32::max);
+        let air = f.iter().map(|e| e.gait.longest_airborne_s).fold(0.0, f32::max);
+        s.push_str(&format!(
+            "| {name} | {} | {:.1}% | {} | {} | {:.1}% | {} | {} | {lo:.3}-{hi:.3} | {air:.2} |\n",
+            a.n,
+            100.0 * a.rate(),
+            a.falls,
+            t(&a),
+            100.0 * b.rate(),
+            b.falls,
+            t(&b)
+        ));
+    }
+    s
+}
+
 /// Success rate by eight sectors as an SVG bar chart.
 pub fn sector_plot(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
     let cats: Vec<String> = SECTOR8.iter().map(|s| format!("{s} deg")).collect();
@@ -227,6 +373,7 @@ mod tests {
             time_s: t,
             mean_speed: 0.2,
             fell,
+            gait: Gait { min_height: 0.25, max_height: 0.3, steps: 10, ..Gait::default() },
         };
         let r = [e(true, false, Some(4.0)), e(false, true, None), e(true, false, Some(6.0)), e(false, false, None)];
         let a = Aggregate::of(&r, |_| true);
@@ -234,6 +381,9 @@ mod tests {
         assert_eq!(a.mean_time, Some(5.0));
         assert_eq!(a.rate(), 0.5);
         assert!(table(&r, &r).contains("| all | 4 |"));
+        assert!(gait_table(&r, &r).contains("| f32 | 0.250-0.300 | 0.00 | 0.00% |"), "{}", gait_table(&r, &r));
+        let rows = vec![("nominal", r.to_vec(), r.to_vec())];
+        assert!(robustness_table(&rows).contains("| nominal | 4 | 50.0% | 1 | 5.0 |"), "{}", robustness_table(&rows));
     }
 }
 
@@ -281,6 +431,83 @@ pub struct EvalCli {
     /// default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<std::path::PathBuf>,
+    /// The world to evaluate in (approach; default nominal). A changed
+    /// world prints its tables and writes nothing.
+    #[command(flatten)]
+    pub dynamics: DynamicsArgs,
+    /// Approach: the robustness table (nominal, foot friction 0.6 and 1.2,
+    /// trunk mass x0.8 and x1.2, 20 ms latency, sensor noise), f32 and
+    /// int8, printed and written to `<out>/approach_robustness.md`.
+    #[arg(long)]
+    pub robustness: bool,
+}
+
+/// A changed world from the command line (`scoop-sim eval approach
+/// --friction 0.6`).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct DynamicsArgs {
+    /// Effective foot-ground friction coefficient (nominal 1.0).
+    #[arg(long)]
+    pub friction: Option<f32>,
+    /// Factor on the trunk's mass and inertia.
+    #[arg(long, default_value_t = 1.0)]
+    pub mass_scale: f32,
+    /// Extra mass at the trunk's centre of mass, kg.
+    #[arg(long, default_value_t = 0.0)]
+    pub payload_kg: f32,
+    /// Factor on every joint torque.
+    #[arg(long, default_value_t = 1.0)]
+    pub motor_strength: f32,
+    /// Factor on the proportional gains.
+    #[arg(long, default_value_t = 1.0)]
+    pub kp_scale: f32,
+    /// Factor on the derivative gains.
+    #[arg(long, default_value_t = 1.0)]
+    pub kd_scale: f32,
+    /// Action latency, ms (rounded to the 5 ms physics step, at most 20).
+    #[arg(long, default_value_t = 0.0)]
+    pub latency_ms: f32,
+    /// Sensor noise level (1: `dynamics::NOISE_SCALES`).
+    #[arg(long, default_value_t = 0.0)]
+    pub obs_noise: f32,
+    /// Kicks to the trunk: largest velocity change (m/s) and interval (s).
+    #[arg(long, value_names = ["SPEED", "INTERVAL"], num_args = 2)]
+    pub push: Option<Vec<f32>>,
+}
+
+impl DynamicsArgs {
+    /// The world these arguments describe; an error for a value out of range.
+    pub fn dynamics(&self) -> Result<Dynamics, String> {
+        let positive = |name: &str, v: f32| {
+            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("--{name} must be a positive number, got {v}")) }
+        };
+        if let Some(f) = self.friction {
+            positive("friction", f)?;
+        }
+        if !(0.0..=20.0).contains(&self.latency_ms) {
+            return Err(format!("--latency-ms must be within 0-20 ms (one policy period), got {}", self.latency_ms));
+        }
+        if !(self.obs_noise >= 0.0 && self.payload_kg >= 0.0) {
+            return Err("--obs-noise and --payload-kg must not be negative".into());
+        }
+        Ok(Dynamics {
+            foot_friction: self.friction,
+            mass_scale: positive("mass-scale", self.mass_scale)?,
+            payload_kg: self.payload_kg,
+            motor_strength: positive("motor-strength", self.motor_strength)?,
+            kp_scale: positive("kp-scale", self.kp_scale)?,
+            kd_scale: positive("kd-scale", self.kd_scale)?,
+            latency_substeps: Dynamics::substeps_for_ms(self.latency_ms),
+            obs_noise: self.obs_noise,
+            push: match self.push.as_deref() {
+                Some([speed, interval]) => Some(crate::dynamics::Push {
+                    max_speed: positive("push speed", *speed)?,
+                    interval_s: positive("push interval", *interval)?,
+                }),
+                _ => None,
+            },
+        })
+    }
 }
 
 impl EvalCli {
@@ -318,24 +545,35 @@ pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     }
     let model_path = cli.model_path();
     let t0 = std::time::Instant::now();
-    let rf = evaluate(&mf, cli.episodes, cli.radius, cli.seed)?;
-    let rq = evaluate(&mq, cli.episodes, cli.radius, cli.seed)?;
+    let dynamics = cli.dynamics.dynamics()?;
+    if cli.robustness {
+        return run_robustness(cli, &mf, &mq);
+    }
+    let rf = evaluate(&mf, cli.episodes, cli.radius, cli.seed, dynamics)?;
+    let rq = evaluate(&mq, cli.episodes, cli.radius, cli.seed, dynamics)?;
     let tab = table(&rf, &rq);
-    println!("{tab}");
+    let gait = gait_table(&rf, &rq);
+    println!("{tab}\n{gait}");
     println!(
-        "({} targets within {} m, seed {}, {:.1} s)",
+        "({} targets within {} m, seed {}, world {}, {:.1} s)",
         cli.episodes,
         cli.radius,
         cli.seed,
+        dynamics.describe(),
         t0.elapsed().as_secs_f32()
     );
+    if dynamics != Dynamics::NOMINAL {
+        println!("(a changed world: nothing written)");
+        return Ok(());
+    }
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     let md = format!(
         "`scoop-sim eval approach`: {} targets uniformly within {} m (seed {}), success = scoop centre within 10 cm \
          within 20 s without a fall (an episode ends at a fall), policies run through \
          `scoop_toss::policy::PolicyNetwork` (the runtime's kernels). Time = mean time to reach over the successes; \
          speed = mean horizontal base speed; sectors = direction of the target from the heading at the start \
-         (positive = left).\n\nEvaluated model: `{}` (content hash {}), trained: {}.\n\n{tab}\n![sectors](approach_eval_sectors.svg)\n",
+         (positive = left).\n\nEvaluated model: `{}` (content hash {}), trained: {}.\n\n{tab}\n![sectors](approach_eval_sectors.svg)\n\n\
+         Gait over the same episodes (until each ended): airborne = all four feet off the ground.\n\n{gait}",
         cli.episodes,
         cli.radius,
         cli.seed,
@@ -351,5 +589,37 @@ pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
         let summary = crate::train::summarize(&paths.csv());
         crate::train::write_card::<Approach>(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
     }
+    Ok(())
+}
+
+/// `scoop-sim eval approach --robustness`: every world of
+/// [`robustness_worlds`], f32 and int8, on the same targets.
+fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+    let t0 = std::time::Instant::now();
+    let mut rows = Vec::new();
+    for (name, d) in robustness_worlds() {
+        let f = evaluate(mf, cli.episodes, cli.radius, cli.seed, d)?;
+        let q = evaluate(mq, cli.episodes, cli.radius, cli.seed, d)?;
+        let a = Aggregate::of(&f, |_| true);
+        println!("{name}: f32 {:.1}% ({} falls) ({:.0} s)", 100.0 * a.rate(), a.falls, t0.elapsed().as_secs_f32());
+        rows.push((name, f, q));
+    }
+    let tab = robustness_table(&rows);
+    println!("{tab}");
+    let md = format!(
+        "`scoop-sim eval approach --robustness --episodes {}`: {} targets uniformly within {} m (seed {}), each world \
+         changed in one way from the nominal one the model was trained in (friction: the effective foot-ground \
+         coefficient; latency: targets applied 20 ms after the step; sensor noise: `dynamics::NOISE_SCALES`). \
+         Success and falls as in `approach_eval.md`.\n\nEvaluated model: `{}` (content hash {}).\n\n{tab}",
+        cli.episodes,
+        cli.episodes,
+        cli.radius,
+        cli.seed,
+        cli.model_path().display(),
+        mf.content_hash().unwrap_or_default(),
+    );
+    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
+    std::fs::write(cli.out.join("approach_robustness.md"), md).map_err(|e| e.to_string())?;
+    println!("wrote {}", cli.out.join("approach_robustness.md").display());
     Ok(())
 }

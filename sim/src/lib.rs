@@ -9,6 +9,8 @@
 //! - [`world::World`]: one world, 50 Hz policy step = 4 x 200 Hz physics
 //!   substeps with PD torques we compute (impulse joints; MEASURED.md).
 //! - [`vec_env::VecEnv`]: N worlds stepped in parallel, deterministic.
+//! - [`dynamics`]: changes from the nominal world (friction, mass, motor
+//!   strength, latency, sensor noise, pushes) and domain randomisation.
 //! - [`metrics`]: the paper's approach/scoop/toss/load criteria, falls.
 //! - [`render`]: records episodes and renders them to an animated GIF.
 //! - [`urdf`]: the URDF generated from the same numbers.
@@ -20,6 +22,7 @@
 
 pub mod build;
 pub mod config;
+pub mod dynamics;
 pub mod eval;
 pub mod eval_meta;
 pub mod eval_scoop_toss;

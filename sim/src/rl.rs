@@ -187,6 +187,7 @@ pub struct TaskEnv<T: Task> {
     prev_loaded: Vec<u32>,
     experts: Option<Experts>,
     sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
+    randomization: Option<crate::dynamics::Randomization>,
     fresh: bool,
     counts: EpisodeCounts,
     cohort: Cohort,
@@ -263,6 +264,7 @@ impl<T: Task> TaskEnv<T> {
             prev_loaded: vec![0; num_envs],
             experts: None,
             sti: None,
+            randomization: None,
             fresh: false,
             counts: EpisodeCounts::default(),
             cohort: Cohort::open(num_envs, false),
@@ -327,14 +329,24 @@ impl<T: Task> TaskEnv<T> {
         self
     }
 
+    /// Domain randomisation: from the next reset on, every episode draws
+    /// its dynamics from `ranges` (by its seed).
+    pub fn with_randomization(mut self, ranges: crate::dynamics::Randomization) -> Self {
+        self.randomization = Some(ranges);
+        let scene = self.scene();
+        self.vec.set_config(&scene);
+        self
+    }
+
     /// The STI buffer in use.
     pub fn sti(&self) -> Option<&crate::sti::StiBuffer> {
         self.sti.as_deref()
     }
 
-    /// The task's current scene with the STI buffer attached.
+    /// The task's current scene with the STI buffer and the domain
+    /// randomisation attached.
     fn scene(&self) -> crate::config::SceneConfig {
-        crate::config::SceneConfig { sti: self.sti.clone(), ..self.task.scene() }
+        crate::config::SceneConfig { sti: self.sti.clone(), randomization: self.randomization, ..self.task.scene() }
     }
 
     /// The task.

@@ -341,6 +341,47 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub sti_states: Option<usize>,
+    /// Option: domain randomisation with the standard ranges
+    /// (`dynamics::Randomization::standard`: foot friction 0.4-1.25, trunk
+    /// mass x0.8-1.2, payload 0-0.5 kg, motor strength and gains x0.9-1.1,
+    /// latency 0-20 ms, sensor noise level 1, kicks of 0.5 m/s every 8 s;
+    /// paper: none). The `--dr-*` options override single ranges.
+    #[arg(long)]
+    #[serde(default)]
+    pub domain_randomization: bool,
+    /// Domain randomisation: foot-ground friction range.
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    #[serde(default)]
+    pub dr_friction: Option<Vec<f32>>,
+    /// Domain randomisation: trunk mass factor range.
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    #[serde(default)]
+    pub dr_mass: Option<Vec<f32>>,
+    /// Domain randomisation: payload range, kg.
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    #[serde(default)]
+    pub dr_payload: Option<Vec<f32>>,
+    /// Domain randomisation: motor strength factor range.
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    #[serde(default)]
+    pub dr_motor: Option<Vec<f32>>,
+    /// Domain randomisation: PD gain factor range.
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    #[serde(default)]
+    pub dr_gains: Option<Vec<f32>>,
+    /// Domain randomisation: action latency range, ms (at most 20).
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    #[serde(default)]
+    pub dr_latency_ms: Option<Vec<f32>>,
+    /// Domain randomisation: sensor noise level (1: `dynamics::NOISE_SCALES`).
+    #[arg(long)]
+    #[serde(default)]
+    pub dr_obs_noise: Option<f32>,
+    /// Domain randomisation: kicks to the trunk, largest velocity change
+    /// (m/s) and interval (s).
+    #[arg(long, value_names = ["SPEED", "INTERVAL"], num_args = 2)]
+    #[serde(default)]
+    pub dr_push: Option<Vec<f32>>,
     /// Option (scoop_toss STI): the buffer holds whole worlds where the
     /// approach expert hands over under this arrival rule (cube within
     /// RADIUS m of the ready point, trunk slower than SPEED m/s, joints
@@ -458,7 +499,68 @@ impl RunSettings {
     pub fn env<T: PolicyTask>(&self) -> Result<TaskEnv<T>, String> {
         let mut env = T::make_env(self)?;
         env.set_desync_starts(self.desync_starts);
-        Ok(env)
+        match self.randomization()? {
+            Some(r) => Ok(env.with_randomization(r)),
+            None => Ok(env),
+        }
+    }
+
+    /// The domain randomisation these settings ask for (`None`: none, the
+    /// paper's), `--domain-randomization` as the base that the single
+    /// ranges override.
+    pub fn randomization(&self) -> Result<Option<crate::dynamics::Randomization>, String> {
+        use crate::dynamics::{Push, Randomization};
+        let any = self.domain_randomization
+            || [
+                &self.dr_friction,
+                &self.dr_mass,
+                &self.dr_payload,
+                &self.dr_motor,
+                &self.dr_gains,
+                &self.dr_latency_ms,
+            ]
+            .iter()
+            .any(|r| r.is_some())
+            || self.dr_obs_noise.is_some()
+            || self.dr_push.is_some();
+        if !any {
+            return Ok(None);
+        }
+        let mut r = if self.domain_randomization { Randomization::standard() } else { Randomization::default() };
+        let range = |name: &str, v: &Option<Vec<f32>>| -> Result<Option<(f32, f32)>, String> {
+            match v.as_deref() {
+                None => Ok(None),
+                Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi && *lo >= 0.0 => Ok(Some((*lo, *hi))),
+                Some(x) => Err(format!("--dr-{name}: want LO HI with 0 <= LO <= HI, got {x:?}")),
+            }
+        };
+        let set = |slot: &mut Option<(f32, f32)>, v: Option<(f32, f32)>| {
+            if v.is_some() {
+                *slot = v;
+            }
+        };
+        set(&mut r.friction, range("friction", &self.dr_friction)?);
+        set(&mut r.mass_scale, range("mass", &self.dr_mass)?);
+        set(&mut r.payload_kg, range("payload", &self.dr_payload)?);
+        set(&mut r.motor_strength, range("motor", &self.dr_motor)?);
+        set(&mut r.gain_scale, range("gains", &self.dr_gains)?);
+        let latency = range("latency-ms", &self.dr_latency_ms)?;
+        if latency.is_some_and(|(_, hi)| hi > 20.0) {
+            return Err("--dr-latency-ms: at most 20 ms (one policy period)".into());
+        }
+        set(&mut r.latency_ms, latency);
+        if let Some(n) = self.dr_obs_noise {
+            r.obs_noise = n.max(0.0);
+        }
+        if let Some(p) = self.dr_push.as_deref() {
+            r.push = match p {
+                [speed, interval] if *speed > 0.0 && *interval > 0.0 => {
+                    Some(Push { max_speed: *speed, interval_s: *interval })
+                }
+                _ => return Err(format!("--dr-push: want SPEED INTERVAL, both positive, got {p:?}")),
+            };
+        }
+        Ok(Some(r))
     }
 
     /// The meta options these settings define.
@@ -730,7 +832,7 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
 /// The provenance string of an exported model.
 pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> String {
     format!(
-        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}{}{}",
+        "scoop-ppo PPO (rsl_rl semantics) in scoop-sim (rapier3d 0.36); {}; {} iterations, {} env steps, {:.0} s training wall time on 2 CPU cores; seed {}, {} envs x {} steps, lr {} (adaptive, KL 0.01), {} epochs x {} mini-batches, entropy {}, init std {}{}{}{}{}",
         task.describe(),
         s.iterations,
         s.env_steps,
@@ -761,7 +863,12 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
                 settings.sti_states.unwrap_or(crate::sti::STI_STATES),
                 p.display()
             ),
-        })
+        }),
+        settings
+            .randomization()
+            .ok()
+            .flatten()
+            .map_or(String::new(), |r| format!(", domain randomisation per episode: {}", r.describe()))
     )
 }
 
@@ -796,8 +903,12 @@ pub fn write_card<T: PolicyTask>(
 ) -> std::io::Result<()> {
     let name = T::NAME;
     let (begin, end) = (format!("<!-- {name}:begin -->"), format!("<!-- {name}:end -->"));
-    let eval = std::fs::read_to_string(models.join(format!("{name}_eval.md")))
+    let mut eval = std::fs::read_to_string(models.join(format!("{name}_eval.md")))
         .unwrap_or_else(|_| format!("Not evaluated yet: `cargo run -p scoop-sim --release -- eval {name}`.\n"));
+    // The robustness table (`eval approach --robustness`), where measured.
+    if let Ok(r) = std::fs::read_to_string(models.join(format!("{name}_robustness.md"))) {
+        eval = format!("{eval}\n#### Robustness\n\n{r}");
+    }
     let hours = s.wall_s / 3600.0;
     // A warm start's own run (its CSV beside the actor file) counts toward
     // the cost of this model.

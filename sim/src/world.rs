@@ -105,7 +105,16 @@ pub struct StepInfo {
 #[derive(Clone, Debug, PartialEq)]
 struct Episode {
     steps: u32,
+    /// The latest commanded joint targets.
     targets: [f32; NUM_JOINTS],
+    /// The targets the PD loop tracks: `targets` once the dynamics'
+    /// latency has passed.
+    applied: [f32; NUM_JOINTS],
+    /// This episode's changes from the nominal world.
+    dynamics: crate::dynamics::Dynamics,
+    /// Seed of the sensor noise and pushes (drawn per step from it, so an
+    /// observation depends only on the seed and the step).
+    noise_seed: u64,
     /// PD gains per joint: the contract's for policy steps, the controller's
     /// for [`World::step_targets`] (stand-up, damping).
     kp: [f32; NUM_JOINTS],
@@ -319,12 +328,16 @@ impl World {
             *pose = Pose::from_translation(trunk.transform_point(v3(default_in_scoop_position(*kind))));
             start = StartKind::InScoop;
         }
-        let spec = BuildSpec { trunk, q: DEFAULT_POSE, objects, armature: config.armature };
+        let dynamics = config.dynamics_for(seed);
+        let spec = BuildSpec { trunk, q: DEFAULT_POSE, objects, armature: config.armature, dynamics };
         let (physics, handles) = build::build(&spec);
         let n = handles.objects.len();
         let episode = Episode {
             steps: 0,
             targets: DEFAULT_POSE,
+            applied: DEFAULT_POSE,
+            dynamics,
+            noise_seed: seed ^ 0x6e6f_6973_655f_7365,
             kp: [KP; NUM_JOINTS],
             kd: [KD; NUM_JOINTS],
             action: [0.0; NUM_JOINTS],
@@ -384,7 +397,12 @@ impl World {
     fn advance(&mut self, rejected: bool) -> StepInfo {
         let mut scoop_force = 0.0f32;
         let mut trunk_contact = false;
-        for _ in 0..DECIMATION {
+        self.core.push();
+        let latency = self.core.episode.dynamics.latency_substeps as usize;
+        for s in 0..DECIMATION {
+            if s == latency {
+                self.core.episode.applied = self.core.episode.targets;
+            }
             self.substep();
             let c = &mut self.core;
             if let Some(t) = c.target() {
@@ -393,6 +411,10 @@ impl World {
                 c.episode.metrics.toss_height = c.episode.metrics.toss_height.max(z);
             }
             trunk_contact |= c.trunk_ground_contact();
+        }
+        // A latency of a whole period: the targets apply from the next step.
+        if latency >= DECIMATION {
+            self.core.episode.applied = self.core.episode.targets;
         }
         // Accelerometer: finite difference of the base (trunk origin)
         // velocity over the policy period, minus gravity, in the base frame.
@@ -420,8 +442,10 @@ impl World {
         for j in 0..NUM_JOINTS {
             bodies[c.handles.child[j]].reset_torques(true);
         }
+        let d = c.episode.dynamics;
         for j in 0..NUM_JOINTS {
-            let tau = robot::pd_torque(j, c.episode.targets[j], q[j], dq[j], c.episode.kp[j], c.episode.kd[j]);
+            let (kp, kd) = (c.episode.kp[j] * d.kp_scale, c.episode.kd[j] * d.kd_scale);
+            let tau = d.motor_strength * robot::pd_torque(j, c.episode.applied[j], q[j], dq[j], kp, kd);
             c.episode.torques[j] = tau;
             let axis = bodies[c.handles.parent[j]].rotation() * joint_axis(j);
             bodies[c.handles.child[j]].add_torque(axis * tau, true);
@@ -512,7 +536,16 @@ impl World {
             }
             None => ([0.0; 3], 0.0, 0.0, false, false),
         };
-        let observation = build_observation(&state, &c.episode.action, &target_in_base);
+        let d = &c.episode.dynamics;
+        let observation = if d.obs_noise > 0.0 {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(c.episode.noise_seed ^ u64::from(c.episode.steps));
+            let seen = d.noisy_target(target_in_base, &mut rng);
+            let mut o = build_observation(&state, &c.episode.action, &seen);
+            d.add_sensor_noise(&mut o, &mut rng);
+            o
+        } else {
+            build_observation(&state, &c.episode.action, &target_in_base)
+        };
         let scoop_distance = observation.0[scoop_toss::observation::SCOOP_DISTANCE];
         StepInfo {
             observation,
@@ -533,6 +566,16 @@ impl World {
             torques: c.episode.torques,
             action_rejected: rejected,
         }
+    }
+
+    /// Whether each foot touches the ground, leg order (gait metrics).
+    pub fn feet_on_ground(&self) -> [bool; 4] {
+        self.core.feet_on_ground()
+    }
+
+    /// This episode's changes from the nominal world.
+    pub fn dynamics(&self) -> crate::dynamics::Dynamics {
+        self.core.episode.dynamics
     }
 
     /// The proprioceptive state as the robot's sensors report it.
@@ -718,6 +761,7 @@ impl World {
             b.set_position(Pose::from_parts(np, d * b.rotation()), true);
         }
         c.episode.targets = robot.targets;
+        c.episode.applied = robot.targets;
         c.episode.action = robot.action;
         c.episode.base_vel_prev = c.base_velocity();
         c.episode.metrics.toss_height = c.target().map(|i| c.object_pos(i)[2]).unwrap_or(0.0);
@@ -791,6 +835,30 @@ impl Core {
 
     /// The trunk box touches the ground: a contact with a non-zero impulse
     /// (predicted contacts up to 2 cm away carry none).
+    /// A kick to the trunk at every push interval (the dynamics' pushes).
+    fn push(&mut self) {
+        let Some(p) = self.episode.dynamics.push else { return };
+        let every = ((p.interval_s / CONTROL_DT).round() as u32).max(1);
+        let k = self.episode.steps;
+        if k == 0 || !k.is_multiple_of(every) {
+            return;
+        }
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.episode.noise_seed ^ u64::from(k) ^ 0x7075_7368);
+        let kick = Vec3::new(rng.random_range(-1.0..1.0f32), rng.random_range(-1.0..1.0f32), 0.0) * p.max_speed;
+        let b = &mut self.physics.bodies[self.handles.trunk];
+        b.set_linvel(b.linvel() + kick, true);
+    }
+
+    /// Whether each foot (leg order) touches the ground.
+    fn feet_on_ground(&self) -> [bool; 4] {
+        core::array::from_fn(|l| {
+            self.physics
+                .narrow_phase
+                .contact_pair(self.handles.ground, self.handles.feet[l])
+                .is_some_and(|p| p.has_any_active_contact())
+        })
+    }
+
     fn trunk_ground_contact(&self) -> bool {
         self.physics
             .narrow_phase
