@@ -341,6 +341,16 @@ pub struct RunSettings {
     #[arg(long)]
     #[serde(default)]
     pub sti_states: Option<usize>,
+    /// Option (approach): reward subtracted per step with all four feet off
+    /// the ground (before the dt scale; paper: 0).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub airborne_penalty: f32,
+    /// Option (approach): trunk height limit (m) and the reward subtracted
+    /// per step per cm above it (paper: none).
+    #[arg(long, value_names = ["HEIGHT", "PER_CM"], num_args = 2)]
+    #[serde(default)]
+    pub height_limit: Option<Vec<f32>>,
     /// Option: domain randomisation with the standard ranges
     /// (`dynamics::Randomization::standard`: foot friction 0.4-1.25, trunk
     /// mass x0.8-1.2, payload 0-0.5 kg, motor strength and gains x0.9-1.1,
@@ -440,6 +450,11 @@ impl RunSettings {
                     shaping: self.arrival_shaping,
                 }
             }),
+            gait: crate::tasks::approach::GaitPenalty {
+                airborne: self.airborne_penalty,
+                max_height: self.height_limit.as_deref().map(|h| h[0]),
+                per_cm: self.height_limit.as_deref().map_or(0.0, |h| h[1]),
+            },
             ..ApproachOptions::default()
         }
     }

@@ -150,6 +150,8 @@ fn tiny() -> RunSettings {
         sti_states: None,
         sti_arrival: None,
         domain_randomization: false,
+        airborne_penalty: 0.0,
+        height_limit: None,
         dr_friction: None,
         dr_mass: None,
         dr_payload: None,

@@ -197,6 +197,35 @@ pub struct ApproachOptions {
     pub rear_fraction: f32,
     /// The arrival rule for the hand-over (paper: none; see [`Arrival`]).
     pub arrival: Option<Arrival>,
+    /// Gait penalties against the hop (paper: none; see [`GaitPenalty`]).
+    pub gait: GaitPenalty,
+}
+
+/// Penalties on an unsound gait, an option beside the paper's reward: a
+/// step with all four feet off the ground, and the trunk above a height
+/// (the hop that turns the robot towards a target behind it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GaitPenalty {
+    /// Reward subtracted per step with all four feet off the ground.
+    pub airborne: f32,
+    /// Trunk height above which the penalty grows, m (`None`: off).
+    pub max_height: Option<f32>,
+    /// Reward subtracted per step per cm above `max_height`.
+    pub per_cm: f32,
+}
+
+impl GaitPenalty {
+    /// The penalty of one step (positive; 0 when off).
+    pub fn of(&self, world: &crate::world::World) -> f32 {
+        let mut p = 0.0;
+        if self.airborne > 0.0 && !world.feet_on_ground().iter().any(|&c| c) {
+            p += self.airborne;
+        }
+        if let Some(h) = self.max_height {
+            p += self.per_cm * (100.0 * (world.trunk_pose().translation.z - h)).max(0.0);
+        }
+        p
+    }
 }
 
 impl Default for ApproachOptions {
@@ -213,6 +242,7 @@ impl Default for ApproachOptions {
             solver_iterations: crate::model::SOLVER_ITERATIONS,
             rear_fraction: 0.0,
             arrival: None,
+            gait: GaitPenalty::default(),
         }
     }
 }
@@ -454,6 +484,7 @@ impl Task for Approach {
             }
         };
         let mut reward = self.shaped_reward(&terms, ctx.info.fallen, success);
+        let shaping = shaping - self.options.gait.of(ctx.world);
         if shaping != 0.0 {
             reward += if self.options.dt_scale { shaping * CONTROL_DT } else { shaping };
         }
@@ -541,8 +572,19 @@ impl Task for Approach {
             ),
             None => String::new(),
         };
+        let g = o.gait;
+        let gait = if g == GaitPenalty::default() {
+            String::new()
+        } else {
+            format!(
+                ", gait penalty: {} per airborne step, {} per cm of trunk above {}",
+                g.airborne,
+                g.per_cm,
+                g.max_height.map_or("-".into(), |h| format!("{h} m"))
+            )
+        };
         format!(
-            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}",
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}{gait}",
             o.radius,
             o.weights,
             o.terminate_on_fall,
@@ -744,5 +786,18 @@ mod arrival_tests {
         assert!(!a.reached(4, [0.0, 0.0], 0.1, 0.0), "at the speed limit is out");
         let posed = Arrival { pose: 0.1, start_pose: 0.5, ..a };
         assert!(posed.reached(0, [0.0; 2], 0.0, 0.3) && !posed.reached(4, [0.0; 2], 0.0, 0.3));
+    }
+
+    #[test]
+    fn gait_penalty_charges_a_trunk_in_the_air() {
+        let g = GaitPenalty { airborne: 2.0, max_height: Some(0.36), per_cm: 0.5 };
+        // Spawned 0.6 m up: no foot touches the ground yet.
+        let high = crate::world::World::new(SceneConfig { start_height: 0.6, ..SceneConfig::default() }, 1);
+        let want = 2.0 + 0.5 * 100.0 * (0.6 - 0.36);
+        assert!((g.of(&high) - want).abs() < 1e-3, "{} vs {want}", g.of(&high));
+        let mut standing = crate::world::World::new(SceneConfig::default(), 1);
+        crate::scripted::settle(&mut standing, 25);
+        assert_eq!(g.of(&standing), 0.0, "standing on four feet below the limit");
+        assert_eq!(GaitPenalty::default().of(&high), 0.0, "off by default");
     }
 }
