@@ -33,7 +33,7 @@ pub struct Physics {
     pub colliders: ColliderSet,
     /// The 12 revolute joints.
     pub impulse_joints: ImpulseJointSet,
-    /// Unused (kept empty): multibody joints are ~5x slower (MEASURED.md).
+    /// Unused (kept empty): the robot's joints are impulse joints.
     pub multibody_joints: MultibodyJointSet,
     /// Soft bodies (unused, required by the pipeline).
     pub soft_bodies: SoftBodySet,
@@ -106,7 +106,7 @@ pub fn integration_parameters(solver_iterations: usize) -> IntegrationParameters
     IntegrationParameters {
         dt: scoop_toss::robot::PHYSICS_DT,
         num_solver_iterations: solver_iterations,
-        // CCD off everywhere (MEASURED.md: +40% cost, and it made the thin
+        // CCD off everywhere (it cost more, and it made the thin
         // scoop walls tunnel more, not less); speculative contacts
         // (prediction distance 2 cm) catch the toss instead.
         max_ccd_substeps: 0,

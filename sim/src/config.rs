@@ -58,7 +58,8 @@ pub struct SceneConfig {
     pub solver_iterations: usize,
     /// Armature-like inertia per leg link, kg m^2.
     pub armature: f32,
-    /// Initial trunk height, m (MEASURED.md: start ~0.34 m, settles ~0.29).
+    /// Initial trunk height, m (the robot drops and settles near 0.28 m,
+    /// `tests/physics.rs`).
     pub start_height: f32,
     /// Fraction of resets that put the (first) object resting in the scoop
     /// instead of where `placement` says: an option of the scoop_toss task

@@ -424,8 +424,10 @@ pub struct EvalCli {
     /// Rayon threads.
     #[arg(long, default_value_t = 2)]
     pub threads: usize,
-    /// Where the table, plot and card go.
-    #[arg(long, default_value = "models")]
+    /// Where the tables and plots go. The shipped card (`models/README.md`
+    /// and its eval tables) changes only when this is `models`, so another
+    /// seed or model never rewrites it by accident.
+    #[arg(long, default_value = "runs/eval")]
     pub out: std::path::PathBuf,
     /// Checkpoint directory (its run.json and CSV feed the model card;
     /// default `models/checkpoints/<task>`).

@@ -7,7 +7,7 @@
 //! primitives, materials and solver settings ([`model`]).
 //!
 //! - [`world::World`]: one world, 50 Hz policy step = 4 x 200 Hz physics
-//!   substeps with PD torques we compute (impulse joints; MEASURED.md).
+//!   substeps with PD torques we compute (impulse joints).
 //! - [`vec_env::VecEnv`]: N worlds stepped in parallel, deterministic.
 //! - [`dynamics`]: changes from the nominal world (friction, mass, motor
 //!   strength, latency, sensor noise, pushes) and domain randomisation.

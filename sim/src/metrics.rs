@@ -10,7 +10,7 @@ pub const APPROACH_RADIUS: f32 = 0.10;
 
 /// Contact force between the scoop's inner bottom and the object above
 /// which "a contact force is detected", N. Predicted (speculative) contacts
-/// up to 2 cm away exist with zero impulse (MEASURED.md), so the metric
+/// up to 2 cm away exist with zero impulse (rapier's prediction distance), so the metric
 /// reads the solver's impulse, not the manifold's existence; 0.05 N is 5%
 /// of the lightest object's weight (foam brick, 0.29 N).
 pub const SCOOP_FORCE_THRESHOLD: f32 = 0.05;

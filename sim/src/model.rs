@@ -84,8 +84,9 @@ pub fn calf() -> Inertial {
 /// Calf collision capsule radius (Go1's calf is a 16 mm bar).
 pub const CALF_RADIUS: f32 = 0.008;
 
-/// Thickness of the scoop's floor and walls, m. Thinner plates tunnel at toss
-/// speeds (MEASURED.md); 6 mm is what a printed scoop would have anyway.
+/// Thickness of the scoop's floor and walls, m: thin plates let a fast cube
+/// pass through between substeps (CCD is off, see `build`); 6 mm is what a
+/// printed scoop would have anyway.
 pub const SCOOP_PLATE: f32 = 0.006;
 
 /// Thickness of the tray floor and walls, m.
@@ -93,17 +94,16 @@ pub const TRAY_PLATE: f32 = 0.008;
 
 /// Armature-like rotational inertia added to every leg link about all three
 /// axes, kg m^2. Stands in for the reflected rotor inertia a real motor adds
-/// and stops the impulse-joint hip chatter seen at 4 solver iterations
-/// (MEASURED.md: 0.001-0.005 helps). `scoop-sim sweep` (iterations 1-8 x
+/// and damps impulse-joint hip chatter at few solver iterations.
+/// `scoop-sim sweep` (iterations 1-8 x
 /// armature 0-0.005) showed no chatter with our own PD torques at any
 /// setting (standing hip |dq| < 0.02 rad/s), the same stand height
-/// (0.280-0.282 m) and a toss at every setting; 0.002 is kept as the middle
-/// of the range MEASURED.md found to help with motors.
+/// (0.280-0.282 m) and a toss at every setting; 0.002 is kept, the middle
+/// of the swept range.
 pub const LINK_ARMATURE: f32 = 0.002;
 
-/// Solver iterations per physics step. MEASURED.md (earlier prototype): 1
-/// falls, 2 creeps, 4 clean with link armature. With this model 1 and 2
-/// also stand (trunk 0.280/0.281 m vs 0.282 m at 4 and 8), but 4 keeps the
+/// Solver iterations per physics step. With this model (`scoop-sim sweep`)
+/// 1 and 2 also stand (trunk 0.280/0.281 m vs 0.282 m at 4 and 8), but 4 keeps the
 /// margin; the joint solver is ~55% of a step (perf), so 2 would be ~1.4x
 /// faster if training needs it.
 pub const SOLVER_ITERATIONS: usize = 4;

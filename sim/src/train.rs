@@ -1066,7 +1066,7 @@ effect column says what each is for.
 | r_reg scale | {rs} [1] | measured (`examples/approach_reward_probe.rs`, per step, before any scaling): the paper's joint-acceleration term on 0.02 s finite differences is -7.6 standing still, -377 under N(0, 0.3) actions, -9194 under N(0, 1) (the rsl_rl initial std), against at most +2.05 from the two task terms; unscaled, the only thing worth learning would be to stay still. Scaled, a walking gait costs a fraction of what it earns |
 | reward x 0.02 s | {dts} [not stated] | legged_gym's convention (reward scales times dt); keeps values O(1) so the critic's gradient does not dominate the global gradient-norm clip shared with the actor |
 | target-radius curriculum | {cur} [none] | short walks first: early successes to learn from; the evaluation always uses the full 5 m |
-| solver iterations | {si} [n/a; sim default 4] | 4 is the sim's default (fewer creep or fall, MEASURED.md) |
+| solver iterations | {si} [n/a; sim default 4] | 4 is the sim's default (`model::SOLVER_ITERATIONS`, measured with `scoop-sim sweep`) |
 | warm start | {ws} [none] | |
 | rear-target fraction | {rear} [0, uniform] | extra targets within 30 deg of straight back: the evaluation's falls were all turn-arounds to targets behind |
 

@@ -436,7 +436,7 @@ impl World {
         let c = &mut self.core;
         let (q, dq) = c.joint_state();
         let bodies = &mut c.physics.bodies;
-        // User torques persist until reset (MEASURED.md): clear them every
+        // rapier keeps user torques until they are reset: clear them every
         // substep before applying this substep's PD torques.
         bodies[c.handles.trunk].reset_torques(true);
         for j in 0..NUM_JOINTS {

@@ -1,9 +1,9 @@
-//! Training-step timing at batch 4096 (the number MEASURED.md sizes):
+//! Training-step timing at batch 4096 (legged_gym's 4096 envs):
 //! `cargo run -p scoop-ppo --release --example step_bench -- [batch] [reps] [threads]`.
 //!
 //! Prints p10/p50/p90 milliseconds of
 //! - one MLP step: 49-256-128-64-12 ELU forward + backward + global-norm
-//!   clip + Adam (comparable to MEASURED.md's "Training step");
+//!   clip + Adam;
 //! - one PPO mini-batch step: actor and critic forward + backward through
 //!   the full loss, clip, Adam over all parameters.
 
