@@ -113,6 +113,10 @@ enum Cmd {
         /// hand-over selector (`src/handover.rs`).
         #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
         selector: SelectorArg,
+        /// Write the first episode as an animated GIF (side and top view,
+        /// real time) to this file.
+        #[arg(long)]
+        gif: Option<std::path::PathBuf>,
     },
     /// The simulator as the robot side of the iceoryx2 link (pair it with
     /// `scoop-controller run`).
@@ -416,7 +420,7 @@ fn main() {
                 }
             }
         }
-        Cmd::Collect { models, precision, objects, episodes, seed, prefix, selector } => {
+        Cmd::Collect { models, precision, objects, episodes, seed, prefix, selector, gif } => {
             let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
             let precision_name = scoop_toss::policy::Precision::from(precision).name();
             // Refuse early, with the reason, if the models are not there.
@@ -440,8 +444,12 @@ fn main() {
                 clock: scoop_sim::serve::Clock::Lockstep,
                 give_up_after: std::time::Duration::from_secs(30),
                 verbose: false,
+                gif: gif.clone(),
             };
             let result = scoop_sim::serve::serve(&serve, print_load, print_episode);
+            if let (Some(g), Ok(_)) = (&gif, &result) {
+                println!("wrote {} (episode 0)", g.display());
+            }
             // SIGTERM: the controller leaves its loop and exits cleanly.
             // SAFETY: kill(2) on our own child process.
             unsafe { libc::kill(controller.id() as i32, libc::SIGTERM) };
@@ -472,6 +480,7 @@ fn main() {
                 clock: if realtime { scoop_sim::serve::Clock::RealTime } else { scoop_sim::serve::Clock::Lockstep },
                 give_up_after: std::time::Duration::from_secs_f32(give_up_after),
                 verbose: true,
+                gif: None,
             };
             if let Err(e) = scoop_sim::serve::serve(&serve, print_load, print_episode) {
                 eprintln!("scoop-sim serve: {e}");

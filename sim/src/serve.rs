@@ -50,6 +50,9 @@ pub struct ServeConfig {
     pub give_up_after: Duration,
     /// Print a line when waiting for a controller.
     pub verbose: bool,
+    /// Record the first episode and write it as an animated GIF here
+    /// (side and top view, `render::Recorder`).
+    pub gif: Option<std::path::PathBuf>,
 }
 
 /// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
@@ -139,6 +142,7 @@ pub fn run_episode(
     clock_ns: impl Fn() -> u64,
     mut answer: impl FnMut(&RobotStateMsg, &ObjectsMsg) -> Result<Option<JointCmdMsg>, IpcError>,
     mut on_load: impl FnMut(u32, f32),
+    mut on_tick: impl FnMut(&World),
 ) -> Result<EpisodeReport, IpcError> {
     let max_ticks = (world.config().episode.timeout / CONTROL_DT).ceil() as u64 + 1;
     let mut info: StepInfo = world.reset(seed);
@@ -164,6 +168,7 @@ pub fn run_episode(
         };
         hash = fingerprint(hash, &info.state);
         ticks += 1;
+        on_tick(world);
         if info.metrics.loaded_objects > loaded {
             loaded = info.metrics.loaded_objects;
             on_load(loaded, ticks as f32 * CONTROL_DT);
@@ -200,6 +205,7 @@ pub fn serve(
     for episode in 0..cfg.episodes {
         let seed = cfg.seed + episode as u64;
         let mut world = World::new(cfg.scene.clone(), seed);
+        let mut recorder = (episode == 0 && cfg.gif.is_some()).then(|| crate::render::Recorder::new(&world));
         let report = run_episode(
             &mut world,
             episode,
@@ -243,7 +249,24 @@ pub fn serve(
                 }
             },
             |n, t| on_load(episode, n, t),
+            |w| {
+                if let Some(r) = &mut recorder {
+                    r.record(w);
+                }
+            },
         )?;
+        if let (Some(r), Some(path)) = (&recorder, &cfg.gif) {
+            // Every 5th tick at 100 ms a frame: the episode in real time.
+            let o = crate::render::RenderOptions {
+                every: 5,
+                frame_delay_ms: 100,
+                width: 480,
+                height: 270,
+                ..Default::default()
+            };
+            r.write_gif(&path.to_string_lossy(), &o)
+                .map_err(|e| IpcError::Transfer(format!("writing {}: {e}", path.display())))?;
+        }
         on_episode(&report);
         reports.push(report);
     }
@@ -273,6 +296,7 @@ pub fn in_process(
                 || 0,
                 |state, objects| Ok(Some(controller.tick(&TickInput { state, objects, teleop: &TeleopMsg::IDLE }))),
                 |_, _| {},
+                |_| {},
             )
             .expect("no IPC in-process")
         })

@@ -1491,6 +1491,16 @@ pub fn train<T: PolicyTask>(
         settings.seed,
         trainer.env().task().describe()
     );
+    // Adam's first steps move every weight by about the rate: a trained
+    // actor at 1e-3 lost its gait in one update (approach under domain
+    // randomisation: KL 76.8 at its first update, successes 93% -> 0%).
+    if settings.warm_start.is_some() && settings.learning_rate > 1e-4 && trainer.iteration() == 0 {
+        println!(
+            "warning: a warm start at learning rate {}: its first update can undo the trained actor (the rate adapts \
+             only after it); start at 1e-5 (--learning-rate 0.00001) and let the KL-adaptive rate grow",
+            settings.learning_rate
+        );
+    }
     // A checkpoint restarts every episode (resumes are bit-identical only
     // from episode starts) and with them the curriculum's cohort, which
     // completes only when its slowest episode ends: after a level change

@@ -97,3 +97,26 @@ fn serve_without_a_controller_gives_up_with_a_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no controller answered") && err.contains(&prefix), "{err}");
 }
+
+#[test]
+fn collect_writes_its_first_episode_as_a_gif_without_changing_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = models(dir.path());
+    let gif = dir.path().join("episode.gif");
+    let out = Command::new(SIM)
+        .args(["collect", "--precision", "f32", "--objects", "2", "--episodes", "1", "--seed", "3", "--models"])
+        .arg(dir.path())
+        .arg("--gif")
+        .arg(&gif)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&gif).expect("the GIF was written");
+    assert!(bytes.starts_with(b"GIF89a") && bytes.len() > 1000, "{} bytes", bytes.len());
+    let recorded = parse(&text);
+    let policy = HierarchicalPolicy::new(&m[0], &m[1], &m[2]).unwrap();
+    let mut c = Controller::new(policy, ControllerConfig::default());
+    let local = in_process(&collect_scene(2), 3, 1, &mut c);
+    assert_eq!(recorded[0].2, format!("{:016x}", local[0].fingerprint), "recording leaves the episode as it was");
+}
