@@ -133,11 +133,11 @@ fn fingerprint(hash: u64, state: &scoop_toss::observation::RobotState) -> u64 {
 
 /// One episode: every tick builds the state and objects messages (sequence
 /// numbers from `*seq` on), asks `answer` for the command and steps the
-/// world with it (`None`: damp the motors).
+/// world with it (`None`: damp the motors). `on_load` hears of each load
+/// (objects so far, time s), `on_tick` sees the world after each step.
 pub fn run_episode(
     world: &mut World,
-    episode: u32,
-    seed: u64,
+    (episode, seed): (u32, u64),
     seq: &mut u64,
     clock_ns: impl Fn() -> u64,
     mut answer: impl FnMut(&RobotStateMsg, &ObjectsMsg) -> Result<Option<JointCmdMsg>, IpcError>,
@@ -208,8 +208,7 @@ pub fn serve(
         let mut recorder = (episode == 0 && cfg.gif.is_some()).then(|| crate::render::Recorder::new(&world));
         let report = run_episode(
             &mut world,
-            episode,
-            seed,
+            (episode, seed),
             &mut seq,
             clock,
             |state, objects| {
@@ -290,8 +289,7 @@ pub fn in_process(
             let mut world = World::new(scene.clone(), seed);
             run_episode(
                 &mut world,
-                episode,
-                seed,
+                (episode, seed),
                 &mut seq,
                 || 0,
                 |state, objects| Ok(Some(controller.tick(&TickInput { state, objects, teleop: &TeleopMsg::IDLE }))),
