@@ -93,7 +93,9 @@ pub struct SceneConfig {
     /// evaluation's `--friction` and the like; default nominal).
     pub dynamics: crate::dynamics::Dynamics,
     /// Domain randomisation: each episode draws its dynamics from these
-    /// ranges (by its seed) instead of using `dynamics`.
+    /// ranges (by its seed) instead of using `dynamics`. Starts restored
+    /// from a snapshot (STI worlds, settled and demonstration starts) keep
+    /// the snapshot's dynamics.
     pub randomization: Option<crate::dynamics::Randomization>,
 }
 

@@ -10,9 +10,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use scoop_toss::observation::{
-    ACCELERATION, ANGULAR_VELOCITY, GRAVITY, JOINT_POSITIONS, JOINT_VELOCITIES, Observation,
-};
+use scoop_toss::observation::{GRAVITY, Observation, RobotState};
 use scoop_toss::robot::{DECIMATION, PHYSICS_DT};
 
 /// Random velocity kicks to the trunk.
@@ -27,14 +25,17 @@ pub struct Push {
 /// One world's changes from nominal.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Dynamics {
-    /// The effective foot-ground friction coefficient (after the combine
-    /// rule; `None`: nominal, 1.0).
+    /// The effective foot-ground friction coefficient (`None`: nominal,
+    /// 1.0). Set, the feet's friction multiplies with the other collider's
+    /// (the ground's is 1.0), so it also changes the feet's grip on objects
+    /// (nominal averages the two).
     pub foot_friction: Option<f32>,
     /// Factor on the trunk's mass and inertia.
     pub mass_scale: f32,
     /// Extra mass at the trunk's centre of mass, kg (a payload).
     pub payload_kg: f32,
-    /// Factor on every joint torque (motor strength).
+    /// Factor on every joint torque (motor strength; the torque limit still
+    /// holds).
     pub motor_strength: f32,
     /// Factors on the PD gains.
     pub kp_scale: f32,
@@ -140,24 +141,36 @@ impl Dynamics {
         if parts.is_empty() { "nominal".into() } else { parts.join(", ") }
     }
 
-    /// Adds this world's sensor noise to `obs` (uniform, [`NOISE_SCALES`]
-    /// times [`Dynamics::obs_noise`]), except the target's channels, which
-    /// [`Dynamics::noisy_target`] changes before the observation is built.
-    pub fn add_sensor_noise(&self, obs: &mut Observation, rng: &mut Xoshiro256PlusPlus) {
+    /// The robot state as noisy sensors report it (uniform noise,
+    /// [`NOISE_SCALES`] times [`Dynamics::obs_noise`], on the gyro, the
+    /// accelerometer and the joint encoders). The observation built from it
+    /// and [`Dynamics::noisy_target`] is consistent (its scoop distance is
+    /// the one those readings give).
+    pub fn noisy_state(&self, state: &RobotState, rng: &mut Xoshiro256PlusPlus) -> RobotState {
+        let mut s = *state;
+        if self.obs_noise <= 0.0 {
+            return s;
+        }
+        let n = &NOISE_SCALES;
+        let mut add = |v: &mut [f32], scale: f32| {
+            for x in v {
+                *x += self.obs_noise * scale * rng.random_range(-1.0..1.0f32);
+            }
+        };
+        add(&mut s.gyro, n.gyro);
+        add(&mut s.accel, n.accel);
+        add(&mut s.q, n.joint_position);
+        add(&mut s.dq, n.joint_velocity);
+        s
+    }
+
+    /// Adds the attitude estimate's noise to the gravity channel of `obs`.
+    pub fn add_gravity_noise(&self, obs: &mut Observation, rng: &mut Xoshiro256PlusPlus) {
         if self.obs_noise <= 0.0 {
             return;
         }
-        let s = &NOISE_SCALES;
-        for (range, scale) in [
-            (GRAVITY, s.gravity),
-            (ANGULAR_VELOCITY, s.gyro),
-            (ACCELERATION, s.accel),
-            (JOINT_POSITIONS, s.joint_position),
-            (JOINT_VELOCITIES, s.joint_velocity),
-        ] {
-            for v in &mut obs.0[range] {
-                *v += self.obs_noise * scale * rng.random_range(-1.0..1.0f32);
-            }
+        for v in &mut obs.0[GRAVITY] {
+            *v += self.obs_noise * NOISE_SCALES.gravity * rng.random_range(-1.0..1.0f32);
         }
     }
 
@@ -280,20 +293,20 @@ mod tests {
     fn noise_changes_only_measured_channels_within_scale() {
         let d = Dynamics { obs_noise: 1.0, ..Dynamics::NOMINAL };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
-        let clean = Observation([0.5; scoop_toss::observation::OBS_DIM]);
-        let mut o = clean;
-        d.add_sensor_noise(&mut o, &mut rng);
-        for (i, (a, b)) in o.0.iter().zip(clean.0.iter()).enumerate() {
-            let dv = (a - b).abs();
-            if JOINT_VELOCITIES.contains(&i) {
-                assert!(dv <= 1.5 && dv > 0.0);
-            } else if scoop_toss::observation::PREVIOUS_ACTION.contains(&i) {
-                assert_eq!(dv, 0.0, "the previous action is not measured");
-            }
+        let clean = RobotState::standing();
+        let s = d.noisy_state(&clean, &mut rng);
+        for j in 0..scoop_toss::robot::NUM_JOINTS {
+            let (dq, q) = ((s.dq[j] - clean.dq[j]).abs(), (s.q[j] - clean.q[j]).abs());
+            assert!(dq <= 1.5 && dq > 0.0 && q <= 0.01 && q > 0.0, "joint {j}: {q} {dq}");
         }
-        let mut quiet = clean;
-        Dynamics::NOMINAL.add_sensor_noise(&mut quiet, &mut rng);
-        assert_eq!(quiet.0, clean.0);
+        assert_eq!(s.orientation, clean.orientation, "attitude noise goes on the gravity channel");
+        let mut o = Observation([0.5; scoop_toss::observation::OBS_DIM]);
+        d.add_gravity_noise(&mut o, &mut rng);
+        for (i, v) in o.0.iter().enumerate() {
+            let changed = (v - 0.5).abs() > 0.0;
+            assert_eq!(changed, GRAVITY.contains(&i), "channel {i}");
+        }
+        assert_eq!(Dynamics::NOMINAL.noisy_state(&clean, &mut rng), clean);
         assert_eq!(Dynamics::substeps_for_ms(20.0), 4);
         assert_eq!(Dynamics::substeps_for_ms(7.0), 1);
         assert_eq!(Dynamics::NOMINAL.describe(), "nominal");

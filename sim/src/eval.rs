@@ -33,7 +33,9 @@ pub struct EpisodeResult {
     pub gait: Gait,
 }
 
-/// Gait quality over one episode (until it ended).
+/// Gait quality over one episode (until it ended), sampled at the end of
+/// each 20 ms policy step (contacts, joint speeds and the last substep's
+/// torques then).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gait {
     /// Lowest and highest trunk height, m.
@@ -269,6 +271,9 @@ pub fn table(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
 /// joint speed and torque, mean |action|.
 pub fn gait_table(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
     let cells = |r: &[EpisodeResult]| {
+        if r.iter().all(|e| e.gait.steps == 0) {
+            return "- | - | - | - | - | -".to_string();
+        }
         let g = r.iter().map(|e| e.gait);
         let fold = |init: f32, f: fn(f32, f32) -> f32, get: fn(&Gait) -> f32| g.clone().map(|x| get(&x)).fold(init, f);
         let steps: u32 = r.iter().map(|e| e.gait.steps).sum();
@@ -489,8 +494,12 @@ impl DynamicsArgs {
         if !(0.0..=20.0).contains(&self.latency_ms) {
             return Err(format!("--latency-ms must be within 0-20 ms (one policy period), got {}", self.latency_ms));
         }
-        if !(self.obs_noise >= 0.0 && self.payload_kg >= 0.0) {
-            return Err("--obs-noise and --payload-kg must not be negative".into());
+        if !(self.obs_noise.is_finite()
+            && self.obs_noise >= 0.0
+            && self.payload_kg.is_finite()
+            && self.payload_kg >= 0.0)
+        {
+            return Err("--obs-noise and --payload-kg must be finite and not negative".into());
         }
         Ok(Dynamics {
             foot_friction: self.friction,
@@ -549,6 +558,9 @@ pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     let t0 = std::time::Instant::now();
     let dynamics = cli.dynamics.dynamics()?;
     if cli.robustness {
+        if dynamics != Dynamics::NOMINAL {
+            return Err("--robustness runs its own worlds; leave out --friction and the other world options".into());
+        }
         return run_robustness(cli, &mf, &mq);
     }
     let rf = evaluate(&mf, cli.episodes, cli.radius, cli.seed, dynamics)?;

@@ -414,7 +414,10 @@ pub struct RunSettings {
 impl RunSettings {
     /// `--sti-arrival` as (radius, speed, pose).
     pub fn sti_arrival_rule(&self) -> Option<(f32, f32, f32)> {
-        self.sti_arrival.as_deref().map(|r| (r[0], r[1], r[2]))
+        match self.sti_arrival.as_deref() {
+            Some(&[r, s, p]) => Some((r, s, p)),
+            _ => None,
+        }
     }
 
     /// The approach options these settings define.
@@ -452,8 +455,8 @@ impl RunSettings {
             }),
             gait: crate::tasks::approach::GaitPenalty {
                 airborne: self.airborne_penalty,
-                max_height: self.height_limit.as_deref().map(|h| h[0]),
-                per_cm: self.height_limit.as_deref().map_or(0.0, |h| h[1]),
+                max_height: self.height_limit.as_deref().and_then(|h| h.first().copied()),
+                per_cm: self.height_limit.as_deref().and_then(|h| h.get(1).copied()).unwrap_or(0.0),
             },
             ..ApproachOptions::default()
         }
@@ -542,11 +545,19 @@ impl RunSettings {
             return Ok(None);
         }
         let mut r = if self.domain_randomization { Randomization::standard() } else { Randomization::default() };
-        let range = |name: &str, v: &Option<Vec<f32>>| -> Result<Option<(f32, f32)>, String> {
+        // Factors must stay positive; the payload and the latency may be 0.
+        let range = |name: &str, v: &Option<Vec<f32>>, zero_ok: bool| -> Result<Option<(f32, f32)>, String> {
             match v.as_deref() {
                 None => Ok(None),
-                Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo <= hi && *lo >= 0.0 => Ok(Some((*lo, *hi))),
-                Some(x) => Err(format!("--dr-{name}: want LO HI with 0 <= LO <= HI, got {x:?}")),
+                Some([lo, hi])
+                    if lo.is_finite() && hi.is_finite() && lo <= hi && (*lo > 0.0 || zero_ok && *lo == 0.0) =>
+                {
+                    Ok(Some((*lo, *hi)))
+                }
+                Some(x) => Err(format!(
+                    "--dr-{name}: want LO HI with {} LO <= HI, got {x:?}",
+                    if zero_ok { "0 <=" } else { "0 <" }
+                )),
             }
         };
         let set = |slot: &mut Option<(f32, f32)>, v: Option<(f32, f32)>| {
@@ -554,18 +565,21 @@ impl RunSettings {
                 *slot = v;
             }
         };
-        set(&mut r.friction, range("friction", &self.dr_friction)?);
-        set(&mut r.mass_scale, range("mass", &self.dr_mass)?);
-        set(&mut r.payload_kg, range("payload", &self.dr_payload)?);
-        set(&mut r.motor_strength, range("motor", &self.dr_motor)?);
-        set(&mut r.gain_scale, range("gains", &self.dr_gains)?);
-        let latency = range("latency-ms", &self.dr_latency_ms)?;
+        set(&mut r.friction, range("friction", &self.dr_friction, false)?);
+        set(&mut r.mass_scale, range("mass", &self.dr_mass, false)?);
+        set(&mut r.payload_kg, range("payload", &self.dr_payload, true)?);
+        set(&mut r.motor_strength, range("motor", &self.dr_motor, false)?);
+        set(&mut r.gain_scale, range("gains", &self.dr_gains, false)?);
+        let latency = range("latency-ms", &self.dr_latency_ms, true)?;
         if latency.is_some_and(|(_, hi)| hi > 20.0) {
             return Err("--dr-latency-ms: at most 20 ms (one policy period)".into());
         }
         set(&mut r.latency_ms, latency);
         if let Some(n) = self.dr_obs_noise {
-            r.obs_noise = n.max(0.0);
+            if !(n.is_finite() && n >= 0.0) {
+                return Err(format!("--dr-obs-noise: want a level >= 0, got {n}"));
+            }
+            r.obs_noise = n;
         }
         if let Some(p) = self.dr_push.as_deref() {
             r.push = match p {

@@ -445,7 +445,10 @@ impl World {
         let d = c.episode.dynamics;
         for j in 0..NUM_JOINTS {
             let (kp, kd) = (c.episode.kp[j] * d.kp_scale, c.episode.kd[j] * d.kd_scale);
-            let tau = d.motor_strength * robot::pd_torque(j, c.episode.applied[j], q[j], dq[j], kp, kd);
+            // Motor strength scales the torque, the motor's limit still holds.
+            let lim = scoop_toss::robot::TORQUE_LIMIT[j];
+            let tau =
+                (d.motor_strength * robot::pd_torque(j, c.episode.applied[j], q[j], dq[j], kp, kd)).clamp(-lim, lim);
             c.episode.torques[j] = tau;
             let axis = bodies[c.handles.parent[j]].rotation() * joint_axis(j);
             bodies[c.handles.child[j]].add_torque(axis * tau, true);
@@ -537,16 +540,20 @@ impl World {
             None => ([0.0; 3], 0.0, 0.0, false, false),
         };
         let d = &c.episode.dynamics;
+        let clean = build_observation(&state, &c.episode.action, &target_in_base);
+        // The metrics (approach success) read the true distance; the policy
+        // reads what noisy sensors report, built by the contract's builder.
+        let scoop_distance = clean.0[scoop_toss::observation::SCOOP_DISTANCE];
         let observation = if d.obs_noise > 0.0 {
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(c.episode.noise_seed ^ u64::from(c.episode.steps));
             let seen = d.noisy_target(target_in_base, &mut rng);
-            let mut o = build_observation(&state, &c.episode.action, &seen);
-            d.add_sensor_noise(&mut o, &mut rng);
+            let sensed = d.noisy_state(&state, &mut rng);
+            let mut o = build_observation(&sensed, &c.episode.action, &seen);
+            d.add_gravity_noise(&mut o, &mut rng);
             o
         } else {
-            build_observation(&state, &c.episode.action, &target_in_base)
+            clean
         };
-        let scoop_distance = observation.0[scoop_toss::observation::SCOOP_DISTANCE];
         StepInfo {
             observation,
             state,
@@ -833,9 +840,8 @@ impl Core {
             .unwrap_or(0.0)
     }
 
-    /// The trunk box touches the ground: a contact with a non-zero impulse
-    /// (predicted contacts up to 2 cm away carry none).
-    /// A kick to the trunk at every push interval (the dynamics' pushes).
+    /// A kick to the trunk body at every push interval (the dynamics'
+    /// pushes; the whole robot's velocity changes by less).
     fn push(&mut self) {
         let Some(p) = self.episode.dynamics.push else { return };
         let every = ((p.interval_s / CONTROL_DT).round() as u32).max(1);
@@ -849,16 +855,20 @@ impl Core {
         b.set_linvel(b.linvel() + kick, true);
     }
 
-    /// Whether each foot (leg order) touches the ground.
+    /// Whether each foot (leg order) touches the ground: a contact with a
+    /// non-zero impulse in the last substep (predicted contacts up to 2 cm
+    /// away carry none).
     fn feet_on_ground(&self) -> [bool; 4] {
         core::array::from_fn(|l| {
             self.physics
                 .narrow_phase
                 .contact_pair(self.handles.ground, self.handles.feet[l])
-                .is_some_and(|p| p.has_any_active_contact())
+                .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
         })
     }
 
+    /// The trunk box touches the ground: a contact with a non-zero impulse
+    /// (predicted contacts up to 2 cm away carry none).
     fn trunk_ground_contact(&self) -> bool {
         self.physics
             .narrow_phase

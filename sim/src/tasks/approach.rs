@@ -206,11 +206,13 @@ pub struct ApproachOptions {
 /// (the hop that turns the robot towards a target behind it).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GaitPenalty {
-    /// Reward subtracted per step with all four feet off the ground.
+    /// Reward subtracted per step with all four feet off the ground
+    /// (before the dt scale, like every shaping term).
     pub airborne: f32,
     /// Trunk height above which the penalty grows, m (`None`: off).
     pub max_height: Option<f32>,
-    /// Reward subtracted per step per cm above `max_height`.
+    /// Reward subtracted per step per cm above `max_height` (before the dt
+    /// scale).
     pub per_cm: f32,
 }
 
