@@ -622,7 +622,7 @@ fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
     println!("{tab}");
     let md = format!(
         "`scoop-sim eval approach --robustness --episodes {}`: {} targets uniformly within {} m (seed {}), each world \
-         changed in one way from the nominal one the model was trained in (friction: the effective foot-ground \
+         changed in one way from the nominal simulator (friction: the effective foot-ground \
          coefficient; latency: targets applied 20 ms after the step; sensor noise: `dynamics::NOISE_SCALES`). \
          Success and falls as in `approach_eval.md`.\n\nEvaluated model: `{}` (content hash {}).\n\n{tab}",
         cli.episodes,
