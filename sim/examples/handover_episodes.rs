@@ -30,6 +30,11 @@ struct Args {
     /// (default `HandoverRule::default()`).
     #[arg(long, value_names = ["RADIUS", "POSE", "JOINT_SPEED"], num_args = 3)]
     rule: Option<Vec<f32>>,
+    /// Run the same episodes through the controller (`scoop_toss::controller`:
+    /// its state machine and safety layer, as `collect` runs it) and print
+    /// the totals only.
+    #[arg(long)]
+    controller: bool,
     /// The selector's patience, ticks (default `HandoverRule::default()`).
     #[arg(long)]
     patience: Option<u32>,
@@ -57,6 +62,20 @@ fn main() {
         rule.patience_ticks = p;
     }
     policy.set_handover_rule(rule);
+    if a.controller {
+        let cfg = scoop_toss::controller::ControllerConfig {
+            selector: scoop_toss::controller::Selector::Handover,
+            ..Default::default()
+        };
+        let (mut c, _, _) =
+            scoop_toss::controller::load(std::path::Path::new(&a.models), p, cfg).unwrap_or_else(|e| panic!("{e}"));
+        let r =
+            scoop_sim::serve::in_process(&scoop_sim::serve::collect_scene(a.objects), 900, a.episodes as u32, &mut c);
+        let loaded: u32 = r.iter().map(|e| e.loaded).sum();
+        let falls = r.iter().filter(|e| e.fell).count();
+        println!("{} episodes through the controller: {loaded} loaded, {falls} ended in a fall", a.episodes);
+        return;
+    }
     let stories: Vec<Story> = (0..a.episodes)
         .into_par_iter()
         .map(|e| {
