@@ -40,9 +40,10 @@ struct Args {
     patience: Option<u32>,
 }
 
-/// One episode: its events, objects loaded, hand-overs, steps, and the fall
-/// (the expert that ran, steps since the last switch).
-type Story = (String, u32, u32, u32, Option<(Expert, u64)>);
+/// One episode: its events, objects loaded, hand-overs, hand-backs (the
+/// switches from scoop_toss to approach), steps, and the fall (the expert
+/// that ran, steps since the last switch).
+type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>);
 
 fn main() {
     let a = Args::parse();
@@ -84,7 +85,7 @@ fn main() {
             let mut w = World::new(scoop_sim::serve::collect_scene(a.objects), seed);
             let mut info = w.reset(seed);
             let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
-            let (mut story, mut handovers, mut loads_at_start) = (String::new(), 0u32, 0u32);
+            let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
             while info.done.is_none() {
                 let step = policy.step(&info.observation, Selection::Handover);
                 if step.expert != last {
@@ -104,6 +105,7 @@ fn main() {
                             100.0 * e[1]
                         );
                     } else {
+                        handbacks += 1;
                         let got = info.metrics.loaded_objects > loads_at_start;
                         let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
                         story += &format!(" {t:.1}s {} (pose {pose:.2});", if got { "loaded" } else { "missed" });
@@ -119,20 +121,33 @@ fn main() {
             if let Some((e, s)) = fell {
                 story += &format!(" {:.1}s FELL ({}, {s} steps after the switch)", k as f32 * CONTROL_DT, e.name());
             }
-            (story, info.metrics.loaded_objects, handovers, k as u32, fell)
+            (story, info.metrics.loaded_objects, handovers, handbacks, k as u32, fell)
         })
         .collect();
-    let mut falls = [0u32; 2];
-    for (e, (story, loaded, handovers, steps, fell)) in stories.iter().enumerate() {
+    // The switch test: falls within 1 s (50 steps) of a switch, by the
+    // expert switched to.
+    let (mut falls, mut soon) = ([0u32; 2], [0u32; 2]);
+    for (e, (story, loaded, handovers, handbacks, steps, fell)) in stories.iter().enumerate() {
         println!("episode {e}: {loaded} loaded, {handovers} hand-overs, {:.1} s:{story}", *steps as f32 * CONTROL_DT);
-        if let Some((x, _)) = fell {
+        if let Some((x, since)) = fell {
             falls[*x as usize] += 1;
+            // scoop_toss runs only after a switch; approach after one once
+            // scoop_toss has handed back (the first approach follows none).
+            let switched = *x == Expert::ScoopToss || *handbacks > 0;
+            if *since <= 50 && switched {
+                soon[*x as usize] += 1;
+            }
         }
     }
     let loaded: u32 = stories.iter().map(|s| s.1).sum();
     let handovers: u32 = stories.iter().map(|s| s.2).sum();
+    let handbacks: u32 = stories.iter().map(|s| s.3).sum();
     println!(
         "{} episodes: {loaded} loaded in {handovers} hand-overs; falls while approach ran {}, while scoop_toss ran {}",
         a.episodes, falls[0], falls[1]
+    );
+    println!(
+        "switch test: {handovers} switches approach -> scoop_toss, {} falls within 1 s; {handbacks} switches scoop_toss -> approach, {} falls within 1 s",
+        soon[1], soon[0]
     );
 }
