@@ -26,6 +26,9 @@ struct Args {
     /// Run the int8 files instead of the f32 ones.
     #[arg(long)]
     int8: bool,
+    /// Run the f32 files with their weights rounded to bf16 instead.
+    #[arg(long)]
+    bf16: bool,
     /// The selector's rule: radius (m), pose (rad), joint speed (rad/s)
     /// (default `HandoverRule::default()`).
     #[arg(long, value_names = ["RADIUS", "POSE", "JOINT_SPEED"], num_args = 3)]
@@ -47,7 +50,11 @@ type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>);
 
 fn main() {
     let a = Args::parse();
-    let p = if a.int8 { Precision::Int8 } else { Precision::F32 };
+    let p = match (a.int8, a.bf16) {
+        (true, _) => Precision::Int8,
+        (false, true) => Precision::Bf16,
+        _ => Precision::F32,
+    };
     let load = |r| {
         let path = std::path::Path::new(&a.models).join(p.file_name(r));
         Model::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
