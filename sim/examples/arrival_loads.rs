@@ -23,8 +23,9 @@ use rand_distr::Distribution;
 use rayon::prelude::*;
 use scoop_sim::scripted::{Motion, action_for_targets, object_from_scoop_tip};
 use scoop_sim::tasks::approach::{Arrival, arrival_error, pose_error};
+use scoop_sim::world::heading;
 use scoop_sim::{Placement, SceneConfig, World};
-use scoop_toss::model::{Model, Role};
+use scoop_toss::model::Role;
 use scoop_toss::policy::PolicyNetwork;
 use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, NUM_JOINTS};
 
@@ -100,22 +101,14 @@ struct Handover {
 
 /// The cube's yaw relative to the trunk's, folded to 0..45 deg.
 fn relative_yaw_deg(w: &World) -> f32 {
-    let yaw = |r: rapier3d::prelude::Rotation| {
-        let x = r * rapier3d::prelude::Vec3::X;
-        x.y.atan2(x.x)
-    };
-    let cube = w.physics().bodies[w.handles().objects[0].body].rotation();
-    let d = (yaw(*cube) - yaw(w.trunk_pose().rotation)).to_degrees().rem_euclid(90.0);
+    let cube = *w.physics().bodies[w.handles().objects[0].body].rotation();
+    let d = (heading(cube) - heading(w.trunk_pose().rotation)).to_degrees().rem_euclid(90.0);
     d.min(90.0 - d)
 }
 
 fn load(path: &str, role: Role) -> PolicyNetwork {
-    let m = Model::load(path).unwrap_or_else(|e| {
-        eprintln!("{path}: {e}");
-        std::process::exit(1)
-    });
-    PolicyNetwork::new(&m, role).unwrap_or_else(|e| {
-        eprintln!("{path}: {e}");
+    scoop_sim::load_network(path, role, scoop_toss::policy::Precision::F32).unwrap_or_else(|e| {
+        eprintln!("{e}");
         std::process::exit(1)
     })
 }

@@ -8,7 +8,7 @@
 //! `cargo run -p scoop-sim --release --example precision_error -- [--models models/handover] [--episodes 200]`
 
 use clap::Parser;
-use scoop_toss::model::{Model, Role};
+use scoop_toss::model::Role;
 use scoop_toss::observation::Observation;
 use scoop_toss::policy::{PolicyNetwork, Precision};
 use scoop_toss::robot::NUM_JOINTS;
@@ -27,13 +27,8 @@ struct Args {
 }
 
 fn load(dir: &str, p: Precision, role: Role) -> PolicyNetwork {
-    let file = std::path::Path::new(dir).join(p.file_name(role));
-    let m = Model::load(&file).unwrap_or_else(|e| {
-        eprintln!("{}: {e}", file.display());
-        std::process::exit(1)
-    });
-    PolicyNetwork::with_precision(&m, role, p).unwrap_or_else(|e| {
-        eprintln!("{}: {e}", file.display());
+    scoop_sim::load_network(std::path::Path::new(dir).join(p.file_name(role)), role, p).unwrap_or_else(|e| {
+        eprintln!("{e}");
         std::process::exit(1)
     })
 }

@@ -70,13 +70,6 @@ fn load_model(path: &str) -> Model {
     })
 }
 
-fn net_of(model: &Model, path: &str) -> PolicyNetwork {
-    PolicyNetwork::new(model, Role::ScoopToss).unwrap_or_else(|e| {
-        eprintln!("{path}: {e}");
-        std::process::exit(1)
-    })
-}
-
 fn main() {
     let a = Args::parse();
     let t = std::time::Instant::now();
@@ -85,11 +78,11 @@ fn main() {
         eprintln!("{}: f32 weights needed (int8 cannot be trained)", a.start);
         std::process::exit(1)
     };
-    let approach_model = load_model(&a.approach);
-    let approach = PolicyNetwork::new(&approach_model, Role::Approach).unwrap_or_else(|e| {
-        eprintln!("{}: {e}", a.approach);
-        std::process::exit(1)
-    });
+    let approach = scoop_sim::load_network(&a.approach, Role::Approach, scoop_toss::policy::Precision::F32)
+        .unwrap_or_else(|e| {
+            eprintln!("{e}");
+            std::process::exit(1)
+        });
     let rule = (a.arrival[0], a.arrival[1], a.arrival[2]);
     let arrivals = |n, seed| scoop_sim::sti::arrival_states(&approach, rule, 1.5, n, 20.0, seed);
     let train = arrivals(a.train_episodes, 20_000);
@@ -116,7 +109,7 @@ fn main() {
     let mut best: Option<(u64, usize)> = None;
     for round in 0..=a.rounds {
         let model = model_of(&mlp, round);
-        let net = net_of(&model, &a.out);
+        let net = PolicyNetwork::new(&model, Role::ScoopToss).expect("the actor it fits is a scoop_toss network");
         let eval = loads_from_states(&net, &held_out, a.limit);
         println!(
             "round {round}: held-out {}/{} loaded, {} fell ({:.0} s)",

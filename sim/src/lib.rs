@@ -46,3 +46,16 @@ pub use config::{EpisodeConfig, Placement, SceneConfig};
 pub use objects::ObjectKind;
 pub use vec_env::VecEnv;
 pub use world::{DoneReason, RobotSnapshot, Snapshot, StartKind, StepInfo, World};
+
+/// The model file at `path` packed for `role` in `precision` (bf16 rounds
+/// an f32 file); the error names the file.
+pub fn load_network(
+    path: impl AsRef<std::path::Path>,
+    role: scoop_toss::model::Role,
+    precision: scoop_toss::policy::Precision,
+) -> Result<scoop_toss::policy::PolicyNetwork, String> {
+    let path = path.as_ref();
+    let model = scoop_toss::model::Model::load(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    scoop_toss::policy::PolicyNetwork::with_precision(&model, role, precision)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}

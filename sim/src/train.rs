@@ -528,22 +528,6 @@ impl RunSettings {
     /// ranges override.
     pub fn randomization(&self) -> Result<Option<crate::dynamics::Randomization>, String> {
         use crate::dynamics::{Push, Randomization};
-        let any = self.domain_randomization
-            || [
-                &self.dr_friction,
-                &self.dr_mass,
-                &self.dr_payload,
-                &self.dr_motor,
-                &self.dr_gains,
-                &self.dr_latency_ms,
-            ]
-            .iter()
-            .any(|r| r.is_some())
-            || self.dr_obs_noise.is_some()
-            || self.dr_push.is_some();
-        if !any {
-            return Ok(None);
-        }
         let mut r = if self.domain_randomization { Randomization::standard() } else { Randomization::default() };
         // Factors must stay positive; the payload and the latency may be 0.
         let range = |name: &str, v: &Option<Vec<f32>>, zero_ok: bool| -> Result<Option<(f32, f32)>, String> {
@@ -589,7 +573,8 @@ impl RunSettings {
                 _ => return Err(format!("--dr-push: want SPEED INTERVAL, both positive, got {p:?}")),
             };
         }
-        Ok(Some(r))
+        // No option asked for a range: no randomisation.
+        Ok((self.domain_randomization || r != Randomization::default()).then_some(r))
     }
 
     /// The meta options these settings define.

@@ -186,6 +186,12 @@ fn arr(v: Vec3) -> [f32; 3] {
     v.to_array()
 }
 
+/// The heading of `rotation`: the yaw of its x axis, rad.
+pub fn heading(rotation: Rotation) -> f32 {
+    let f = rotation * Vec3::X;
+    f.y.atan2(f.x)
+}
+
 /// Wraps an angle into (-pi, pi].
 fn wrap_pi(a: f32) -> f32 {
     let t = core::f32::consts::TAU;
@@ -754,11 +760,7 @@ impl World {
         // Objects were placed around the default-pose robot at the origin:
         // carry them along with the trunk's planar displacement and yaw.
         let new_trunk = *c.trunk();
-        let yaw = |p: &Pose| {
-            let f = p.rotation * Vec3::X;
-            f.y.atan2(f.x)
-        };
-        let d = Rotation::from_rotation_z(yaw(&new_trunk) - yaw(&old_trunk));
+        let d = Rotation::from_rotation_z(heading(new_trunk.rotation) - heading(old_trunk.rotation));
         for o in &c.handles.objects {
             let b = &mut c.physics.bodies[o.body];
             let p = b.translation();
@@ -855,25 +857,24 @@ impl Core {
         b.set_linvel(b.linvel() + kick, true);
     }
 
-    /// Whether each foot (leg order) touches the ground: a contact with a
-    /// non-zero impulse in the last substep (predicted contacts up to 2 cm
-    /// away carry none).
-    fn feet_on_ground(&self) -> [bool; 4] {
-        core::array::from_fn(|l| {
-            self.physics
-                .narrow_phase
-                .contact_pair(self.handles.ground, self.handles.feet[l])
-                .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
-        })
-    }
-
-    /// The trunk box touches the ground: a contact with a non-zero impulse
-    /// (predicted contacts up to 2 cm away carry none).
-    fn trunk_ground_contact(&self) -> bool {
+    /// Whether `collider` touches the ground: a contact with a non-zero
+    /// impulse in the last substep (predicted contacts up to 2 cm away
+    /// carry none).
+    fn on_ground(&self, collider: ColliderHandle) -> bool {
         self.physics
             .narrow_phase
-            .contact_pair(self.handles.ground, self.handles.trunk_collider)
+            .contact_pair(self.handles.ground, collider)
             .is_some_and(|p| p.total_impulse_magnitude() > 0.0)
+    }
+
+    /// Whether each foot (leg order) touches the ground.
+    fn feet_on_ground(&self) -> [bool; 4] {
+        core::array::from_fn(|l| self.on_ground(self.handles.feet[l]))
+    }
+
+    /// The trunk box touches the ground.
+    fn trunk_ground_contact(&self) -> bool {
+        self.on_ground(self.handles.trunk_collider)
     }
 }
 
@@ -914,8 +915,7 @@ fn place_objects(
             Placement::AroundBase { radius, min }
                 if config.rear_fraction > 0.0 && rng.random_range(0.0..1.0f32) < config.rear_fraction =>
             {
-                let fwd = trunk.rotation * Vec3::X;
-                let back = fwd.y.atan2(fwd.x) + core::f32::consts::PI;
+                let back = heading(trunk.rotation) + core::f32::consts::PI;
                 let sector = (back - core::f32::consts::FRAC_PI_6, back + core::f32::consts::FRAC_PI_6);
                 sample_disc_in(rng, trunk.translation, *radius, *min, sector, trunk, &out, z)
             }

@@ -350,8 +350,7 @@ pub fn ready_point() -> [f32; 2] {
 
 /// The trunk's heading: the yaw of its x axis, rad.
 fn trunk_yaw(w: &crate::world::World) -> f32 {
-    let fwd = w.trunk_pose().rotation * rapier3d::prelude::Vec3::X;
-    fwd.y.atan2(fwd.x)
+    crate::world::heading(w.trunk_pose().rotation)
 }
 
 /// Object `i` relative to [`ready_point`] in the trunk's heading frame (m),
