@@ -276,3 +276,46 @@ fn bf16_non_finite_input_gives_non_finite_output() {
         }
     }
 }
+
+/// One hidden unit far wider than the rest (as in the shipped scoop_toss
+/// clone's third layer input) leaves the others a few u8 steps; a second
+/// digit on that layer's input brings int8 back near its weights-only
+/// error, on both kernels alike.
+#[test]
+fn a_second_digit_on_a_wide_hidden_input_restores_precision() {
+    let mut net = DenseMlp::random(&EXPERT, 21);
+    // Unit 0 of the second layer's output: 200 times the others, its
+    // weights into the third layer 1/200 (its effect on the output as
+    // before; only the range it gives that input changes).
+    let l = &mut net.layers[1];
+    for w in &mut l.weight[..l.in_dim] {
+        *w *= 200.0;
+    }
+    let l = &mut net.layers[2];
+    for o in 0..l.out_dim {
+        l.weight[o * l.in_dim] /= 200.0;
+    }
+    let one = QuantizedMlp::quantize(&net);
+    let mut two = one.clone();
+    two.layers[2].two_digit_input = true;
+    let deq = one.dequantize();
+    let err = |q: &QuantizedMlp, isa: Isa| {
+        let k = MlpInt8::with_isa(q, isa).unwrap();
+        let mut s = k.scratch();
+        error_against_f32(&deq, 300, |x, o| k.forward(x, &mut s, o))
+    };
+    let (e1, e2) = (err(&one, Isa::Portable).1, err(&two, Isa::Portable).1);
+    eprintln!("mean error against the dequantized weights: one digit {e1:.5}, two digits {e2:.5}");
+    assert!(e2 < 0.3 * e1, "one digit {e1}, two digits {e2}");
+    if Isa::Avx512Vnni.is_supported() {
+        let (p, v) =
+            (MlpInt8::with_isa(&two, Isa::Portable).unwrap(), MlpInt8::with_isa(&two, Isa::Avx512Vnni).unwrap());
+        let (mut sp, mut sv) = (p.scratch(), v.scratch());
+        for x in inputs(50, 49, 4) {
+            let (mut a, mut b) = ([0.0; 12], [0.0; 12]);
+            p.forward(&x, &mut sp, &mut a);
+            v.forward(&x, &mut sv, &mut b);
+            assert_eq!(a, b, "VNNI and portable agree bit for bit");
+        }
+    }
+}

@@ -68,6 +68,31 @@ fn int8_round_trip_and_save_load() {
     assert!(m.content_hash().unwrap().starts_with("sha256:"));
 }
 
+/// Which layers' inputs get two digits is part of an int8 file; a file
+/// written before it was (no `input_digits`) keeps the first layer's two
+/// digits and one elsewhere; a bad list is refused by name.
+#[test]
+fn int8_input_digits_are_stored_and_default_for_older_files() {
+    let Weights::F32(net) = f32_model(Role::ScoopToss, 4).weights else { unreachable!() };
+    let mut q = QuantizedMlp::quantize(&net);
+    q.layers[2].two_digit_input = true;
+    let m = Model { meta: ModelMeta::contract(Role::ScoopToss, "q"), weights: Weights::Int8(q) };
+    let back = Model::from_bytes(&m.to_bytes().unwrap()).unwrap();
+    assert_eq!(back, m);
+    let (mut md, tensors) = parts(&m);
+    assert_eq!(md.get("input_digits").map(String::as_str), Some("[2,1,2,1]"));
+    md.remove("input_digits");
+    let old = Model::from_bytes(&craft(&md, &tensors, true)).unwrap();
+    let Weights::Int8(o) = &old.weights else { unreachable!() };
+    let digits: Vec<bool> = o.layers.iter().map(|l| l.two_digit_input).collect();
+    assert_eq!(digits, [true, false, false, false]);
+    for bad in ["[2,1,3,1]", "[2,1]", "two"] {
+        md.insert("input_digits".into(), bad.into());
+        let err = Model::from_bytes(&craft(&md, &tensors, true)).unwrap_err();
+        assert!(matches!(&err, ModelError::BadMetadata { key: "input_digits", .. }), "{bad}: {err}");
+    }
+}
+
 #[test]
 fn hierarchy_loads_a_directory_and_can_be_forced() {
     let dir = tempfile::tempdir().unwrap();

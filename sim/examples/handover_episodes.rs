@@ -41,6 +41,17 @@ struct Args {
     /// The selector's patience, ticks (default `HandoverRule::default()`).
     #[arg(long)]
     patience: Option<u32>,
+    /// Print this episode's course once a second: the expert, the trunk,
+    /// the target (world and base frame) and the hand-over measures.
+    #[arg(long)]
+    trace: Option<u64>,
+    /// Steps between two lines of the trace.
+    #[arg(long, default_value_t = 50)]
+    trace_every: u64,
+    /// A trunk tilted over 30 degrees for this long, s, counts as a fall
+    /// (`EpisodeConfig::down_limit`; default the main job's, 1 s).
+    #[arg(long)]
+    down_limit: Option<f32>,
 }
 
 /// One episode: its events, objects loaded, hand-overs, hand-backs (the
@@ -77,8 +88,7 @@ fn main() {
         };
         let (mut c, _, _) =
             scoop_toss::controller::load(std::path::Path::new(&a.models), p, cfg).unwrap_or_else(|e| panic!("{e}"));
-        let r =
-            scoop_sim::serve::in_process(&scoop_sim::serve::collect_scene(a.objects), 900, a.episodes as u32, &mut c);
+        let r = scoop_sim::serve::in_process(&scene(a.objects, a.down_limit), 900, a.episodes as u32, &mut c);
         let loaded: u32 = r.iter().map(|e| e.loaded).sum();
         let falls = r.iter().filter(|e| e.fell).count();
         println!("{} episodes through the controller: {loaded} loaded, {falls} ended in a fall", a.episodes);
@@ -89,7 +99,7 @@ fn main() {
         .map(|e| {
             let seed = 900 + e;
             let mut policy = policy.clone();
-            let mut w = World::new(scoop_sim::serve::collect_scene(a.objects), seed);
+            let mut w = World::new(scene(a.objects, a.down_limit), seed);
             let mut info = w.reset(seed);
             let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
@@ -119,6 +129,25 @@ fn main() {
                     }
                     last = step.expert;
                     since = 0;
+                }
+                if a.trace == Some(e) && k % a.trace_every == 0 {
+                    let p = w.trunk_pose();
+                    let (d, pose, speed) = scoop_toss::handover::measure(&info.observation);
+                    let tw = info.target.map_or([f32::NAN; 3], |i| w.object_position(i));
+                    let tb = info.target_in_base;
+                    eprintln!(
+                        "{:5.1}s {:10} trunk ({:+.2} {:+.2}) yaw {:+.0} deg; target {:?} at ({:+.2} {:+.2} {:+.2}), base ({:+.2} {:+.2} {:+.2}); ready-point distance {:.3} pose {pose:.2} |dq| {speed:.2}; trunk z {:.2} gravity {:+.2?}",
+                        k as f32 * CONTROL_DT,
+                        step.expert.name(),
+                        p.translation[0],
+                        p.translation[1],
+                        scoop_sim::world::heading(p.rotation).to_degrees(),
+                        info.target,
+                        tw[0], tw[1], tw[2], tb[0], tb[1], tb[2], d,
+                        p.translation[2],
+                        &info.observation.0[scoop_toss::observation::GRAVITY]
+                    );
+                    eprintln!("        on the ground: {}", ground_contacts(&w));
                 }
                 info = w.step(&step.action);
                 k += 1;
@@ -157,4 +186,44 @@ fn main() {
         "switch test: {handovers} switches approach -> scoop_toss, {} falls within 1 s; {handbacks} switches scoop_toss -> approach, {} falls within 1 s",
         soon[1], soon[0]
     );
+}
+
+/// The main job's scene, with the down limit asked.
+fn scene(objects: usize, down_limit: Option<f32>) -> scoop_sim::SceneConfig {
+    let mut s = scoop_sim::serve::collect_scene(objects);
+    if let Some(d) = down_limit {
+        s.episode.down_limit = d;
+    }
+    s
+}
+
+/// Names of the robot parts pressing on the ground (trace).
+fn ground_contacts(w: &World) -> String {
+    let (ph, h) = (w.physics(), w.handles());
+    let mut out = Vec::new();
+    for p in ph.narrow_phase.contact_pairs_with(h.ground) {
+        if p.total_impulse_magnitude() <= 0.0 {
+            continue;
+        }
+        let c = if p.collider1 == h.ground { p.collider2 } else { p.collider1 };
+        let name = if let Some(l) = h.feet.iter().position(|&f| f == c) {
+            format!("foot {l}")
+        } else if c == h.trunk_collider {
+            "trunk".into()
+        } else if h.tray.contains(&c) {
+            "tray".into()
+        } else if h.scoop.contains(&c) {
+            "scoop".into()
+        } else if h.objects.iter().any(|o| o.collider == c) {
+            continue;
+        } else {
+            let body = ph.colliders[c].parent();
+            match h.child.iter().position(|&b| Some(b) == body) {
+                Some(j) => format!("link of joint {j}"),
+                None => "other".into(),
+            }
+        };
+        out.push(name);
+    }
+    out.join(", ")
 }

@@ -5,10 +5,16 @@
 //! the mean and the largest |output - f32 output|, and the share of steps
 //! where some joint's action differs by more than 0.1 (0.025 rad).
 //!
+//! Then the int8 error taken apart, in an f64 simulation of the int8
+//! arithmetic: the weights' rounding alone, the activations' alone, and
+//! each layer's of either alone (which layer to keep in higher precision).
+//!
 //! `cargo run -p scoop-sim --release --example precision_error -- [--models models/handover] [--episodes 200]`
 
 use clap::Parser;
-use scoop_toss::model::Role;
+use scoop_toss::mlp::DenseMlp;
+use scoop_toss::mlp::int8::QuantizedMlp;
+use scoop_toss::model::{Model, Role, Weights};
 use scoop_toss::observation::Observation;
 use scoop_toss::policy::{PolicyNetwork, Precision};
 use scoop_toss::robot::NUM_JOINTS;
@@ -75,4 +81,95 @@ fn main() {
             100.0 * off as f32 / seen.len().max(1) as f32
         );
     }
+    breakdown(&a.models, &seen);
+}
+
+/// The int8 error by source: [`simulate`] with the weights' and the
+/// activations' rounding switched on layer by layer.
+fn breakdown(dir: &str, seen: &[Observation]) {
+    let path = std::path::Path::new(dir).join(Precision::F32.file_name(Role::ScoopToss));
+    let model = Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let Weights::F32(net) = &model.weights else { panic!("{}: not f32", path.display()) };
+    let q = QuantizedMlp::quantize(net).dequantize();
+    let inputs: Vec<[f32; scoop_toss::observation::OBS_DIM]> = seen
+        .iter()
+        .map(|o| {
+            let mut x = [0.0; scoop_toss::observation::OBS_DIM];
+            model.meta.obs.apply(o, &mut x);
+            x
+        })
+        .collect();
+    let n = net.layers.len();
+    let all = (1u32 << n) - 1;
+    // (name, weights rounded, inputs rounded, inputs with two digits)
+    let mut rows: Vec<(String, u32, u32, u32)> = vec![
+        ("all (int8 as shipped)".into(), all, all, 1),
+        ("weights only".into(), all, 0, 0),
+        ("activations only".into(), 0, all, 1),
+    ];
+    for k in 0..n {
+        rows.push((format!("layer {k} weights only"), 1 << k, 0, 0));
+        rows.push((format!("layer {k} input activations only"), 0, 1 << k, 1));
+        rows.push((format!("all but layer {k} (weights and input)"), all & !(1 << k), all & !(1 << k), 1));
+    }
+    for k in 1..n {
+        rows.push((format!("all, layers 0 and {k} inputs with two digits"), all, all, 1 | (1 << k)));
+    }
+    rows.push(("all, every input with two digits".into(), all, all, all));
+    println!("int8 error by source (f64 simulation, {} observations):", inputs.len());
+    for (name, wq, aq, two) in rows {
+        let (mut sum, mut off) = (0.0f64, 0usize);
+        for x in &inputs {
+            let r = simulate(net, &q, x, 0, 0, 0);
+            let y = simulate(net, &q, x, wq, aq, two);
+            let d: Vec<f64> = r.iter().zip(&y).map(|(a, b)| (a - b).abs()).collect();
+            sum += d.iter().sum::<f64>() / d.len() as f64;
+            off += d.iter().any(|v| *v > 0.1) as usize;
+        }
+        println!(
+            "  {name:40} mean |action - f32| {:.4}, steps with a joint off by > 0.1: {:.1}%",
+            sum / inputs.len().max(1) as f64,
+            100.0 * off as f64 / inputs.len().max(1) as f64
+        );
+    }
+}
+
+/// The network on `x` in f64, layer k's weights rounded as int8 (per output
+/// channel, `q`) where bit k of `wq` is set, and its input activations
+/// rounded as the int8 kernel rounds them (u8 over the range with 0, per
+/// call; a second digit for the rounding residual where bit k of `two` is,
+/// as the kernel does for the network input) where bit k of `aq` is.
+fn simulate(net: &DenseMlp, q: &DenseMlp, x: &[f32], wq: u32, aq: u32, two: u32) -> Vec<f64> {
+    let mut a: Vec<f64> = x.iter().map(|&v| v as f64).collect();
+    for (k, (l, lq)) in net.layers.iter().zip(&q.layers).enumerate() {
+        if aq & (1 << k) != 0 {
+            let lo = a.iter().fold(0.0f64, |m, &v| m.min(v));
+            let hi = a.iter().fold(0.0f64, |m, &v| m.max(v));
+            let s = if hi > lo { (hi - lo) / 255.0 } else { 1.0 };
+            let z = (-lo / s).round();
+            for v in &mut a {
+                let d = ((*v / s).round() + z).clamp(0.0, 255.0) - z;
+                let r = if two & (1 << k) != 0 {
+                    ((*v - d * s) / (s / 127.0)).round().clamp(-127.0, 127.0) * s / 127.0
+                } else {
+                    0.0
+                };
+                *v = d * s + r;
+            }
+        }
+        let w = if wq & (1 << k) != 0 { &lq.weight } else { &l.weight };
+        let mut y: Vec<f64> = (0..l.out_dim)
+            .map(|o| {
+                let row = &w[o * l.in_dim..(o + 1) * l.in_dim];
+                row.iter().zip(&a).map(|(&w, &v)| w as f64 * v).sum::<f64>() + l.bias[o] as f64
+            })
+            .collect();
+        if k + 1 < net.layers.len() {
+            for v in &mut y {
+                *v = if *v > 0.0 { *v } else { v.exp_m1() };
+            }
+        }
+        a = y;
+    }
+    a
 }

@@ -36,11 +36,15 @@ pub struct EpisodeConfig {
     pub timeout: f32,
     /// End the episode when the robot falls.
     pub terminate_on_fall: bool,
+    /// A trunk tilted over [`crate::metrics::DOWN_TILT`] for this long, s,
+    /// counts as a fall (`INFINITY`: never; the fall criterion is the
+    /// trunk's contact, height and a 60 degree tilt alone).
+    pub down_limit: f32,
 }
 
 impl Default for EpisodeConfig {
     fn default() -> Self {
-        Self { load_time_limit: 20.0, retain: 5.0, timeout: 20.0, terminate_on_fall: true }
+        Self { load_time_limit: 20.0, retain: 5.0, timeout: 20.0, terminate_on_fall: true, down_limit: f32::INFINITY }
     }
 }
 

@@ -133,7 +133,8 @@ pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model)
     for spec in &cli.ablation {
         let (name, path) = spec.split_once('=').ok_or_else(|| format!("--ablation {spec}: expected NAME=PATH"))?;
         let m = Model::load(path).map_err(|e| format!("{path}: {e}"))?;
-        let q = scoop_toss::model::quantize::quantize_model(&m).map_err(|e| e.to_string())?;
+        let obs = scoop_toss::model::quantize::synthetic_observations(2000, 0);
+        let q = scoop_toss::model::quantize::quantize_model(&m, &obs).map_err(|e| e.to_string())?;
         let a = HierarchicalPolicy::new(&m, &af, &sf).map_err(|e| e.to_string())?;
         let b = HierarchicalPolicy::new(&q, &aq, &sq).map_err(|e| e.to_string())?;
         variants.push((name.to_string(), a, b, Selection::Meta));

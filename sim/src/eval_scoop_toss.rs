@@ -112,6 +112,7 @@ pub fn run_trial(net: &mut PolicyNetwork, trial: &Trial) -> StageResult {
             retain: 5.0,
             timeout: TRIAL_TIME,
             terminate_on_fall: true,
+            down_limit: f32::INFINITY,
         },
         ..SceneConfig::default()
     };

@@ -22,6 +22,17 @@ pub const FALL_HEIGHT: f32 = 0.12;
 /// the toss pitches the trunk, but not that far).
 pub const FALL_TILT: f32 = 60.0 * core::f32::consts::PI / 180.0;
 
+/// Down: a trunk tilted more than this from vertical, rad (30 deg), for
+/// longer than the episode's `down_limit` is a fall too. A robot can come
+/// to rest on a thigh at about 40 degrees of roll, unable to stand up,
+/// under [`FALL_TILT`] and above [`FALL_HEIGHT`].
+pub const DOWN_TILT: f32 = 30.0 * core::f32::consts::PI / 180.0;
+
+/// Whether the trunk is tilted more than [`DOWN_TILT`].
+pub fn tilted(projected_gravity: [f32; 3]) -> bool {
+    -projected_gravity[2] < DOWN_TILT.cos()
+}
+
 /// Approach success.
 pub fn approach_reached(scoop_center: [f32; 3], object: [f32; 3]) -> bool {
     dist(scoop_center, object) < APPROACH_RADIUS

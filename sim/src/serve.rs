@@ -57,12 +57,20 @@ pub struct ServeConfig {
 
 /// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
 /// base, 100 s per episode, an object counts as collected once it stayed in
-/// the tray 0.5 s (then the next-nearest becomes the target).
+/// the tray 0.5 s (then the next-nearest becomes the target). A robot tilted
+/// over 30 degrees for 1 s has fallen ([`EpisodeConfig::down_limit`]): it can
+/// rest on a thigh there and collect nothing more.
 pub fn collect_scene(n: usize) -> SceneConfig {
     SceneConfig {
         objects: vec![ObjectKind::Cube; n],
         placement: Placement::AroundBase { radius: 5.0, min: 0.5 },
-        episode: EpisodeConfig { load_time_limit: 100.0, retain: 0.5, timeout: 100.0, terminate_on_fall: true },
+        episode: EpisodeConfig {
+            load_time_limit: 100.0,
+            retain: 0.5,
+            timeout: 100.0,
+            terminate_on_fall: true,
+            down_limit: 1.0,
+        },
         ..SceneConfig::default()
     }
 }

@@ -34,6 +34,9 @@ pub struct StiBuffer {
     pub states: Vec<RobotSnapshot>,
     /// Whole worlds, robot and target (empty for a buffer of robot states).
     pub worlds: Vec<Snapshot>,
+    /// Robot states where approach takes over in the main job, each with
+    /// its target's place ([`collect_takeovers`]).
+    pub takeovers: Vec<Takeover>,
     /// Which expert produced them, its model's content hash and the rule
     /// that kept them: two buffers from the same source are the same, as
     /// collection is deterministic.
@@ -42,7 +45,14 @@ pub struct StiBuffer {
 
 impl std::fmt::Debug for StiBuffer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "StiBuffer({} robot states, {} worlds, {})", self.states.len(), self.worlds.len(), self.source)
+        write!(
+            f,
+            "StiBuffer({} robot states, {} worlds, {} take-overs, {})",
+            self.states.len(),
+            self.worlds.len(),
+            self.takeovers.len(),
+            self.source
+        )
     }
 }
 
@@ -50,7 +60,10 @@ impl PartialEq for StiBuffer {
     /// Same source and the same robot states (worlds are compared by their
     /// count and source: a snapshot of the physics has no equality).
     fn eq(&self, o: &Self) -> bool {
-        self.source == o.source && self.states == o.states && self.worlds.len() == o.worlds.len()
+        self.source == o.source
+            && self.states == o.states
+            && self.worlds.len() == o.worlds.len()
+            && self.takeovers == o.takeovers
     }
 }
 
@@ -61,12 +74,25 @@ pub enum StiStart<'a> {
     Robot(&'a RobotSnapshot),
     /// A whole world, the target where the other expert left it.
     World(&'a Snapshot),
+    /// A robot state, the target moved to where it lay at the take-over.
+    Takeover(&'a Takeover),
+}
+
+/// A state where approach takes over in the main job (its start, or a
+/// hand-back from scoop_toss): the robot, and the world position of the
+/// object it is to walk to next.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Takeover {
+    /// The robot's state.
+    pub robot: RobotSnapshot,
+    /// Where the next target lay, world frame, m.
+    pub target: [f32; 3],
 }
 
 impl StiBuffer {
     /// States in the buffer.
     pub fn len(&self) -> usize {
-        self.states.len() + self.worlds.len()
+        self.states.len() + self.worlds.len() + self.takeovers.len()
     }
 
     /// Whether the buffer holds no state.
@@ -81,9 +107,13 @@ impl StiBuffer {
         }
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5354_495f_5049_434b);
         let k = rng.random_range(0..self.len());
-        Some(match self.states.get(k) {
-            Some(r) => StiStart::Robot(r),
-            None => StiStart::World(&self.worlds[k - self.states.len()]),
+        let (s, w) = (self.states.len(), self.worlds.len());
+        Some(if k < s {
+            StiStart::Robot(&self.states[k])
+        } else if k < s + w {
+            StiStart::World(&self.worlds[k - s])
+        } else {
+            StiStart::Takeover(&self.takeovers[k - s - w])
         })
     }
 }
@@ -129,6 +159,7 @@ pub fn collect(
             return Ok(StiBuffer {
                 states: out,
                 worlds: Vec::new(),
+                takeovers: Vec::new(),
                 source: format!("{} {}", role.name(), model.content_hash().unwrap_or_default()),
             });
         }
@@ -209,6 +240,7 @@ pub fn collect_arrivals(model: &Model, rule: (f32, f32, f32), states: usize, see
             return Ok(StiBuffer {
                 states: Vec::new(),
                 worlds,
+                takeovers: Vec::new(),
                 source: format!(
                     "approach {} arrivals within {} m below {} m/s, pose {} rad (seed {seed})",
                     model.content_hash().unwrap_or_default(),
@@ -221,6 +253,72 @@ pub fn collect_arrivals(model: &Model, rule: (f32, f32, f32), states: usize, see
     }
     Err(format!("STI arrivals: only {} of {states} in {} approach episodes", worlds.len(), next - seed))
 }
+
+/// Take-over states of the main job (10 cubes within 5 m, the hand-over
+/// selector, [`crate::serve::collect_scene`]) run with `approach` and
+/// `scoop_toss` (f32): every state where approach takes over, the episode's
+/// start and each hand-back from scoop_toss, with the place of the object
+/// approach then walks to (the next cube after a load, the same one after
+/// a miss). Episodes of [`TAKEOVER_EPISODE_S`] s, one per seed from `seed`
+/// on, in rounds, until `states` are kept; deterministic.
+pub fn collect_takeovers(approach: &Model, scoop_toss: &Model, states: usize, seed: u64) -> Result<StiBuffer, String> {
+    use rayon::prelude::*;
+    use scoop_toss::policy::Expert;
+    let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| e.to_string())?;
+    let st = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| e.to_string())?;
+    let mut cfg = crate::serve::collect_scene(10);
+    cfg.episode.timeout = TAKEOVER_EPISODE_S;
+    let episode = |s: u64| {
+        let (mut a, mut st) = (a.clone(), st.clone());
+        let mut selector = scoop_toss::handover::Handover::new(Default::default());
+        let mut w = crate::world::World::new(cfg.clone(), s);
+        let mut info = w.current_info();
+        let (mut last, mut out) = (Expert::ScoopToss, Vec::new());
+        let mut act = [0.0; NUM_JOINTS];
+        while info.done.is_none() {
+            let e = selector.choose(&info.observation);
+            if e == Expert::Approach
+                && last == Expert::ScoopToss
+                && let Some(i) = info.target
+            {
+                out.push(Takeover { robot: w.robot_snapshot(), target: w.object_position(i) });
+            }
+            last = e;
+            match e {
+                Expert::Approach => a.run(&info.observation, &mut act),
+                Expert::ScoopToss => st.run(&info.observation, &mut act),
+            }
+            info = w.step(&act);
+        }
+        out
+    };
+    let mut takeovers = Vec::with_capacity(states);
+    let round = (states as u64 / 3).max(4);
+    let mut next = seed;
+    for _ in 0..20 {
+        let got: Vec<Vec<Takeover>> = (next..next + round).into_par_iter().map(episode).collect();
+        next += round;
+        takeovers.extend(got.into_iter().flatten());
+        if takeovers.len() >= states {
+            takeovers.truncate(states);
+            return Ok(StiBuffer {
+                states: Vec::new(),
+                worlds: Vec::new(),
+                takeovers,
+                source: format!(
+                    "main-job take-overs: approach {}, scoop_toss {} (seed {seed})",
+                    approach.content_hash().unwrap_or_default(),
+                    scoop_toss.content_hash().unwrap_or_default()
+                ),
+            });
+        }
+    }
+    Err(format!("STI take-overs: only {} of {states} in {} main-job episodes", takeovers.len(), next - seed))
+}
+
+/// Length of a [`collect_takeovers`] episode, s (shorter than the main
+/// job's 100 s: a robot stuck early leaves fewer states per second).
+pub const TAKEOVER_EPISODE_S: f32 = 40.0;
 
 /// Where [`collect_arrivals`] places the cubes: within this radius of the
 /// base, m (Table 1's 1.5 m).
@@ -242,7 +340,8 @@ mod tests {
         crate::scripted::settle(&mut w, 5);
         let cube = w.object_position(0);
         let trunk = w.trunk_pose();
-        let buf = StiBuffer { states: Vec::new(), worlds: vec![w.snapshot()], source: "test".into() };
+        let buf =
+            StiBuffer { states: Vec::new(), worlds: vec![w.snapshot()], takeovers: Vec::new(), source: "test".into() };
         assert!(matches!(buf.pick(9), Some(StiStart::World(_))));
         let cfg = SceneConfig { sti: Some(std::sync::Arc::new(buf)), ..SceneConfig::default() };
         for seed in [1, 2] {
@@ -266,18 +365,72 @@ mod tests {
     #[test]
     fn picks_cover_robot_states_and_worlds() {
         let w = World::new(SceneConfig::default(), 0);
-        let buf = StiBuffer { states: vec![w.robot_snapshot()], worlds: vec![w.snapshot()], source: "mix".into() };
-        assert_eq!(buf.len(), 2);
-        let (mut robots, mut worlds) = (0, 0);
-        for seed in 0..64 {
+        let takeover = Takeover { robot: w.robot_snapshot(), target: [1.0, 0.0, 0.03] };
+        let buf = StiBuffer {
+            states: vec![w.robot_snapshot()],
+            worlds: vec![w.snapshot()],
+            takeovers: vec![takeover],
+            source: "mix".into(),
+        };
+        assert_eq!(buf.len(), 3);
+        let mut n = [0; 3];
+        for seed in 0..96 {
             match buf.pick(seed) {
-                Some(StiStart::Robot(_)) => robots += 1,
-                Some(StiStart::World(_)) => worlds += 1,
+                Some(StiStart::Robot(_)) => n[0] += 1,
+                Some(StiStart::World(_)) => n[1] += 1,
+                Some(StiStart::Takeover(_)) => n[2] += 1,
                 None => unreachable!("not empty"),
             }
         }
-        assert!(robots > 10 && worlds > 10, "{robots} robot states, {worlds} worlds");
-        let empty = StiBuffer { states: Vec::new(), worlds: Vec::new(), source: String::new() };
+        assert!(n.iter().all(|&k| k > 10), "robot states, worlds, take-overs: {n:?}");
+        let empty = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: Vec::new(), source: String::new() };
         assert!(empty.pick(0).is_none() && empty.is_empty());
+    }
+
+    /// A take-over start: the robot where it was (away from the origin,
+    /// turned) and the target moved to the recorded place, whatever the
+    /// seed's placement drew.
+    #[test]
+    fn takeover_starts_put_the_target_where_it_lay() {
+        let mut w = World::new(SceneConfig::default(), 3);
+        let still = [0.0; NUM_JOINTS];
+        for _ in 0..40 {
+            w.step(&still);
+        }
+        let robot = w.robot_snapshot();
+        let target = [0.8, -0.6, 0.0255];
+        let buf = StiBuffer {
+            states: Vec::new(),
+            worlds: Vec::new(),
+            takeovers: vec![Takeover { robot: robot.clone(), target }],
+            source: "t".into(),
+        };
+        let cfg = SceneConfig { sti: Some(std::sync::Arc::new(buf)), ..SceneConfig::default() };
+        for seed in [5, 6] {
+            let s = World::new(cfg.clone(), seed);
+            assert_eq!(s.start_kind(), StartKind::Sti);
+            assert_eq!(s.object_position(0), target);
+            assert_eq!(s.robot_snapshot(), robot, "the robot is in the recorded state");
+            assert_eq!(s.metrics().toss_height, target[2]);
+        }
+    }
+
+    /// The main job's take-overs: the first is the episode start (default
+    /// pose, the nearest cube), the rest hand-backs; the same seed gives
+    /// the same buffer.
+    #[test]
+    fn takeovers_start_with_the_episode_and_are_deterministic() {
+        let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/handover");
+        let load = |r: Role| Model::load(models.join(format!("{}.f32.safetensors", r.name()))).expect("shipped model");
+        let (a, st) = (load(Role::Approach), load(Role::ScoopToss));
+        let b = collect_takeovers(&a, &st, 6, 7).expect("take-overs");
+        assert_eq!(b.takeovers.len(), 6);
+        assert!(b.states.is_empty() && b.worlds.is_empty());
+        let first = &b.takeovers[0];
+        let w = World::new(crate::serve::collect_scene(10), 7);
+        assert_eq!(first.robot, w.robot_snapshot(), "the first take-over is the episode's start");
+        assert_eq!(Some(first.target), w.target().map(|i| w.object_position(i)));
+        assert!(b.takeovers.iter().any(|t| t.robot != first.robot), "hand-backs too");
+        assert_eq!(collect_takeovers(&a, &st, 6, 7).expect("again"), b);
     }
 }

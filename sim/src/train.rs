@@ -63,10 +63,20 @@ pub trait PolicyTask: Task + Sized {
         let (role, scene) = Self::sti_source().ok_or_else(|| format!("{}: no STI for this task", Self::NAME))?;
         let model = Model::load(path).map_err(|e| format!("STI source {}: {e}", path.display()))?;
         let n = settings.sti_states.unwrap_or(crate::sti::STI_STATES);
-        let buffer = match settings.sti_arrival_rule() {
-            Some(rule) if role == Role::Approach => crate::sti::collect_arrivals(&model, rule, n, settings.seed)?,
-            Some(_) => return Err(format!("{}: --sti-arrival needs approach as the STI source", Self::NAME)),
-            None => crate::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?,
+        let buffer = match (settings.sti_arrival_rule(), &settings.sti_takeover) {
+            (Some(_), Some(_)) => return Err("--sti-arrival and --sti-takeover: one at a time".into()),
+            (Some(rule), None) if role == Role::Approach => {
+                crate::sti::collect_arrivals(&model, rule, n, settings.seed)?
+            }
+            (Some(_), None) => return Err(format!("{}: --sti-arrival needs approach as the STI source", Self::NAME)),
+            (None, Some(a)) if role == Role::ScoopToss => {
+                let approach = Model::load(a).map_err(|e| format!("--sti-takeover {}: {e}", a.display()))?;
+                crate::sti::collect_takeovers(&approach, &model, n, settings.seed)?
+            }
+            (None, Some(_)) => {
+                return Err(format!("{}: --sti-takeover needs scoop_toss as the STI source", Self::NAME));
+            }
+            (None, None) => crate::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?,
         };
         Ok(env.with_sti(buffer))
     }
@@ -147,6 +157,11 @@ pub struct RunSettings {
     /// Option: end episodes when the robot falls (paper: no).
     #[arg(long)]
     pub terminate_on_fall: bool,
+    /// Option (approach): a trunk tilted over 30 degrees for this long, s,
+    /// is a fall too (paper: not said; default never).
+    #[arg(long)]
+    #[serde(default)]
+    pub down_limit: Option<f32>,
     /// Option: reward added on a fall step (paper: 0).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     pub fall_penalty: f32,
@@ -400,6 +415,15 @@ pub struct RunSettings {
     #[arg(long, value_names = ["RADIUS", "SPEED", "POSE"], num_args = 3)]
     #[serde(default)]
     pub sti_arrival: Option<Vec<f32>>,
+    /// Option (approach STI): the buffer holds the states where approach
+    /// takes over in the main job (its start and each hand-back from the
+    /// `--sti-from` scoop_toss), run with this approach model (f32), each
+    /// with the place of the object approach then walks to (paper: robot
+    /// states at random time points of scoop_toss's rollouts, objects
+    /// placed anew). Copied into the checkpoint directory.
+    #[arg(long, value_name = "APPROACH")]
+    #[serde(default)]
+    pub sti_takeover: Option<PathBuf>,
     /// Changes made to a run when it was resumed (`--set-entropy-coef`),
     /// in order: "iteration N: what".
     #[arg(skip)]
@@ -424,6 +448,7 @@ impl RunSettings {
     pub fn approach_options(&self) -> ApproachOptions {
         ApproachOptions {
             terminate_on_fall: self.terminate_on_fall,
+            down_limit: self.down_limit.unwrap_or(f32::INFINITY),
             fall_penalty: self.fall_penalty,
             success_bonus: self.success_bonus,
             reg_scale: self.reg_scale,
@@ -872,11 +897,20 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
                 p.display(),
                 crate::sti::ARRIVAL_PLACEMENT_RADIUS
             ),
-            None => format!(
-                ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
-                settings.sti_states.unwrap_or(crate::sti::STI_STATES),
-                p.display()
-            ),
+            None => match &settings.sti_takeover {
+                Some(a) => format!(
+                    ", STI fine-tuning: every episode starts from one of {} states where approach takes over in the main job (start and hand-backs; approach {}, scoop_toss {}, {} s episodes), the next target kept",
+                    settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                    a.display(),
+                    p.display(),
+                    crate::sti::TAKEOVER_EPISODE_S
+                ),
+                None => format!(
+                    ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
+                    settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                    p.display()
+                ),
+            },
         }),
         settings
             .randomization()
@@ -904,7 +938,8 @@ pub fn export_models(
     let f = models.join(format!("{name}.f32.safetensors"));
     let q = models.join(format!("{name}.int8.safetensors"));
     model.save(&f).map_err(|e| e.to_string())?;
-    quantize_model(&model).and_then(|m| m.save(&q)).map_err(|e| e.to_string())?;
+    let calibration = scoop_toss::model::quantize::synthetic_observations(2000, 0);
+    quantize_model(&model, &calibration).and_then(|m| m.save(&q)).map_err(|e| e.to_string())?;
     Ok((f, q))
 }
 
@@ -1354,6 +1389,13 @@ pub fn open_trainer<T: PolicyTask>(
                 std::fs::copy(src, &copy).map_err(|e| format!("STI source {}: {e}", src.display()))?;
             }
             settings.sti_from = Some(copy);
+        }
+        if let Some(src) = &settings.sti_takeover {
+            let copy = paths.dir.join("sti_approach.f32.safetensors");
+            if src != &copy {
+                std::fs::copy(src, &copy).map_err(|e| format!("--sti-takeover {}: {e}", src.display()))?;
+            }
+            settings.sti_takeover = Some(copy);
         }
         let mut t = Trainer::new(settings.env::<T>()?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
         t.freeze_actor_until(settings.critic_warmup.unwrap_or(0));

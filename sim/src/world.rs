@@ -126,6 +126,8 @@ struct Episode {
     metrics: EpisodeMetrics,
     collected: Vec<bool>,
     loaded_since: Option<f32>,
+    /// Steps in a row the trunk has been tilted over `DOWN_TILT`.
+    tilted_steps: u32,
     done: Option<DoneReason>,
     start: StartKind,
 }
@@ -277,6 +279,7 @@ impl World {
         let e = &mut self.core.episode;
         e.steps = 0;
         e.loaded_since = None;
+        e.tilted_steps = 0;
         e.done = None;
         e.collected.iter_mut().for_each(|c| *c = false);
         e.start = StartKind::Ground;
@@ -317,6 +320,13 @@ impl World {
                 self.restore(world);
                 self.start_fresh_episode();
             }
+            Some(crate::sti::StiStart::Takeover(t)) => {
+                self.place_robot(&t.robot);
+                if let Some(i) = self.core.target() {
+                    self.set_object(i, t.target, [0.0; 3]);
+                    self.core.episode.metrics.toss_height = t.target[2];
+                }
+            }
             None => return,
         }
         self.core.episode.start = StartKind::Sti;
@@ -353,6 +363,7 @@ impl World {
             metrics: EpisodeMetrics::default(),
             collected: vec![false; n],
             loaded_since: None,
+            tilted_steps: 0,
             done: None,
             start,
         };
@@ -485,11 +496,10 @@ impl World {
         let m = &mut c.episode.metrics;
         info.scoop_force = scoop_force;
         info.scoop = metrics::scoop_contact(scoop_force);
-        info.fallen = metrics::fallen(
-            c.physics.bodies[c.handles.trunk].translation().z,
-            info.state.projected_gravity(),
-            trunk_contact,
-        );
+        let g = info.state.projected_gravity();
+        c.episode.tilted_steps = if metrics::tilted(g) { c.episode.tilted_steps + 1 } else { 0 };
+        let down = c.episode.tilted_steps as f32 * CONTROL_DT >= cfg.down_limit - 1e-4;
+        info.fallen = down || metrics::fallen(c.physics.bodies[c.handles.trunk].translation().z, g, trunk_contact);
         let first = |slot: &mut Option<f32>, now: bool| {
             if now && slot.is_none() {
                 *slot = Some(t);

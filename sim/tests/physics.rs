@@ -488,3 +488,30 @@ fn settled_ground_starts_place_the_cube_around_the_demonstrations_first_state() 
     plain.reset(0);
     assert!(plain.trunk_pose().translation.z > demo.1 + 0.01);
 }
+
+/// A robot resting tilted between 30 and 60 degrees (on a thigh, say)
+/// counts as fallen once the episode's `down_limit` has passed, and only
+/// with one set: the trunk criteria alone do not see it in that time.
+#[test]
+fn a_robot_down_on_its_side_falls_after_the_down_limit() {
+    let tilted = |down_limit: f32| {
+        let mut cfg = SceneConfig::default();
+        cfg.episode.down_limit = down_limit;
+        let mut w = World::new(cfg, 4);
+        // The whole robot rolled 40 degrees about the trunk's x axis.
+        let mut r = w.robot_snapshot();
+        use rapier3d::prelude::{Pose, Rotation};
+        let pivot = r.bodies[0].pose.translation;
+        let roll = Rotation::from_rotation_x(40f32.to_radians());
+        for b in &mut r.bodies {
+            let p = pivot + roll * (b.pose.translation - pivot);
+            b.pose = Pose::from_parts(p, roll * b.pose.rotation);
+        }
+        w.reset_to(&r, 4);
+        let hold = DEFAULT_POSE.map(|_| 0.0);
+        (0..6).map(|_| w.step(&hold).fallen).collect::<Vec<bool>>()
+    };
+    let with = tilted(0.1);
+    assert!(!with[0] && *with.last().unwrap(), "falls once 0.1 s of tilt have passed: {with:?}");
+    assert!(tilted(f32::INFINITY).iter().all(|f| !f), "the trunk criteria alone wait longer");
+}

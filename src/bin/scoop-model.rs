@@ -5,7 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use scoop_toss::mlp::DenseMlp;
-use scoop_toss::model::quantize::{output_error, quantize_model, synthetic_observations};
+use scoop_toss::model::quantize::{output_error, quantize_model, quantize_model_with, synthetic_observations};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights, rsl_rl};
 use scoop_toss::observation::OBS_DIM;
 
@@ -55,6 +55,11 @@ enum Command {
         /// Seed of the observations.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// The layers whose input gets two u8 digits (e.g. `0,2`), instead
+        /// of the choice measured on the synthetic observations (the
+        /// network input always, a hidden layer where it cuts the error).
+        #[arg(long, value_delimiter = ',')]
+        two_digit_inputs: Option<Vec<usize>>,
     },
     /// Import the actor of an rsl_rl state dict saved as safetensors
     /// (`actor.0.weight`, `actor.0.bias`, `actor.2.*`, ...).
@@ -112,10 +117,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
                 Err(e) => println!("compatible:  NO: {e}"),
             }
         }
-        Command::Quantize { input, output, samples, seed } => {
+        Command::Quantize { input, output, samples, seed, two_digit_inputs } => {
             let m = Model::load(&input).map_err(|e| format!("{}: {e}", input.display()))?;
-            let q = quantize_model(&m)?;
             let obs = synthetic_observations(samples, seed);
+            let q = match &two_digit_inputs {
+                Some(layers) => quantize_model_with(&m, layers)?,
+                None => quantize_model(&m, &obs)?,
+            };
             let err = output_error(&m, &q, &obs)?;
             q.save(&output)?;
             println!("wrote {} ({})", output.display(), q.content_hash()?);

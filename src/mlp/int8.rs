@@ -4,13 +4,19 @@
 //!
 //! The network input gets two u8 digits: the first over its range as every
 //! layer's, the second its rounding residual at 1/127 of that step, each
-//! through the same integer dot product. One u8 range shared by all 49
+//! through the same integer dot product (a hidden layer's input can get
+//! them too, [`QuantizedLayer::two_digit_input`]). One u8 range shared by all 49
 //! inputs is set by the largest of them (previous actions of 4-5, joint
 //! speeds), so one step is about 4 cm of the object's position, coarser
 //! than the offsets a scoop adapts to: a scoop_toss clone loaded 133 of 200
 //! cubes within 2 cm with one digit where its f32 network loaded 179
 //! (`sim/examples/demo_start_loads.rs`). The second digit costs one more
-//! pass over the first layer's 12 KB of weights.
+//! pass over the first layer's 12 KB of weights. In the shipped scoop_toss
+//! clone one of the 128 activations feeding the third layer spans a range
+//! that leaves the rest a few steps: rounding that input alone made 0.0135
+//! of the 0.0157 mean action error, and a joint off by more than 0.1 on 23%
+//! of hand-over steps (`sim/examples/precision_error.rs`), so that layer
+//! gets the second digit too.
 //!
 //! Per layer, with input `x` (f32) and weights `W[o][i] ~ s_w[o] * q[o][i]`:
 //! `x[i] ~ s_x * (xq[i] - z)` with `s_x = (max(x,0) - min(x,0)) / 255`, so
@@ -45,6 +51,11 @@ pub struct QuantizedLayer {
     pub scale: Vec<f32>,
     /// `out_dim` f32 biases.
     pub bias: Vec<f32>,
+    /// The layer's input goes through the dot product as two u8 digits,
+    /// the second its rounding residual at 1/127 of the first's step (see
+    /// the module docs): always for the network input, for a hidden layer
+    /// where one wide activation leaves the others a few steps.
+    pub two_digit_input: bool,
 }
 
 impl QuantizedLayer {
@@ -58,7 +69,7 @@ impl QuantizedLayer {
             weight.extend(row.iter().map(|w| (w / s).round_ties_even().clamp(-127.0, 127.0) as i8));
             scale.push(s);
         }
-        Self { in_dim: l.in_dim, out_dim: l.out_dim, weight, scale, bias: l.bias.clone() }
+        Self { in_dim: l.in_dim, out_dim: l.out_dim, weight, scale, bias: l.bias.clone(), two_digit_input: false }
     }
 
     /// The f32 layer these int8 weights stand for.
@@ -83,9 +94,14 @@ pub struct QuantizedMlp {
 }
 
 impl QuantizedMlp {
-    /// Quantizes every layer of `net`.
+    /// Quantizes every layer of `net`; the network input gets two digits,
+    /// the hidden layers' inputs one.
     pub fn quantize(net: &DenseMlp) -> Self {
-        Self { layers: net.layers.iter().map(QuantizedLayer::quantize).collect(), activation: net.activation }
+        let mut layers: Vec<QuantizedLayer> = net.layers.iter().map(QuantizedLayer::quantize).collect();
+        if let Some(first) = layers.first_mut() {
+            first.two_digit_input = true;
+        }
+        Self { layers, activation: net.activation }
     }
 
     /// The f32 network of the dequantized weights.
@@ -113,6 +129,7 @@ struct PackedLayer {
     weight_sum: Vec<i32>,
     scale: Vec<f32>,
     bias: Vec<f32>,
+    two_digit: bool,
 }
 
 impl PackedLayer {
@@ -133,7 +150,17 @@ impl PackedLayer {
         scale[..l.out_dim].copy_from_slice(&l.scale);
         let mut bias = vec![0.0; out_pad];
         bias[..l.out_dim].copy_from_slice(&l.bias);
-        Self { in_dim: l.in_dim, in_pad, out_dim: l.out_dim, out_pad, weight, weight_sum, scale, bias }
+        Self {
+            in_dim: l.in_dim,
+            in_pad,
+            out_dim: l.out_dim,
+            out_pad,
+            weight,
+            weight_sum,
+            scale,
+            bias,
+            two_digit: l.two_digit_input,
+        }
     }
 }
 
@@ -222,10 +249,9 @@ impl MlpInt8 {
         Scratch::with_width(self.width())
     }
 
-    /// Widest buffer a forward uses (the input's two digits side by side).
+    /// Widest buffer a forward uses (an input's two digits side by side).
     fn width(&self) -> usize {
-        let digits = 2 * self.layers[0].in_pad;
-        self.layers.iter().map(|l| l.out_pad.max(l.in_pad)).fold(digits, usize::max)
+        self.layers.iter().map(|l| l.out_pad.max(if l.two_digit { 2 } else { 1 } * l.in_pad)).fold(0, usize::max)
     }
 
     /// Runs the network on `input`, writing `out_dim` values to `out`.
@@ -353,7 +379,7 @@ fn forward_generic(
         quantize_activations(x, s_x, z, xq);
         // The input's second digit (see the module docs).
         let s_r = s_x * (1.0 / RESIDUAL_STEPS);
-        if k == 0 {
+        if l.two_digit {
             quantize_residual(x, (s_x, z), s_r, xq, &mut xr[..l.in_pad]);
         }
         let (s_x, z) = (s_x, z as i32);
@@ -370,7 +396,7 @@ fn forward_generic(
             for (y, (((&acc, &sum), &scale), &bias)) in y.iter_mut().zip(terms) {
                 *y = (acc - z * sum) as f32 * (s_x * scale) + bias;
             }
-            if k == 0 {
+            if l.two_digit {
                 let mut acc_r = [0i32; 128];
                 let acc_r = &mut acc_r[..u * 16];
                 dot_run(l, &xr[..l.in_pad], (start, u), acc_r);

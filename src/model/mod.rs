@@ -14,7 +14,9 @@
 //! `activation` (`elu`), `precision` (`f32` | `int8`), `obs_scale` (49
 //! floats), `obs_clip`, `action_scale`, `default_pose` (12 floats),
 //! `joint_order` (12 names), `provenance` (free text: how it was trained),
-//! and `content_hash` (`sha256:` + hex over every other metadata entry and
+//! for int8 files `input_digits` (per layer 1 or 2: how many u8 digits its
+//! input is rounded to, [`QuantizedLayer::two_digit_input`]; a file without
+//! it has 2 for the first layer and 1 for the rest), and `content_hash` (`sha256:` + hex over every other metadata entry and
 //! every tensor, see [`content_hash`]).
 //!
 //! Loading checks all of it and refuses a bad file with a [`ModelError`]
@@ -294,7 +296,22 @@ impl Model {
 
         let weights = match get(&md, "precision")? {
             "f32" => Weights::F32(read_f32_layers(&st, &dims, activation)?),
-            "int8" => Weights::Int8(read_int8_layers(&st, &dims, activation)?),
+            "int8" => {
+                let mut net = read_int8_layers(&st, &dims, activation)?;
+                if let Some(v) = md.get("input_digits") {
+                    let digits: Vec<u8> = serde_json::from_str(v).map_err(|e| bad("input_digits", e.to_string()))?;
+                    if digits.len() != net.layers.len() || digits.iter().any(|d| !(1..=2).contains(d)) {
+                        return Err(bad(
+                            "input_digits",
+                            format!("need {} values of 1 or 2, got {digits:?}", net.layers.len()),
+                        ));
+                    }
+                    for (l, d) in net.layers.iter_mut().zip(digits) {
+                        l.two_digit_input = d == 2;
+                    }
+                }
+                Weights::Int8(net)
+            }
             other => return Err(bad("precision", format!("{other:?}: expected f32 or int8"))),
         };
         let expected: usize = dims.len() - 1;
@@ -346,6 +363,8 @@ impl Model {
                 }
             }
             Weights::Int8(net) => {
+                let digits: Vec<u8> = net.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect();
+                md.insert("input_digits".into(), to_json(&digits));
                 for (k, l) in net.layers.iter().enumerate() {
                     let q = l.weight.iter().map(|&v| v as u8).collect();
                     tensors.push((format!("layers.{k}.weight"), Dtype::I8, vec![l.out_dim, l.in_dim], q));
@@ -564,7 +583,7 @@ fn read_int8_layers(st: &SafeTensors<'_>, dims: &[usize], activation: Activation
                 return Err(ModelError::BadValue { name: scale_name, index, value });
             }
             let bias = read_f32(st, &format!("layers.{k}.bias"), &[out_dim])?;
-            Ok(QuantizedLayer { in_dim, out_dim, weight, scale, bias })
+            Ok(QuantizedLayer { in_dim, out_dim, weight, scale, bias, two_digit_input: k == 0 })
         })
         .collect::<Result<_, ModelError>>()?;
     Ok(QuantizedMlp { layers, activation })

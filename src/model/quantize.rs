@@ -11,15 +11,64 @@ use crate::policy::PolicyNetwork;
 use crate::robot::{DEFAULT_POSE, NUM_JOINTS};
 
 /// The int8 model of an f32 model: per-output-channel symmetric weights,
-/// same metadata, provenance extended.
-pub fn quantize_model(model: &Model) -> Result<Model, ModelError> {
+/// same metadata, provenance extended. The network input gets two digits
+/// ([`crate::mlp::int8::QuantizedLayer::two_digit_input`]); so does each
+/// hidden layer's input where that cuts the mean output error over
+/// `calibration` by at least [`TWO_DIGIT_GAIN`] (layers tried first to
+/// last, each against the choice so far).
+pub fn quantize_model(model: &Model, calibration: &[Observation]) -> Result<Model, ModelError> {
     let Weights::F32(net) = &model.weights else {
         return Err(ModelError::Incompatible("the model is already int8".into()));
     };
     let mut meta = model.meta.clone();
-    meta.provenance = format!("{} | quantized to int8 (per-output-channel symmetric weights)", meta.provenance);
-    Ok(Model { meta, weights: Weights::Int8(QuantizedMlp::quantize(net)) })
+    let mut q = Model { meta: meta.clone(), weights: Weights::Int8(QuantizedMlp::quantize(net)) };
+    let mut err = output_error(model, &q, calibration)?.mean;
+    for k in 1..net.layers.len() {
+        let mut trial = q.clone();
+        let Weights::Int8(t) = &mut trial.weights else { unreachable!("quantized above") };
+        t.layers[k].two_digit_input = true;
+        let e = output_error(model, &trial, calibration)?.mean;
+        if e <= err * (1.0 - TWO_DIGIT_GAIN) {
+            (q, err) = (trial, e);
+        }
+    }
+    let Weights::Int8(chosen) = &q.weights else { unreachable!("quantized above") };
+    let digits: Vec<u8> = chosen.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect();
+    meta.provenance = format!(
+        "{} | quantized to int8 (per-output-channel symmetric weights; input digits per layer {digits:?}, chosen over {} observations)",
+        meta.provenance,
+        calibration.len()
+    );
+    q.meta = meta;
+    Ok(q)
 }
+
+/// The int8 model of an f32 model with two input digits exactly for the
+/// layers `two_digit_inputs` (indices from 0, the network input's layer).
+pub fn quantize_model_with(model: &Model, two_digit_inputs: &[usize]) -> Result<Model, ModelError> {
+    let Weights::F32(net) = &model.weights else {
+        return Err(ModelError::Incompatible("the model is already int8".into()));
+    };
+    let mut q = QuantizedMlp::quantize(net);
+    if let Some(&k) = two_digit_inputs.iter().find(|&&k| k >= q.layers.len()) {
+        return Err(ModelError::Incompatible(format!("layer {k}: the network has {} layers", q.layers.len())));
+    }
+    for (k, l) in q.layers.iter_mut().enumerate() {
+        l.two_digit_input = two_digit_inputs.contains(&k);
+    }
+    let digits: Vec<u8> = q.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect();
+    let mut meta = model.meta.clone();
+    meta.provenance = format!(
+        "{} | quantized to int8 (per-output-channel symmetric weights; input digits per layer {digits:?}, as asked)",
+        meta.provenance
+    );
+    Ok(Model { meta, weights: Weights::Int8(q) })
+}
+
+/// A hidden layer's input gets a second digit where that cuts the mean
+/// output error by at least this share (it costs one more pass over the
+/// layer's weights).
+pub const TWO_DIGIT_GAIN: f32 = 0.25;
 
 /// Output difference between two models of one role over observations.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -174,6 +174,10 @@ pub struct ApproachOptions {
     /// End the episode when the robot falls (paper: no; the sim's fall
     /// criterion, [`crate::metrics::fallen`]).
     pub terminate_on_fall: bool,
+    /// Seconds a trunk tilted over 30 degrees may last before it counts as
+    /// a fall ([`crate::config::EpisodeConfig::down_limit`]; paper: not
+    /// said; default `INFINITY`, never).
+    pub down_limit: f32,
     /// Added to the reward of the step the robot falls in (paper: 0).
     pub fall_penalty: f32,
     /// Added to the reward of the successful step (paper: 0). Without it the
@@ -236,6 +240,7 @@ impl Default for ApproachOptions {
             weights: ApproachWeights::PAPER,
             radius: 5.0,
             terminate_on_fall: false,
+            down_limit: f32::INFINITY,
             fall_penalty: 0.0,
             success_bonus: 0.0,
             reg_scale: 1.0,
@@ -409,6 +414,7 @@ impl Approach {
                 retain: 5.0,
                 timeout: TIME_LIMIT,
                 terminate_on_fall: self.options.terminate_on_fall,
+                down_limit: self.options.down_limit,
             },
             solver_iterations: self.options.solver_iterations,
             ..SceneConfig::default()
@@ -585,7 +591,7 @@ impl Task for Approach {
             )
         };
         format!(
-            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}{gait}",
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}{gait}{body}",
             o.radius,
             o.weights,
             o.terminate_on_fall,
@@ -594,7 +600,8 @@ impl Task for Approach {
             o.reg_scale,
             o.dt_scale,
             o.solver_iterations,
-            o.rear_fraction
+            o.rear_fraction,
+            body = if o.down_limit.is_finite() { format!(", down_limit {} s", o.down_limit) } else { String::new() }
         )
     }
 }

@@ -321,6 +321,7 @@ impl ScoopToss {
                 retain: self.options.retain,
                 timeout: self.options.timeout,
                 terminate_on_fall: self.options.terminate_on_fall,
+                down_limit: f32::INFINITY,
             },
             solver_iterations: self.options.solver_iterations,
             in_scoop_fraction,
