@@ -244,6 +244,24 @@ fn main() {
             bound_ns: 2.0 * bytes as f64 / gbps,
         });
     }
+    {
+        // The shipped scoop_toss's int8 form: its third layer's input in
+        // two digits as well (`QuantizedLayer::two_digit_input`).
+        let mut q = QuantizedMlp::quantize(&DenseMlp::random(&[49, 256, 128, 64, 12], 2));
+        q.layers[2].two_digit_input = true;
+        let m = Model { meta: ModelMeta::contract(Role::ScoopToss, "bench: random init"), weights: Weights::Int8(q) };
+        let mut net = PolicyNetwork::with_precision(&m, Role::ScoopToss, Precision::Int8).expect("contract model");
+        let mut out = [0.0f32; 12];
+        let warm = time(WARM, &mut net, |_| (), |net| net.run(black_box(&obs), &mut out));
+        let cold = time(COLD, &mut net, |net| net.flush_from_cache(), |net| net.run(black_box(&obs), &mut out));
+        let bound_ns = net.weight_bytes() as f64 / bw8;
+        rows.push(Row {
+            case: "scoop_toss int8, layers 0 and 2 in two digits".into(),
+            warm,
+            cold: Some(cold),
+            bound_ns,
+        });
+    }
     for alt in Isa::supported().into_iter().filter(|&i| i != isa && i != Isa::Avx512Vnni) {
         let net = MlpF32::with_isa(&DenseMlp::random(&[49, 256, 128, 64, 12], 1), alt).unwrap();
         let (mut s, mut out, x) = (net.scratch(), [0.0f32; 12], [0.3f32; 49]);
