@@ -27,6 +27,7 @@ pub mod eval;
 pub mod eval_meta;
 pub mod eval_scoop_toss;
 pub mod imitation;
+pub mod mcap_export;
 pub mod metrics;
 pub mod model;
 pub mod objects;

@@ -117,6 +117,10 @@ enum Cmd {
         /// real time) to this file.
         #[arg(long)]
         gif: Option<std::path::PathBuf>,
+        /// The controller writes its flight recording (every tick's inputs
+        /// and command) to this file; `scoop-sim mcap` turns it into MCAP.
+        #[arg(long)]
+        record: Option<std::path::PathBuf>,
     },
     /// The simulator as the robot side of the iceoryx2 link (pair it with
     /// `scoop-controller run`).
@@ -156,6 +160,17 @@ enum Cmd {
         /// hand-over selector (`src/handover.rs`).
         #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
         selector: SelectorArg,
+        /// Flight recording file.
+        #[arg(long)]
+        record: Option<std::path::PathBuf>,
+    },
+    /// Convert a flight recording (`collect --record`, `scoop-controller run
+    /// --record`) into an MCAP file for Foxglove or any MCAP reader.
+    Mcap {
+        /// The flight recording.
+        recording: std::path::PathBuf,
+        /// The MCAP file to write.
+        out: std::path::PathBuf,
     },
     /// Write the URDF generated from the model.
     Urdf {
@@ -420,7 +435,7 @@ fn main() {
                 }
             }
         }
-        Cmd::Collect { models, precision, objects, episodes, seed, prefix, selector, gif } => {
+        Cmd::Collect { models, precision, objects, episodes, seed, prefix, selector, gif, record } => {
             let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
             let precision_name = scoop_toss::policy::Precision::from(precision).name();
             // Refuse early, with the reason, if the models are not there.
@@ -433,6 +448,7 @@ fn main() {
             let mut controller = std::process::Command::new(exe)
                 .args(["controller", "--models", &models, "--precision", precision_name, "--prefix", &prefix])
                 .args(["--selector", scoop_toss::controller::Selector::from(selector).name()])
+                .args(record.iter().flat_map(|r| [std::ffi::OsStr::new("--record"), r.as_os_str()]))
                 .spawn()
                 .expect("start the controller process");
             println!("controller process {} paired with the simulator on {prefix}/robot/*", controller.id());
@@ -487,10 +503,10 @@ fn main() {
                 std::process::exit(1);
             }
         }
-        Cmd::Controller { models, precision, prefix, selector } => {
+        Cmd::Controller { models, precision, prefix, selector, record } => {
             use scoop_toss::controller::realtime::{LoopConfig, Sync, Wake};
             let cfg = scoop_toss::controller::ControllerConfig { selector: selector.into(), ..Default::default() };
-            let (mut controller, _, _) =
+            let (mut controller, hashes, _) =
                 match scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {
                     Ok(c) => c,
                     Err(e) => {
@@ -503,7 +519,15 @@ fn main() {
                 node_name: "scoop-sim-controller".into(),
                 sync: Sync::Lockstep,
                 wake: Wake::Event,
-                record: None,
+                record: record.map(|p| {
+                    let p_name = scoop_toss::policy::Precision::from(precision).name();
+                    // As `scoop-controller run` names it (its replay reads it back).
+                    let mode = match scoop_toss::controller::Selector::from(selector) {
+                        scoop_toss::controller::Selector::Handover => "Auto/handover",
+                        _ => "Auto",
+                    };
+                    (p, scoop_toss::controller::recorder::Header::new(mode, cfg.auto_start, hashes, p_name))
+                }),
                 max_ticks: None,
                 telemetry_every: 10,
                 print_every: 0,
@@ -514,6 +538,19 @@ fn main() {
                 std::process::exit(1);
             }
         }
+        Cmd::Mcap { recording, out } => match scoop_sim::mcap_export::export(&recording, &out) {
+            Ok(x) => println!(
+                "wrote {} ({} ticks, {} messages on {:?})",
+                out.display(),
+                x.ticks,
+                x.messages,
+                scoop_sim::mcap_export::TOPICS
+            ),
+            Err(e) => {
+                eprintln!("scoop-sim mcap: {e}");
+                std::process::exit(1);
+            }
+        },
         Cmd::Urdf { out } => {
             std::fs::write(&out, scoop_sim::urdf::to_urdf()).expect("writing the URDF");
             println!("wrote {out}");

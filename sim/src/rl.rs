@@ -346,7 +346,15 @@ impl<T: Task> TaskEnv<T> {
     /// The task's current scene with the STI buffer and the domain
     /// randomisation attached.
     fn scene(&self) -> crate::config::SceneConfig {
-        crate::config::SceneConfig { sti: self.sti.clone(), randomization: self.randomization, ..self.task.scene() }
+        let mut s = crate::config::SceneConfig {
+            sti: self.sti.clone(),
+            randomization: self.randomization,
+            ..self.task.scene()
+        };
+        // Take-over starts bring the cubes in their tray along.
+        let carried = self.sti.as_ref().map_or(0, |b| b.tray_capacity());
+        s.objects.extend(std::iter::repeat_n(crate::objects::ObjectKind::Cube, carried));
+        s
     }
 
     /// The task.

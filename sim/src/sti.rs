@@ -79,20 +79,29 @@ pub enum StiStart<'a> {
 }
 
 /// A state where approach takes over in the main job (its start, or a
-/// hand-back from scoop_toss): the robot, and the world position of the
-/// object it is to walk to next.
+/// hand-back from scoop_toss): the robot, the world position of the
+/// object it is to walk to next, and the cubes riding in its tray (their
+/// weight on the trunk is what a walk after a load carries).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Takeover {
     /// The robot's state.
     pub robot: RobotSnapshot,
     /// Where the next target lay, world frame, m.
     pub target: [f32; 3],
+    /// The collected cubes inside the tray, world frame.
+    pub tray: Vec<crate::world::BodyState>,
 }
 
 impl StiBuffer {
     /// States in the buffer.
     pub fn len(&self) -> usize {
         self.states.len() + self.worlds.len() + self.takeovers.len()
+    }
+
+    /// The most cubes any take-over carries in its tray (a scene starting
+    /// from this buffer needs that many objects beside the target).
+    pub fn tray_capacity(&self) -> usize {
+        self.takeovers.iter().map(|t| t.tray.len()).max().unwrap_or(0)
     }
 
     /// Whether the buffer holds no state.
@@ -281,7 +290,11 @@ pub fn collect_takeovers(approach: &Model, scoop_toss: &Model, states: usize, se
                 && last == Expert::ScoopToss
                 && let Some(i) = info.target
             {
-                out.push(Takeover { robot: w.robot_snapshot(), target: w.object_position(i) });
+                let tray = (0..w.num_objects())
+                    .filter(|&k| w.object_collected(k) && crate::metrics::in_tray(w.object_in_base(k)))
+                    .map(|k| w.object_state(k))
+                    .collect();
+                out.push(Takeover { robot: w.robot_snapshot(), target: w.object_position(i), tray });
             }
             last = e;
             match e {
@@ -365,7 +378,7 @@ mod tests {
     #[test]
     fn picks_cover_robot_states_and_worlds() {
         let w = World::new(SceneConfig::default(), 0);
-        let takeover = Takeover { robot: w.robot_snapshot(), target: [1.0, 0.0, 0.03] };
+        let takeover = Takeover { robot: w.robot_snapshot(), target: [1.0, 0.0, 0.03], tray: Vec::new() };
         let buf = StiBuffer {
             states: vec![w.robot_snapshot()],
             worlds: vec![w.snapshot()],
@@ -387,6 +400,43 @@ mod tests {
         assert!(empty.pick(0).is_none() && empty.is_empty());
     }
 
+    /// A take-over with a cube in its tray: the scene's second object rides
+    /// there, counts as collected, and the target stays object 0; a
+    /// take-over without one parks it.
+    #[test]
+    fn takeover_starts_carry_their_tray() {
+        let w = World::new(SceneConfig::default(), 3);
+        let in_tray = {
+            let trunk = w.trunk_pose();
+            let c = scoop_toss::robot::tray::FLOOR_CENTER;
+            let p = trunk.transform_point(rapier3d::prelude::Vec3::new(c[0], c[1], c[2] + 0.03));
+            crate::world::BodyState {
+                pose: rapier3d::prelude::Pose::from_translation(p),
+                linvel: rapier3d::prelude::Vec3::ZERO,
+                angvel: rapier3d::prelude::Vec3::ZERO,
+            }
+        };
+        let loaded = Takeover { robot: w.robot_snapshot(), target: [1.5, 0.5, 0.0255], tray: vec![in_tray] };
+        let empty = Takeover { tray: Vec::new(), ..loaded.clone() };
+        let buf = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: vec![loaded], source: "t".into() };
+        assert_eq!(buf.tray_capacity(), 1);
+        let cfg = SceneConfig {
+            objects: vec![crate::objects::ObjectKind::Cube; 2],
+            sti: Some(std::sync::Arc::new(buf)),
+            ..SceneConfig::default()
+        };
+        let s = World::new(cfg.clone(), 8);
+        assert_eq!(s.target(), Some(0));
+        assert_eq!(s.object_position(0), [1.5, 0.5, 0.0255]);
+        assert_eq!(s.object_state(1).pose, in_tray.pose);
+        assert!(s.object_collected(1) && !s.object_collected(0));
+        assert!(crate::metrics::in_tray(s.object_in_base(1)));
+        let parked = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: vec![empty], source: "e".into() };
+        let s = World::new(SceneConfig { sti: Some(std::sync::Arc::new(parked)), ..cfg }, 8);
+        assert!(s.object_position(1)[0] > 40.0 && s.object_collected(1), "parked out of the way");
+        assert_eq!(s.target(), Some(0));
+    }
+
     /// A take-over start: the robot where it was (away from the origin,
     /// turned) and the target moved to the recorded place, whatever the
     /// seed's placement drew.
@@ -402,7 +452,7 @@ mod tests {
         let buf = StiBuffer {
             states: Vec::new(),
             worlds: Vec::new(),
-            takeovers: vec![Takeover { robot: robot.clone(), target }],
+            takeovers: vec![Takeover { robot: robot.clone(), target, tray: Vec::new() }],
             source: "t".into(),
         };
         let cfg = SceneConfig { sti: Some(std::sync::Arc::new(buf)), ..SceneConfig::default() };

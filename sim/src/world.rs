@@ -320,13 +320,7 @@ impl World {
                 self.restore(world);
                 self.start_fresh_episode();
             }
-            Some(crate::sti::StiStart::Takeover(t)) => {
-                self.place_robot(&t.robot);
-                if let Some(i) = self.core.target() {
-                    self.set_object(i, t.target, [0.0; 3]);
-                    self.core.episode.metrics.toss_height = t.target[2];
-                }
-            }
+            Some(crate::sti::StiStart::Takeover(t)) => self.place_takeover(t),
             None => return,
         }
         self.core.episode.start = StartKind::Sti;
@@ -655,6 +649,12 @@ impl World {
         self.core.object_pos(i)
     }
 
+    /// Object `i`'s pose and velocity.
+    pub fn object_state(&self, i: usize) -> BodyState {
+        let b = &self.core.physics.bodies[self.core.handles.objects[i].body];
+        BodyState { pose: *b.position(), linvel: b.linvel(), angvel: b.angvel() }
+    }
+
     /// Sets object `i`'s pose and velocity (scripted cases, tests).
     pub fn set_object(&mut self, i: usize, position: [f32; 3], linvel: [f32; 3]) {
         let h = self.core.handles.objects[i].body;
@@ -754,6 +754,38 @@ impl World {
         let mut info = self.info(false);
         info.done = None;
         info
+    }
+
+    /// A take-over start: the robot in its state, object 0 (the target)
+    /// where the take-over's target lay, the next objects as the cubes in
+    /// its tray, and any further ones parked in a corner of the ground;
+    /// all but the target count as collected.
+    fn place_takeover(&mut self, t: &crate::sti::Takeover) {
+        self.place_robot(&t.robot);
+        let n = self.core.handles.objects.len();
+        if n == 0 {
+            return;
+        }
+        self.set_object(0, t.target, [0.0; 3]);
+        for i in 1..n {
+            let h = self.core.handles.objects[i].body;
+            let b = &mut self.core.physics.bodies[h];
+            match t.tray.get(i - 1) {
+                Some(s) => {
+                    b.set_position(s.pose, true);
+                    b.set_linvel(s.linvel, true);
+                    b.set_angvel(s.angvel, true);
+                }
+                None => {
+                    let z = b.translation().z;
+                    b.set_position(Pose::from_translation(Vec3::new(45.0, -45.0 + 0.3 * i as f32, z)), true);
+                    b.set_linvel(Vec3::ZERO, true);
+                    b.set_angvel(Vec3::ZERO, true);
+                }
+            }
+            self.core.episode.collected[i] = true;
+        }
+        self.core.episode.metrics.toss_height = t.target[2];
     }
 
     /// Moves the robot of a freshly reset world into `robot`'s state,
