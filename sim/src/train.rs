@@ -317,6 +317,11 @@ pub struct RunSettings {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub arrival_shaping: f32,
+    /// Option (approach): the arrival rule's cube place, from the ready
+    /// point (ahead, left; m; default the ready point itself).
+    #[arg(long, value_names = ["AHEAD", "LEFT"], num_args = 2, allow_hyphen_values = true)]
+    #[serde(default)]
+    pub arrival_offset: Option<Vec<f32>>,
     /// Option (approach): success rate that tightens the arrival limits.
     #[arg(long, default_value_t = 0.7)]
     #[serde(default)]
@@ -476,6 +481,10 @@ impl RunSettings {
                     threshold: self.arrival_threshold,
                     min_episodes: self.curriculum_episodes.unwrap_or(500),
                     shaping: self.arrival_shaping,
+                    offset: match self.arrival_offset.as_deref() {
+                        Some(&[a, l]) => [a, l],
+                        _ => [0.0; 2],
+                    },
                 }
             }),
             gait: crate::tasks::approach::GaitPenalty {

@@ -142,6 +142,7 @@ fn tiny() -> RunSettings {
         arrival_levels: 4,
         arrival_threshold: 0.7,
         arrival_shaping: 0.0,
+        arrival_offset: None,
         solver_iterations: 4,
         warm_start: None,
         meta_timeout: Some(2.0),

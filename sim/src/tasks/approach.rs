@@ -295,6 +295,9 @@ pub struct Arrival {
     /// per step, `d` the object's distance from the ready point, so the
     /// last steps toward the object pay for stopping in the default stance.
     pub shaping: f32,
+    /// Where the cube is to lie, from the ready point (ahead, left; m;
+    /// zero: the ready point). The reward's reference point moves with it.
+    pub offset: [f32; 2],
 }
 
 /// Length scale of [`Arrival::shaping`], m.
@@ -313,7 +316,7 @@ impl Arrival {
     }
 
     /// Whether a hand-over at `level` is reached with the cube `error` (m)
-    /// from the ready point, the trunk at `speed` (m/s) and the joints
+    /// from the rule's place (the ready point moved by `offset`), the trunk at `speed` (m/s) and the joints
     /// `pose_error` (rad, mean absolute) off the default pose.
     pub fn reached(&self, level: u32, error: [f32; 2], speed: f32, pose_error: f32) -> bool {
         let (r, v, p) = self.limits(level);
@@ -334,13 +337,14 @@ impl Arrival {
             threshold: 1.0,
             min_episodes: 0,
             shaping: 0.0,
+            offset: [0.0; 2],
         }
     }
 
     /// [`Arrival::reached`] for world `w`'s object `i`, its joints at `q`.
     pub fn reached_in(&self, level: u32, w: &crate::world::World, i: usize, q: &[f32; NUM_JOINTS]) -> bool {
         let (e, speed) = arrival_error(w, i);
-        self.reached(level, e, speed, pose_error(q))
+        self.reached(level, [e[0] - self.offset[0], e[1] - self.offset[1]], speed, pose_error(q))
     }
 }
 
@@ -376,11 +380,13 @@ pub fn pose_error(q: &[f32; NUM_JOINTS]) -> f32 {
     (0..NUM_JOINTS).map(|j| (q[j] - d[j]).abs()).sum::<f32>() / NUM_JOINTS as f32
 }
 
-/// The ready point in world coordinates (horizontal), m.
-fn ready_point_world(w: &crate::world::World) -> [f32; 2] {
+/// The ready point moved by `offset` (ahead, left), in world coordinates
+/// (horizontal), m.
+fn ready_point_world(w: &crate::world::World, offset: [f32; 2]) -> [f32; 2] {
     let trunk = w.trunk_pose();
     let (s, c) = trunk_yaw(w).sin_cos();
     let r = ready_point();
+    let r = [r[0] + offset[0], r[1] + offset[1]];
     [trunk.translation.x + c * r[0] - s * r[1], trunk.translation.y + s * r[0] + c * r[1]]
 }
 
@@ -429,7 +435,7 @@ impl Approach {
         let v = w.physics().bodies[w.handles().trunk].linvel();
         let scoop = w.scoop_center_fk();
         let reference = match self.options.arrival {
-            Some(_) => ready_point_world(w),
+            Some(a) => ready_point_world(w, a.offset),
             None => [scoop[0], scoop[1]],
         };
         let object = ctx.info.target.map_or(scoop, |i| w.object_position(i));
@@ -485,6 +491,7 @@ impl Task for Approach {
             (Some(_), None) => (false, 0.0),
             (Some(a), Some(i)) => {
                 let (e, speed) = arrival_error(ctx.world, i);
+                let e = [e[0] - a.offset[0], e[1] - a.offset[1]];
                 let pose = pose_error(&ctx.info.state.q);
                 let near = (-(e[0].hypot(e[1]) / SHAPING_RANGE).powi(2)).exp();
                 (a.reached(self.arrival_level, e, speed, pose), -a.shaping * (pose + speed) * near)
@@ -564,19 +571,25 @@ impl Task for Approach {
             None => "no curriculum".into(),
         };
         let arrival = match o.arrival {
-            Some(a) => format!(
-                ", arrival: cube within {} m of the ready point, trunk below {} m/s, joints within {} rad of the default pose (from {} m, {} m/s, {} rad over {} levels at success >= {} over >= {} episodes), shaping {}",
-                a.radius,
-                a.speed,
-                a.pose,
-                a.start_radius,
-                a.start_speed,
-                a.start_pose,
-                a.levels,
-                a.threshold,
-                a.min_episodes,
-                a.shaping
-            ),
+            Some(a) => {
+                format!(
+                    ", arrival: cube within {} m of the ready point, trunk below {} m/s, joints within {} rad of the default pose (from {} m, {} m/s, {} rad over {} levels at success >= {} over >= {} episodes), shaping {}",
+                    a.radius,
+                    a.speed,
+                    a.pose,
+                    a.start_radius,
+                    a.start_speed,
+                    a.start_pose,
+                    a.levels,
+                    a.threshold,
+                    a.min_episodes,
+                    a.shaping
+                ) + &if a.offset == [0.0; 2] {
+                    String::new()
+                } else {
+                    format!(", the cube's place {:?} m (ahead, left) from the ready point", a.offset)
+                }
+            }
             None => String::new(),
         };
         let g = o.gait;
@@ -770,6 +783,22 @@ mod arrival_tests {
         assert!(v < 0.2 && pose_error(&w.current_info().state.q) < 0.1);
     }
 
+    /// With an offset the rule's place moves: a cube at the ready point is
+    /// out, one at the offset place is in.
+    #[test]
+    fn an_arrival_offset_moves_the_place_the_cube_must_lie() {
+        let mut w = crate::world::World::new(SceneConfig::default(), 0);
+        let trunk = w.trunk_pose().translation;
+        let r = ready_point();
+        let q = w.current_info().state.q;
+        let rule = Arrival { offset: [0.015, -0.036], ..Arrival::fixed(0.02, 1.0, 1.0) };
+        let z = w.object_position(0)[2];
+        w.set_object(0, [trunk.x + r[0], trunk.y + r[1], z], [0.0; 3]);
+        assert!(Arrival::fixed(0.02, 1.0, 1.0).reached_in(0, &w, 0, &q) && !rule.reached_in(0, &w, 0, &q));
+        w.set_object(0, [trunk.x + r[0] + 0.015, trunk.y + r[1] - 0.036, z], [0.0; 3]);
+        assert!(rule.reached_in(0, &w, 0, &q));
+    }
+
     #[test]
     fn arrival_limits_tighten_linearly_to_the_final_ones() {
         let a = Arrival {
@@ -783,6 +812,7 @@ mod arrival_tests {
             threshold: 0.7,
             min_episodes: 10,
             shaping: 0.0,
+            offset: [0.0; 2],
         };
         assert_eq!(a.limits(0), (0.15, 1.5, f32::INFINITY));
         let (r, v, p) = a.limits(2);
