@@ -1,7 +1,8 @@
 //! How far the int8 and bf16 networks are from the f32 one on the
-//! observations scoop_toss meets on the job: the f32 expert runs from the
-//! approach expert's hand-over states (`sti::arrival_states`), and every
-//! observation of those rollouts goes through all three precisions. Prints
+//! observations an expert meets on the job: scoop_toss (f32) runs from the
+//! approach expert's hand-over states (`sti::arrival_states`), approach
+//! (`--role approach`) walks to cubes within 5 m, and every observation of
+//! those rollouts goes through all three precisions. Prints
 //! the mean and the largest |output - f32 output|, and the share of steps
 //! where some joint's action differs by more than 0.1 (0.025 rad).
 //!
@@ -9,7 +10,7 @@
 //! arithmetic: the weights' rounding alone, the activations' alone, and
 //! each layer's of either alone (which layer to keep in higher precision).
 //!
-//! `cargo run -p scoop-sim --release --example precision_error -- [--models models/handover] [--episodes 200]`
+//! `cargo run -p scoop-sim --release --example precision_error -- [--models models/handover] [--episodes 200] [--role approach]`
 
 use clap::Parser;
 use scoop_toss::mlp::DenseMlp;
@@ -30,6 +31,11 @@ struct Args {
     /// Steps of scoop_toss recorded from each hand-over.
     #[arg(long, default_value_t = 150)]
     steps: usize,
+    /// The network measured: scoop_toss (on its hand-over rollouts) or
+    /// approach (on its own walks to cubes within 5 m, `--episodes` of
+    /// them, up to 20 s each).
+    #[arg(long, default_value = "scoop_toss")]
+    role: String,
 }
 
 fn load(dir: &str, p: Precision, role: Role) -> PolicyNetwork {
@@ -41,28 +47,17 @@ fn load(dir: &str, p: Precision, role: Role) -> PolicyNetwork {
 
 fn main() {
     let a = Args::parse();
-    let approach = load(&a.models, Precision::F32, Role::Approach);
-    let mut f32_net = load(&a.models, Precision::F32, Role::ScoopToss);
-    let states = scoop_sim::sti::arrival_states(&approach, (0.045, 0.2, 0.33), 1.5, a.episodes, 20.0, 7000);
-    let mut seen: Vec<Observation> = Vec::new();
-    for s in &states {
-        let mut w = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);
-        w.restore(s);
-        w.start_fresh_episode();
-        let mut info = w.current_info();
-        let mut act = [0.0; NUM_JOINTS];
-        for _ in 0..a.steps {
-            seen.push(info.observation);
-            f32_net.run(&info.observation, &mut act);
-            info = w.step(&act);
-            if info.fallen {
-                break;
-            }
-        }
-    }
-    println!("{} observations from {} hand-overs", seen.len(), states.len());
+    let role = Role::from_name(&a.role).filter(|r| *r != Role::Meta).unwrap_or_else(|| {
+        eprintln!("--role {}: expected approach or scoop_toss", a.role);
+        std::process::exit(2)
+    });
+    let seen = match role {
+        Role::Approach => approach_walks(&a),
+        _ => scoop_toss_handovers(&a),
+    };
+    let mut f32_net = load(&a.models, Precision::F32, role);
     for p in [Precision::Bf16, Precision::Int8] {
-        let mut net = load(&a.models, p, Role::ScoopToss);
+        let mut net = load(&a.models, p, role);
         let (mut sum, mut max, mut off) = (0.0f64, 0.0f32, 0usize);
         let (mut x, mut y) = ([0.0; NUM_JOINTS], [0.0; NUM_JOINTS]);
         for o in &seen {
@@ -81,13 +76,63 @@ fn main() {
             100.0 * off as f32 / seen.len().max(1) as f32
         );
     }
-    breakdown(&a.models, &seen);
+    breakdown(&a.models, role, &seen);
+}
+
+/// Every observation of scoop_toss (f32) run from the approach expert's
+/// hand-over states.
+fn scoop_toss_handovers(a: &Args) -> Vec<Observation> {
+    let approach = load(&a.models, Precision::F32, Role::Approach);
+    let mut net = load(&a.models, Precision::F32, Role::ScoopToss);
+    let states = scoop_sim::sti::arrival_states(&approach, (0.045, 0.2, 0.33), 1.5, a.episodes, 20.0, 7000);
+    let mut seen = Vec::new();
+    for s in &states {
+        let mut w = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);
+        w.restore(s);
+        w.start_fresh_episode();
+        let mut info = w.current_info();
+        let mut act = [0.0; NUM_JOINTS];
+        for _ in 0..a.steps {
+            seen.push(info.observation);
+            net.run(&info.observation, &mut act);
+            info = w.step(&act);
+            if info.fallen {
+                break;
+            }
+        }
+    }
+    println!("{} observations from {} hand-overs", seen.len(), states.len());
+    seen
+}
+
+/// Every observation of approach (f32) walking from the default pose to a
+/// cube within 5 m, one episode per seed, until it arrives, falls or 20 s.
+fn approach_walks(a: &Args) -> Vec<Observation> {
+    let mut net = load(&a.models, Precision::F32, Role::Approach);
+    let scene = scoop_sim::tasks::approach::Approach::new(Default::default()).scene_with_radius(5.0);
+    let rule = scoop_sim::tasks::approach::Arrival::fixed(0.045, 0.2, 0.33);
+    let mut seen = Vec::new();
+    for seed in 7000..7000 + a.episodes {
+        let mut w = scoop_sim::World::new(scene.clone(), seed);
+        let mut info = w.current_info();
+        let mut act = [0.0; NUM_JOINTS];
+        for _ in 0..1000 {
+            seen.push(info.observation);
+            if info.fallen || info.target.is_some_and(|i| rule.reached_in(0, &w, i, &info.state.q)) {
+                break;
+            }
+            net.run(&info.observation, &mut act);
+            info = w.step(&act);
+        }
+    }
+    println!("{} observations from {} approach walks", seen.len(), a.episodes);
+    seen
 }
 
 /// The int8 error by source: [`simulate`] with the weights' and the
 /// activations' rounding switched on layer by layer.
-fn breakdown(dir: &str, seen: &[Observation]) {
-    let path = std::path::Path::new(dir).join(Precision::F32.file_name(Role::ScoopToss));
+fn breakdown(dir: &str, role: Role, seen: &[Observation]) {
+    let path = std::path::Path::new(dir).join(Precision::F32.file_name(role));
     let model = Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let Weights::F32(net) = &model.weights else { panic!("{}: not f32", path.display()) };
     let q = QuantizedMlp::quantize(net).dequantize();
