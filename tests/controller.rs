@@ -147,8 +147,16 @@ fn joystick_mode_steers_the_approach_expert_and_the_button_scoops() {
     assert_eq!(centred.expert, 255, "stick centred: hold");
     let stick = TeleopMsg { stick: [0.0, 1.0], ..TeleopMsg::IDLE };
     assert_eq!(run(&mut c, &mut seq, 3, &stick).expert, Expert::Approach as u8);
+    // The button with an object within reach (0.63 m): collect it, approach
+    // first; with none within reach: scoop_toss where the robot stands.
     let button = TeleopMsg { scoop_button: 1, ..TeleopMsg::IDLE };
-    assert_eq!(run(&mut c, &mut seq, 3, &button).expert, Expert::ScoopToss as u8);
+    assert_eq!(run(&mut c, &mut seq, 3, &button).expert, Expert::Approach as u8);
+    let mut far = objects();
+    far.objects[1].position = [1.2, -0.9, -0.28];
+    let s = state(seq + 1);
+    seq += 1;
+    let cmd = c.tick(&scoop_toss::controller::TickInput { state: &s, objects: &far, teleop: &button });
+    assert_eq!(cmd.expert, Expert::ScoopToss as u8);
     // A mode request switches to forced scoop_toss directly.
     let req = TeleopMsg { sequence: 1, mode_request: 6, ..TeleopMsg::IDLE };
     run(&mut c, &mut seq, 1, &req);

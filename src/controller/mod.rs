@@ -83,6 +83,14 @@ pub const DAMPING_KD: f32 = 1.0;
 /// Distance of the joystick target along the stick direction, m.
 pub const TELEOP_TARGET_DISTANCE: f32 = 1.0;
 
+/// Joystick mode: the scoop button collects the nearest object when it lies
+/// within this distance of the base, m (approach brings it to the ready
+/// point, then scoop_toss runs, as the hand-over selector does in auto
+/// mode); with none that near the button runs scoop_toss where the robot
+/// stands. A person steers near; the last centimetres the scoop needs are
+/// the experts'.
+pub const ASSIST_RADIUS: f32 = 1.0;
+
 /// Height of a ground object's centre relative to the standing base, m
 /// (used for targets the controller makes up: joystick, scoop button).
 pub const GROUND_TARGET_Z: f32 = -0.28;
@@ -206,6 +214,8 @@ pub struct Controller {
     counters: Counters,
     max_step: [f32; NUM_JOINTS],
     selector: Selector,
+    /// The scoop button was held last tick (joystick mode).
+    button_held: bool,
 }
 
 /// One tick's input: the newest samples available.
@@ -236,6 +246,7 @@ impl Controller {
             counters: Counters::default(),
             max_step: max_step(),
             selector: config.selector,
+            button_held: false,
         }
     }
 
@@ -391,9 +402,20 @@ impl Controller {
             },
             RunMode::Teleop => {
                 let t = input.teleop;
+                let pressed = t.scoop_button != 0 && !self.button_held;
+                self.button_held = t.scoop_button != 0;
                 if t.scoop_button != 0 {
-                    let target = nearest.unwrap_or([0.45, -0.13, GROUND_TARGET_Z]);
-                    (Selection::Forced(Expert::ScoopToss), target)
+                    match nearest.filter(|p| p[0].hypot(p[1]) < ASSIST_RADIUS) {
+                        Some(p) => {
+                            if pressed {
+                                self.policy.reset_handover();
+                            }
+                            (Selection::Handover, p)
+                        }
+                        None => {
+                            (Selection::Forced(Expert::ScoopToss), nearest.unwrap_or([0.45, -0.13, GROUND_TARGET_Z]))
+                        }
+                    }
                 } else {
                     let [x, y] = t.stick;
                     let norm = (x * x + y * y).sqrt();

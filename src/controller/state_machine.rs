@@ -32,8 +32,9 @@ pub enum RunMode {
     Hold,
     /// The meta-policy picks the expert every tick.
     Auto,
-    /// Joystick: the stick direction makes the approach target, the scoop
-    /// button runs scoop_toss.
+    /// Joystick: the stick direction makes the approach target; the scoop
+    /// button collects the nearest object within reach
+    /// ([`crate::controller::ASSIST_RADIUS`]), or runs scoop_toss in place.
     Teleop,
     /// One expert only.
     Forced(Expert),

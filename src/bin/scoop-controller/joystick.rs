@@ -1,7 +1,8 @@
 //! `scoop-controller joystick`: the paper's interactive experiment from a
 //! keyboard (or a script). Publishes `robot/teleop` at 50 Hz for a
 //! controller in the joystick mode: the stick direction steers the approach
-//! expert toward a point 1 m away, the scoop button runs scoop_toss.
+//! expert toward a point 1 m away, the scoop button collects the nearest
+//! object within 1 m (or runs scoop_toss in place when none is that near).
 //!
 //! Keys: w/a/s/d or arrows set the stick (forward, left, back, right),
 //! x centres it, space toggles the scoop button (a terminal reports no key

@@ -37,7 +37,7 @@ enum ModeArg {
     /// The meta-policy picks approach or scoop_toss every tick.
     Auto,
     /// Joystick on robot/teleop: the stick steers the approach expert, the
-    /// button runs scoop_toss.
+    /// button collects the nearest object within 1 m.
     Teleop,
     /// Stand at the default pose.
     Hold,
@@ -137,8 +137,8 @@ enum Command {
         latency_plot: Option<PathBuf>,
     },
     /// Drive a controller in the joystick mode from the keyboard (or a
-    /// script): the stick steers the approach expert, the scoop button runs
-    /// scoop_toss.
+    /// script): the stick steers the approach expert, the scoop button
+    /// collects the nearest object within 1 m.
     Joystick {
         /// Service name prefix of the controller to drive.
         #[arg(long, default_value = "scoop")]
