@@ -201,6 +201,10 @@ pub struct HierarchicalPolicy {
     approach: PolicyNetwork,
     scoop_toss: PolicyNetwork,
     handover: crate::handover::Handover,
+    /// With the hand-over selector: an approach network that walks while
+    /// the target is farther than [`crate::handover::WALK_DISTANCE`] from
+    /// the ready point ([`HierarchicalPolicy::set_walk`]).
+    walk: Option<PolicyNetwork>,
 }
 
 /// Precision of a set of model files.
@@ -219,6 +223,13 @@ impl Precision {
     /// (`approach.f32.safetensors`, ...).
     pub fn file_name(self, role: Role) -> String {
         format!("{}.{}.safetensors", role.name(), self.file_weights())
+    }
+
+    /// The file name of the optional walk network in this precision
+    /// (`approach_walk.f32.safetensors`, ...;
+    /// [`HierarchicalPolicy::set_walk`]).
+    pub fn walk_file_name(self) -> String {
+        format!("approach_walk.{}.safetensors", self.file_weights())
     }
 
     /// The weights its files hold ([`crate::model::Weights::precision`]):
@@ -253,6 +264,7 @@ impl HierarchicalPolicy {
             approach: PolicyNetwork::with_isa(approach, Role::Approach, isa)?,
             scoop_toss: PolicyNetwork::with_isa(scoop_toss, Role::ScoopToss, isa)?,
             handover: crate::handover::Handover::new(Default::default()),
+            walk: None,
         })
     }
 
@@ -269,6 +281,7 @@ impl HierarchicalPolicy {
             approach: PolicyNetwork::with_precision(approach, Role::Approach, precision)?,
             scoop_toss: PolicyNetwork::with_precision(scoop_toss, Role::ScoopToss, precision)?,
             handover: crate::handover::Handover::new(Default::default()),
+            walk: None,
         })
     }
 
@@ -277,7 +290,29 @@ impl HierarchicalPolicy {
     pub fn load_dir(dir: impl AsRef<Path>, precision: Precision) -> Result<Self, ModelError> {
         let dir = dir.as_ref();
         let load = |role| Model::load(dir.join(precision.file_name(role)));
-        Self::with_precision(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?, precision)
+        let mut p =
+            Self::with_precision(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?, precision)?;
+        let walk = dir.join(precision.walk_file_name());
+        if walk.exists() {
+            p.set_walk(Some(PolicyNetwork::with_precision(&Model::load(&walk)?, Role::Approach, precision)?));
+        }
+        Ok(p)
+    }
+
+    /// The walk network beside approach (`None`: approach alone). With the
+    /// hand-over selector it runs in approach's turn while the target lies
+    /// farther than [`crate::handover::WALK_DISTANCE`] from the ready point:
+    /// an approach fine-tuned from the states approach takes over in (STI)
+    /// walks away from a hand-back without the falls and stalls of the
+    /// original, but stops in a stance the scoop_toss clone loads from less
+    /// often, so the original makes the last 0.3 m.
+    pub fn set_walk(&mut self, walk: Option<PolicyNetwork>) {
+        self.walk = walk;
+    }
+
+    /// Whether a walk network is set.
+    pub fn has_walk(&self) -> bool {
+        self.walk.is_some()
     }
 
     /// One tick: choose the expert, run it.
@@ -292,9 +327,15 @@ impl HierarchicalPolicy {
             }
         };
         let mut action = [0.0f32; NUM_JOINTS];
-        match expert {
-            Expert::Approach => self.approach.run(obs, &mut action),
-            Expert::ScoopToss => self.scoop_toss.run(obs, &mut action),
+        match (expert, &mut self.walk) {
+            (Expert::Approach, Some(walk))
+                if selection == Selection::Handover
+                    && crate::handover::measure(obs).0 > crate::handover::WALK_DISTANCE =>
+            {
+                walk.run(obs, &mut action)
+            }
+            (Expert::Approach, _) => self.approach.run(obs, &mut action),
+            (Expert::ScoopToss, _) => self.scoop_toss.run(obs, &mut action),
         }
         PolicyOutput { expert, action, meta_logits }
     }

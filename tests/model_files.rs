@@ -93,6 +93,43 @@ fn int8_input_digits_are_stored_and_default_for_older_files() {
     }
 }
 
+/// A directory with `approach_walk.*`: under the hand-over selector the
+/// walk network runs while the target is far from the ready point, the
+/// approach network near it; forced approach and the meta-policy's choice
+/// always run approach.
+#[test]
+fn a_walk_network_walks_far_from_the_target_and_approach_arrives() {
+    use scoop_toss::policy::Expert;
+    let dir = tempfile::tempdir().unwrap();
+    for (role, seed) in [(Role::Meta, 1), (Role::Approach, 2), (Role::ScoopToss, 3)] {
+        f32_model(role, seed).save(dir.path().join(format!("{}.f32.safetensors", role.name()))).unwrap();
+    }
+    let plain = HierarchicalPolicy::load_dir(dir.path(), scoop_toss::policy::Precision::F32).unwrap();
+    assert!(!plain.has_walk());
+    let walk = f32_model(Role::Approach, 9);
+    walk.save(dir.path().join(scoop_toss::policy::Precision::F32.walk_file_name())).unwrap();
+    let mut p = HierarchicalPolicy::load_dir(dir.path(), scoop_toss::policy::Precision::F32).unwrap();
+    assert!(p.has_walk());
+    let ready = scoop_toss::kinematics::ready_point();
+    let at = |x: f32, y: f32| build_observation(&RobotState::standing(), &[0.1; 12], &[x, y, -0.3]);
+    let net_on = |m: &Model, o: &Observation| {
+        let mut n = PolicyNetwork::new(m, Role::Approach).unwrap();
+        let mut out = [0.0; 12];
+        n.run(o, &mut out);
+        out
+    };
+    let approach = Model::load(dir.path().join("approach.f32.safetensors")).unwrap();
+    let far = at(ready[0] + 1.0, ready[1]);
+    let near = at(ready[0] + 0.2, ready[1]);
+    let out = p.step(&far, Selection::Handover);
+    assert_eq!((out.expert, out.action), (Expert::Approach, net_on(&walk, &far)), "far: the walk network");
+    p.reset_handover();
+    let out = p.step(&near, Selection::Handover);
+    assert_eq!((out.expert, out.action), (Expert::Approach, net_on(&approach, &near)), "near: approach");
+    let forced = p.step(&far, Selection::Forced(Expert::Approach));
+    assert_eq!(forced.action, net_on(&approach, &far), "forced approach is approach");
+}
+
 #[test]
 fn hierarchy_loads_a_directory_and_can_be_forced() {
     let dir = tempfile::tempdir().unwrap();

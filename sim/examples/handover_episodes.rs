@@ -45,6 +45,12 @@ struct Args {
     /// the target (world and base frame) and the hand-over measures.
     #[arg(long)]
     trace: Option<u64>,
+    /// Experiment: a second approach network that walks while the target is
+    /// farther than `--walk-distance` from the ready point.
+    #[arg(long)]
+    walk: Option<String>,
+    #[arg(long, default_value_t = 0.3)]
+    walk_distance: f32,
     /// Steps between two lines of the trace.
     #[arg(long, default_value_t = 50)]
     trace_every: u64,
@@ -102,9 +108,16 @@ fn main() {
             let mut w = World::new(scene(a.objects, a.down_limit), seed);
             let mut info = w.reset(seed);
             let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
+            let mut walk = a.walk.as_ref().map(|p| scoop_sim::load_network(p, Role::Approach, Precision::F32).expect("walk model"));
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
             while info.done.is_none() {
-                let step = policy.step(&info.observation, Selection::Handover);
+                let mut step = policy.step(&info.observation, Selection::Handover);
+                if let Some(far) = walk.as_mut() {
+                    let (d, _, _) = scoop_toss::handover::measure(&info.observation);
+                    if step.expert == Expert::Approach && d > a.walk_distance {
+                        far.run(&info.observation, &mut step.action);
+                    }
+                }
                 if step.expert != last {
                     let t = k as f32 * CONTROL_DT;
                     if step.expert == Expert::ScoopToss {

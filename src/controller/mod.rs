@@ -174,7 +174,22 @@ pub fn load(
         hashes.insert(role.name().to_string(), hash);
         loaded.push(m);
     }
-    let policy = HierarchicalPolicy::with_precision(&loaded[0], &loaded[1], &loaded[2], precision)?;
+    let mut policy = HierarchicalPolicy::with_precision(&loaded[0], &loaded[1], &loaded[2], precision)?;
+    // The optional walk network beside approach (hand-over selector only).
+    let walk = dir.join(precision.walk_file_name());
+    if walk.exists() {
+        let m = Model::load(&walk).map_err(|e| ModelError::Incompatible(format!("{}: {e}", walk.display())))?;
+        let hash = m.content_hash()?;
+        lines.push(format!(
+            "loaded {} ({hash}) as {}: walks while the target is over {} m from the ready point (hand-over selector): {}",
+            walk.display(),
+            precision.name(),
+            crate::handover::WALK_DISTANCE,
+            m.meta.provenance
+        ));
+        hashes.insert("approach_walk".to_string(), hash);
+        policy.set_walk(Some(crate::policy::PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
+    }
     // Which kernels really run: a CPU without VNNI or AVX512-BF16 falls back
     // to the portable loops, and that should be visible at start-up.
     for role in [Role::Meta, Role::Approach, Role::ScoopToss] {
