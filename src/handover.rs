@@ -15,10 +15,11 @@ use crate::policy::Expert;
 
 /// With a walk network ([`crate::policy::HierarchicalPolicy::set_walk`]):
 /// it runs in approach's turn while the target lies farther than this from
-/// the ready point, m. Measured over 48 main-job episodes
-/// (`sim/examples/handover_episodes.rs --walk`): 0.2 / 0.3 / 0.4 / 0.6 m
-/// loaded 163 / 200 / 205 / 183 cubes with 25 / 18 / 20 / 11 falls,
-/// against 126 and 18 without.
+/// the ready point, m. Measured over 48 main-job episodes in bf16
+/// (`sim/examples/handover_episodes.rs --bf16 --walk FILE --walk-distance
+/// D`, the shipped walk network): 0.2 / 0.3 / 0.4 / 0.6 m loaded 163 / 200
+/// / 205 / 183 cubes with 25 / 18 / 20 / 11 falls, against 126 and 18
+/// without.
 pub const WALK_DISTANCE: f32 = 0.3;
 
 /// When approach hands over, and for how long scoop_toss then runs.

@@ -45,12 +45,17 @@ struct Args {
     /// the target (world and base frame) and the hand-over measures.
     #[arg(long)]
     trace: Option<u64>,
-    /// Experiment: a second approach network that walks while the target is
-    /// farther than `--walk-distance` from the ready point.
+    /// Another walk network (f32) than the directory's `approach_walk`
+    /// file, running while the target is farther than `--walk-distance`
+    /// from the ready point.
     #[arg(long)]
     walk: Option<String>,
-    #[arg(long, default_value_t = 0.3)]
+    /// With `--walk`: the distance, m.
+    #[arg(long, default_value_t = scoop_toss::handover::WALK_DISTANCE)]
     walk_distance: f32,
+    /// Leave the directory's walk network out (approach alone).
+    #[arg(long)]
+    no_walk: bool,
     /// Steps between two lines of the trace.
     #[arg(long, default_value_t = 50)]
     trace_every: u64,
@@ -87,6 +92,12 @@ fn main() {
         rule.patience_ticks = p;
     }
     policy.set_handover_rule(rule);
+    // The directory's walk network, as the controller loads it.
+    let walk_file = std::path::Path::new(&a.models).join(p.walk_file_name());
+    if !a.no_walk && a.walk.is_none() && walk_file.exists() {
+        let m = Model::load(&walk_file).unwrap_or_else(|e| panic!("{}: {e}", walk_file.display()));
+        policy.set_walk(Some(scoop_toss::policy::PolicyNetwork::with_precision(&m, Role::Approach, p).expect("walk")));
+    }
     if a.controller {
         let cfg = scoop_toss::controller::ControllerConfig {
             selector: scoop_toss::controller::Selector::Handover,
@@ -108,7 +119,8 @@ fn main() {
             let mut w = World::new(scene(a.objects, a.down_limit), seed);
             let mut info = w.reset(seed);
             let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
-            let mut walk = a.walk.as_ref().map(|p| scoop_sim::load_network(p, Role::Approach, Precision::F32).expect("walk model"));
+            let mut walk =
+                a.walk.as_ref().map(|p| scoop_sim::load_network(p, Role::Approach, Precision::F32).expect("walk model"));
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
             while info.done.is_none() {
                 let mut step = policy.step(&info.observation, Selection::Handover);
