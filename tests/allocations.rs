@@ -68,19 +68,29 @@ fn ticks_allocate(precision: Precision) -> usize {
         precision,
     )
     .unwrap();
+    // The walk network too: the hand-over ticks below run it while the
+    // target is far.
+    let walk =
+        scoop_toss::policy::PolicyNetwork::with_precision(&model(Role::Approach, int8, 4), Role::Approach, precision);
+    policy.set_walk(Some(walk.unwrap()));
     let mut state = RobotState::standing();
     let mut prev = [0.0f32; 12];
     let mut targets = [0.0f32; 12];
     let mut used = [0usize; 2];
     let (allocations, ()) = counting(|| {
         for tick in 0..100_000u32 {
-            // Vary the inputs so every branch (both experts, forced and meta) runs.
+            // Vary the inputs so every branch (both experts, forced, meta and
+            // the hand-over selector with its walk network) runs.
             let t = tick as f32 * 0.02;
             state.q[4] = 0.8 + 0.3 * t.sin();
             state.gyro[2] = (t * 3.0).cos();
             let target = [2.0 * t.cos(), 2.0 * t.sin(), -0.3];
             let obs = build_observation(&state, &prev, &target);
-            let selection = if tick % 10 == 0 { Selection::Forced(Expert::ScoopToss) } else { Selection::Meta };
+            let selection = match tick % 10 {
+                0 => Selection::Forced(Expert::ScoopToss),
+                1..=3 => Selection::Handover,
+                _ => Selection::Meta,
+            };
             let out = policy.step(&obs, selection);
             used[out.expert as usize] += 1;
             if out.is_finite() {
