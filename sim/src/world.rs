@@ -158,6 +158,25 @@ pub struct BodyState {
     pub angvel: Vec3,
 }
 
+impl BodyState {
+    /// At rest at `pose`.
+    fn at_rest(pose: Pose) -> Self {
+        Self { pose, linvel: Vec3::ZERO, angvel: Vec3::ZERO }
+    }
+
+    /// The state of body `b`.
+    fn of(b: &RigidBody) -> Self {
+        Self { pose: *b.position(), linvel: b.linvel(), angvel: b.angvel() }
+    }
+
+    /// Puts body `b` into this state.
+    fn apply(&self, b: &mut RigidBody) {
+        b.set_position(self.pose, true);
+        b.set_linvel(self.linvel, true);
+        b.set_angvel(self.angvel, true);
+    }
+}
+
 /// The robot's state alone, compact (~1 KB), for STI buffers: trunk and
 /// link poses and velocities. Restored into a freshly reset world, whose
 /// objects are sampled anew (paper, appendix D: only the robot state is
@@ -651,8 +670,7 @@ impl World {
 
     /// Object `i`'s pose and velocity.
     pub fn object_state(&self, i: usize) -> BodyState {
-        let b = &self.core.physics.bodies[self.core.handles.objects[i].body];
-        BodyState { pose: *b.position(), linvel: b.linvel(), angvel: b.angvel() }
+        BodyState::of(&self.core.physics.bodies[self.core.handles.objects[i].body])
     }
 
     /// Sets object `i`'s pose and velocity (scripted cases, tests).
@@ -740,7 +758,7 @@ impl World {
         let mut bodies = Vec::with_capacity(NUM_JOINTS + 1);
         for h in core::iter::once(c.handles.trunk).chain(c.handles.child) {
             let b = &c.physics.bodies[h];
-            bodies.push(BodyState { pose: *b.position(), linvel: b.linvel(), angvel: b.angvel() });
+            bodies.push(BodyState::of(b));
         }
         RobotSnapshot { bodies, targets: c.episode.targets, action: c.episode.action }
     }
@@ -770,19 +788,10 @@ impl World {
         for i in 1..n {
             let h = self.core.handles.objects[i].body;
             let b = &mut self.core.physics.bodies[h];
-            match t.tray.get(i - 1) {
-                Some(s) => {
-                    b.set_position(s.pose, true);
-                    b.set_linvel(s.linvel, true);
-                    b.set_angvel(s.angvel, true);
-                }
-                None => {
-                    let z = b.translation().z;
-                    b.set_position(Pose::from_translation(Vec3::new(45.0, -45.0 + 0.3 * i as f32, z)), true);
-                    b.set_linvel(Vec3::ZERO, true);
-                    b.set_angvel(Vec3::ZERO, true);
-                }
-            }
+            let parked = || {
+                BodyState::at_rest(Pose::from_translation(Vec3::new(45.0, -45.0 + 0.3 * i as f32, b.translation().z)))
+            };
+            t.tray.get(i - 1).copied().unwrap_or_else(parked).apply(b);
             self.core.episode.collected[i] = true;
         }
         self.core.episode.metrics.toss_height = t.target[2];
@@ -794,10 +803,7 @@ impl World {
         let c = &mut self.core;
         let old_trunk = *c.trunk();
         for (h, s) in core::iter::once(c.handles.trunk).chain(c.handles.child).zip(&robot.bodies) {
-            let b = &mut c.physics.bodies[h];
-            b.set_position(s.pose, true);
-            b.set_linvel(s.linvel, true);
-            b.set_angvel(s.angvel, true);
+            s.apply(&mut c.physics.bodies[h]);
         }
         // Objects were placed around the default-pose robot at the origin:
         // carry them along with the trunk's planar displacement and yaw.
