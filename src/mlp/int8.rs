@@ -104,6 +104,12 @@ impl QuantizedMlp {
         Self { layers, activation: net.activation }
     }
 
+    /// Per layer, how many u8 digits its input goes through the dot
+    /// product as (1 or 2, [`QuantizedLayer::two_digit_input`]).
+    pub fn input_digits(&self) -> Vec<u8> {
+        self.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect()
+    }
+
     /// The f32 network of the dequantized weights.
     pub fn dequantize(&self) -> DenseMlp {
         DenseMlp { layers: self.layers.iter().map(QuantizedLayer::dequantize).collect(), activation: self.activation }

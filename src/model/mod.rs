@@ -363,8 +363,7 @@ impl Model {
                 }
             }
             Weights::Int8(net) => {
-                let digits: Vec<u8> = net.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect();
-                md.insert("input_digits".into(), to_json(&digits));
+                md.insert("input_digits".into(), to_json(&net.input_digits()));
                 for (k, l) in net.layers.iter().enumerate() {
                     let q = l.weight.iter().map(|&v| v as u8).collect();
                     tensors.push((format!("layers.{k}.weight"), Dtype::I8, vec![l.out_dim, l.in_dim], q));

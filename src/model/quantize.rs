@@ -17,13 +17,9 @@ use crate::robot::{DEFAULT_POSE, NUM_JOINTS};
 /// `calibration` by at least [`TWO_DIGIT_GAIN`] (layers tried first to
 /// last, each against the choice so far).
 pub fn quantize_model(model: &Model, calibration: &[Observation]) -> Result<Model, ModelError> {
-    let Weights::F32(net) = &model.weights else {
-        return Err(ModelError::Incompatible("the model is already int8".into()));
-    };
-    let mut meta = model.meta.clone();
-    let mut q = Model { meta: meta.clone(), weights: Weights::Int8(QuantizedMlp::quantize(net)) };
+    let mut q = int8_model(model, QuantizedMlp::quantize(f32_net(model)?), String::new());
     let mut err = output_error(model, &q, calibration)?.mean;
-    for k in 1..net.layers.len() {
+    for k in 1..q.weights.dims().len() - 1 {
         let mut trial = q.clone();
         let Weights::Int8(t) = &mut trial.weights else { unreachable!("quantized above") };
         t.layers[k].two_digit_input = true;
@@ -32,37 +28,41 @@ pub fn quantize_model(model: &Model, calibration: &[Observation]) -> Result<Mode
             (q, err) = (trial, e);
         }
     }
-    let Weights::Int8(chosen) = &q.weights else { unreachable!("quantized above") };
-    let digits: Vec<u8> = chosen.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect();
-    meta.provenance = format!(
-        "{} | quantized to int8 (per-output-channel symmetric weights; input digits per layer {digits:?}, chosen over {} observations)",
-        meta.provenance,
-        calibration.len()
-    );
-    q.meta = meta;
-    Ok(q)
+    let Weights::Int8(chosen) = q.weights else { unreachable!("quantized above") };
+    Ok(int8_model(model, chosen, format!("chosen over {} observations", calibration.len())))
 }
 
 /// The int8 model of an f32 model with two input digits exactly for the
 /// layers `two_digit_inputs` (indices from 0, the network input's layer).
 pub fn quantize_model_with(model: &Model, two_digit_inputs: &[usize]) -> Result<Model, ModelError> {
-    let Weights::F32(net) = &model.weights else {
-        return Err(ModelError::Incompatible("the model is already int8".into()));
-    };
-    let mut q = QuantizedMlp::quantize(net);
+    let mut q = QuantizedMlp::quantize(f32_net(model)?);
     if let Some(&k) = two_digit_inputs.iter().find(|&&k| k >= q.layers.len()) {
         return Err(ModelError::Incompatible(format!("layer {k}: the network has {} layers", q.layers.len())));
     }
     for (k, l) in q.layers.iter_mut().enumerate() {
         l.two_digit_input = two_digit_inputs.contains(&k);
     }
-    let digits: Vec<u8> = q.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect();
+    Ok(int8_model(model, q, "as asked".into()))
+}
+
+/// The f32 network of a model to quantize.
+fn f32_net(model: &Model) -> Result<&crate::mlp::DenseMlp, ModelError> {
+    match &model.weights {
+        Weights::F32(net) => Ok(net),
+        Weights::Int8(_) => Err(ModelError::Incompatible("the model is already int8".into())),
+    }
+}
+
+/// `model`'s metadata around the int8 network `q`, the provenance saying
+/// how its input digits were picked (`how`).
+fn int8_model(model: &Model, q: QuantizedMlp, how: String) -> Model {
     let mut meta = model.meta.clone();
     meta.provenance = format!(
-        "{} | quantized to int8 (per-output-channel symmetric weights; input digits per layer {digits:?}, as asked)",
-        meta.provenance
+        "{} | quantized to int8 (per-output-channel symmetric weights; input digits per layer {:?}, {how})",
+        meta.provenance,
+        q.input_digits()
     );
-    Ok(Model { meta, weights: Weights::Int8(q) })
+    Model { meta, weights: Weights::Int8(q) }
 }
 
 /// A hidden layer's input gets a second digit where that cuts the mean
