@@ -341,10 +341,18 @@ impl Arrival {
         }
     }
 
+    /// World `w`'s object `i` relative to the rule's place (the ready point
+    /// moved by `offset`, trunk heading frame, m), and the trunk's
+    /// horizontal speed (m/s).
+    pub fn place_error(&self, w: &crate::world::World, i: usize) -> ([f32; 2], f32) {
+        let (e, speed) = arrival_error(w, i);
+        ([e[0] - self.offset[0], e[1] - self.offset[1]], speed)
+    }
+
     /// [`Arrival::reached`] for world `w`'s object `i`, its joints at `q`.
     pub fn reached_in(&self, level: u32, w: &crate::world::World, i: usize, q: &[f32; NUM_JOINTS]) -> bool {
-        let (e, speed) = arrival_error(w, i);
-        self.reached(level, [e[0] - self.offset[0], e[1] - self.offset[1]], speed, pose_error(q))
+        let (e, speed) = self.place_error(w, i);
+        self.reached(level, e, speed, pose_error(q))
     }
 }
 
@@ -490,8 +498,7 @@ impl Task for Approach {
             (None, _) => (ctx.info.approach, 0.0),
             (Some(_), None) => (false, 0.0),
             (Some(a), Some(i)) => {
-                let (e, speed) = arrival_error(ctx.world, i);
-                let e = [e[0] - a.offset[0], e[1] - a.offset[1]];
+                let (e, speed) = a.place_error(ctx.world, i);
                 let pose = pose_error(&ctx.info.state.q);
                 let near = (-(e[0].hypot(e[1]) / SHAPING_RANGE).powi(2)).exp();
                 (a.reached(self.arrival_level, e, speed, pose), -a.shaping * (pose + speed) * near)
@@ -604,7 +611,7 @@ impl Task for Approach {
             )
         };
         format!(
-            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}{gait}{body}",
+            "approach: targets within {} m, weights {:?}, terminate_on_fall {}, fall_penalty {}, success_bonus {}, reg_scale {}, dt_scale {}, {cur}, solver_iterations {}, rear_fraction {}{arrival}{gait}{down}",
             o.radius,
             o.weights,
             o.terminate_on_fall,
@@ -614,7 +621,7 @@ impl Task for Approach {
             o.dt_scale,
             o.solver_iterations,
             o.rear_fraction,
-            body = if o.down_limit.is_finite() { format!(", down_limit {} s", o.down_limit) } else { String::new() }
+            down = if o.down_limit.is_finite() { format!(", down_limit {} s", o.down_limit) } else { String::new() }
         )
     }
 }
