@@ -232,6 +232,13 @@ impl Precision {
         format!("approach_walk.{}.safetensors", self.file_weights())
     }
 
+    /// The walk model of directory `dir` in this precision, `None` when the
+    /// directory has no such file.
+    pub fn load_walk(self, dir: &Path) -> Result<Option<Model>, ModelError> {
+        let path = dir.join(self.walk_file_name());
+        if path.exists() { Model::load(&path).map(Some) } else { Ok(None) }
+    }
+
     /// The weights its files hold ([`crate::model::Weights::precision`]):
     /// `"f32"` (f32 and bf16) or `"int8"`.
     pub fn file_weights(self) -> &'static str {
@@ -292,9 +299,8 @@ impl HierarchicalPolicy {
         let load = |role| Model::load(dir.join(precision.file_name(role)));
         let mut p =
             Self::with_precision(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?, precision)?;
-        let walk = dir.join(precision.walk_file_name());
-        if walk.exists() {
-            p.set_walk(Some(PolicyNetwork::with_precision(&Model::load(&walk)?, Role::Approach, precision)?));
+        if let Some(m) = precision.load_walk(dir)? {
+            p.set_walk(Some(PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
         }
         Ok(p)
     }

@@ -93,10 +93,10 @@ fn main() {
     }
     policy.set_handover_rule(rule);
     // The directory's walk network, as the controller loads it.
-    let walk_file = std::path::Path::new(&a.models).join(p.walk_file_name());
-    if !a.no_walk && a.walk.is_none() && walk_file.exists() {
-        let m = Model::load(&walk_file).unwrap_or_else(|e| panic!("{}: {e}", walk_file.display()));
-        policy.set_walk(Some(scoop_toss::policy::PolicyNetwork::with_precision(&m, Role::Approach, p).expect("walk")));
+    if !a.no_walk && a.walk.is_none() {
+        let m = p.load_walk(std::path::Path::new(&a.models)).unwrap_or_else(|e| panic!("walk network: {e}"));
+        let net = m.map(|m| scoop_toss::policy::PolicyNetwork::with_precision(&m, Role::Approach, p).expect("walk"));
+        policy.set_walk(net);
     }
     if a.controller {
         let cfg = scoop_toss::controller::ControllerConfig {
