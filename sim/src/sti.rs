@@ -236,31 +236,44 @@ pub fn arrival_states(
 /// episode seeds from `seed` on, in rounds, until enough arrived.
 pub fn collect_arrivals(model: &Model, rule: (f32, f32, f32), states: usize, seed: u64) -> Result<StiBuffer, String> {
     let net = PolicyNetwork::new(model, Role::Approach).map_err(|e| e.to_string())?;
-    let mut worlds = Vec::with_capacity(states);
     let round = (states as u64).max(64);
-    let mut next = seed;
-    // A model that never arrives would never fill the buffer.
-    for _ in 0..20 {
-        let got = arrival_states(&net, rule, ARRIVAL_PLACEMENT_RADIUS, round, ARRIVAL_TIME_LIMIT, next);
-        next += round;
-        worlds.extend(got);
-        if worlds.len() >= states {
-            worlds.truncate(states);
-            return Ok(StiBuffer {
-                states: Vec::new(),
-                worlds,
-                takeovers: Vec::new(),
-                source: format!(
-                    "approach {} arrivals within {} m below {} m/s, pose {} rad (seed {seed})",
-                    model.content_hash().unwrap_or_default(),
-                    rule.0,
-                    rule.1,
-                    rule.2
-                ),
-            });
+    let worlds = in_rounds(seed, round, states, |next| {
+        arrival_states(&net, rule, ARRIVAL_PLACEMENT_RADIUS, round, ARRIVAL_TIME_LIMIT, next)
+    })
+    .map_err(|(got, tried)| format!("STI arrivals: only {got} of {states} in {tried} approach episodes"))?;
+    Ok(StiBuffer {
+        states: Vec::new(),
+        worlds,
+        takeovers: Vec::new(),
+        source: format!(
+            "approach {} arrivals within {} m below {} m/s, pose {} rad (seed {seed})",
+            model.content_hash().unwrap_or_default(),
+            rule.0,
+            rule.1,
+            rule.2
+        ),
+    })
+}
+
+/// Episodes in rounds of `round` seeds from `seed` on, `batch(first seed)`
+/// giving what a round kept, until `want` are kept (then exactly `want`,
+/// in seed order). A model that never gets there would never fill a
+/// buffer: after 20 rounds, `Err((kept, episodes run))`.
+fn in_rounds<T>(
+    seed: u64,
+    round: u64,
+    want: usize,
+    mut batch: impl FnMut(u64) -> Vec<T>,
+) -> Result<Vec<T>, (usize, u64)> {
+    let mut kept = Vec::with_capacity(want);
+    for r in 0..20 {
+        kept.extend(batch(seed + r * round));
+        if kept.len() >= want {
+            kept.truncate(want);
+            return Ok(kept);
         }
     }
-    Err(format!("STI arrivals: only {} of {states} in {} approach episodes", worlds.len(), next - seed))
+    Err((kept.len(), 20 * round))
 }
 
 /// Take-over states of the main job (10 cubes within 5 m, the hand-over
@@ -305,28 +318,22 @@ pub fn collect_takeovers(approach: &Model, scoop_toss: &Model, states: usize, se
         }
         out
     };
-    let mut takeovers = Vec::with_capacity(states);
     let round = (states as u64 / 3).max(4);
-    let mut next = seed;
-    for _ in 0..20 {
+    let takeovers = in_rounds(seed, round, states, |next| {
         let got: Vec<Vec<Takeover>> = (next..next + round).into_par_iter().map(episode).collect();
-        next += round;
-        takeovers.extend(got.into_iter().flatten());
-        if takeovers.len() >= states {
-            takeovers.truncate(states);
-            return Ok(StiBuffer {
-                states: Vec::new(),
-                worlds: Vec::new(),
-                takeovers,
-                source: format!(
-                    "main-job take-overs: approach {}, scoop_toss {} (seed {seed})",
-                    approach.content_hash().unwrap_or_default(),
-                    scoop_toss.content_hash().unwrap_or_default()
-                ),
-            });
-        }
-    }
-    Err(format!("STI take-overs: only {} of {states} in {} main-job episodes", takeovers.len(), next - seed))
+        got.into_iter().flatten().collect()
+    })
+    .map_err(|(got, tried)| format!("STI take-overs: only {got} of {states} in {tried} main-job episodes"))?;
+    Ok(StiBuffer {
+        states: Vec::new(),
+        worlds: Vec::new(),
+        takeovers,
+        source: format!(
+            "main-job take-overs: approach {}, scoop_toss {} (seed {seed})",
+            approach.content_hash().unwrap_or_default(),
+            scoop_toss.content_hash().unwrap_or_default()
+        ),
+    })
 }
 
 /// Length of a [`collect_takeovers`] episode, s (shorter than the main
