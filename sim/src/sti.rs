@@ -490,4 +490,22 @@ mod tests {
         assert!(b.takeovers.iter().any(|t| t.robot != first.robot), "hand-backs too");
         assert_eq!(collect_takeovers(&a, &st, 6, 7).expect("again"), b);
     }
+
+    /// Arrival worlds: exactly as many as asked, the same for the same
+    /// seed, each a hand-over under the rule.
+    #[test]
+    fn arrivals_fill_the_buffer_deterministically() {
+        let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/handover");
+        let a = Model::load(models.join("approach.f32.safetensors")).expect("shipped model");
+        let b = collect_arrivals(&a, (0.045, 0.2, 0.33), 4, 11).expect("arrivals");
+        assert_eq!((b.worlds.len(), b.states.len(), b.takeovers.len()), (4, 0, 0));
+        assert_eq!(collect_arrivals(&a, (0.045, 0.2, 0.33), 4, 11).expect("again"), b);
+        let rule = crate::tasks::approach::Arrival::fixed(0.045, 0.2, 0.33);
+        for s in &b.worlds {
+            let mut w = World::new(SceneConfig::default(), 0);
+            w.restore(s);
+            let q = w.current_info().state.q;
+            assert!(rule.reached_in(0, &w, 0, &q), "a hand-over under the rule");
+        }
+    }
 }
