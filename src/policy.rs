@@ -358,11 +358,15 @@ impl HierarchicalPolicy {
         self.handover.reset();
     }
 
-    /// Evicts all three networks' weights from the CPU caches (benchmarks).
+    /// Evicts all the networks' weights (the walk network's too) from the
+    /// CPU caches (benchmarks).
     pub fn flush_from_cache(&self) {
         self.meta.flush_from_cache();
         self.approach.flush_from_cache();
         self.scoop_toss.flush_from_cache();
+        if let Some(w) = &self.walk {
+            w.flush_from_cache();
+        }
     }
 
     /// The network in a slot (for inspection and benches).
