@@ -38,19 +38,33 @@ pub struct HandoverRule {
     /// being met before scoop_toss takes over anyway (a robot that stops a
     /// little off, or never quite still).
     pub patience_ticks: u32,
+    /// Where the target is to lie, from the ready point (ahead, left; m):
+    /// the centre of the `radius` disc.
+    pub centre: [f32; 2],
 }
 
 impl Default for HandoverRule {
-    /// Matched to the shipped approach expert's arrival (the simulator's
-    /// rule: the cube within 4.5 cm of the ready point, the trunk below 0.2
-    /// m/s, the joints within 0.33 rad of the default pose; measured there
-    /// by `sim/examples/arrival_loads.rs`: mean |dq| 1.65-2.31 rad/s, 10th
-    /// to 90th percentile), and to the shipped scoop_toss (25 steps at the
-    /// default pose, the 80-step motion, 25 steps to land the toss).
+    /// Matched to the shipped experts. Approach parks the target about 8
+    /// cm right of the ready point, 3 cm beyond it, and circles there
+    /// rather than closing the last centimetres (in 24 main-job episodes
+    /// 919 of its 1505 s went to the target 4.5-15 cm off the point, most
+    /// of them with the target 6-10 cm right and 2-4 cm ahead:
+    /// `sim/examples/handover_episodes.rs --time-split`), so the disc sits
+    /// there and the shipped scoop_toss loads from there
+    /// (`sim/assets/park_motion.json`). Radius 3 cm; the joints within 0.33
+    /// rad of the default pose and slower than 2.5 rad/s mean |dq| (the
+    /// simulator's arrival rule measured there by
+    /// `sim/examples/arrival_loads.rs`: mean |dq| 1.65-2.31 rad/s, 10th to
+    /// 90th percentile); 25 steps at the default pose, the 80-step motion,
+    /// 25 steps to land the toss.
     fn default() -> Self {
-        Self { radius: 0.045, pose: 0.33, joint_speed: 2.5, scoop_ticks: 130, patience_ticks: 100 }
+        Self { radius: 0.03, pose: 0.33, joint_speed: 2.5, scoop_ticks: 130, patience_ticks: 100, centre: PARK }
     }
 }
+
+/// Where the default rule's disc lies from the ready point (ahead, left;
+/// m): where approach parks the target.
+pub const PARK: [f32; 2] = [0.03, -0.08];
 
 /// The selector's state.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,8 +101,8 @@ impl Handover {
         if target_in_tray(obs) {
             return Expert::ScoopToss;
         }
-        let (distance, pose, speed) = measure(obs);
         let r = &self.rule;
+        let (distance, pose, speed) = measure_from(obs, r.centre);
         let arrived = distance < r.radius && pose < r.pose && speed < r.joint_speed;
         self.near = if distance < 2.0 * r.radius { self.near + 1 } else { 0 };
         if arrived || self.near > r.patience_ticks {
@@ -131,8 +145,15 @@ pub fn target_in_tray(obs: &Observation) -> bool {
 /// (target's distance from the ready point m, mean |q - default| rad, mean
 /// |dq| rad/s) from an observation.
 pub fn measure(obs: &Observation) -> (f32, f32, f32) {
+    measure_from(obs, [0.0; 2])
+}
+
+/// [`measure`] with the distance taken from a point `centre` (ahead, left;
+/// m) off the ready point.
+pub fn measure_from(obs: &Observation, centre: [f32; 2]) -> (f32, f32, f32) {
     let x = &obs.0;
-    let ready = crate::kinematics::ready_point();
+    let r = crate::kinematics::ready_point();
+    let ready = [r[0] + centre[0], r[1] + centre[1]];
     let (ahead, left) = level_target(obs);
     let distance = (ahead - ready[0]).hypot(left - ready[1]);
     let mean_abs = |s: &[f32]| s.iter().map(|v| v.abs()).sum::<f32>() / s.len() as f32;
@@ -155,11 +176,27 @@ mod tests {
         o
     }
 
+    /// Where the default rule hands over (the ready point moved to PARK).
+    fn place() -> [f32; 2] {
+        let r = crate::kinematics::ready_point();
+        [r[0] + PARK[0], r[1] + PARK[1]]
+    }
+
+    #[test]
+    fn the_disc_lies_where_approach_parks_not_at_the_ready_point() {
+        let mut h = Handover::new(HandoverRule::default());
+        assert_eq!(h.choose(&obs(crate::kinematics::ready_point(), 0.0)), Expert::Approach);
+        assert_eq!(h.choose(&obs(place(), 0.0)), Expert::ScoopToss);
+        let at_point = HandoverRule { centre: [0.0; 2], ..HandoverRule::default() };
+        let mut h = Handover::new(at_point);
+        assert_eq!(h.choose(&obs(crate::kinematics::ready_point(), 0.0)), Expert::ScoopToss);
+    }
+
     #[test]
     fn approach_until_arrived_then_scoop_toss_for_its_ticks() {
         let rule = HandoverRule { scoop_ticks: 5, ..HandoverRule::default() };
         let mut h = Handover::new(rule);
-        let r = crate::kinematics::ready_point();
+        let r = place();
         assert_eq!(h.choose(&obs([1.0, 0.0], 0.0)), Expert::Approach, "far");
         assert_eq!(h.choose(&obs(r, 4.0)), Expert::Approach, "at the point but still walking");
         let picks: Vec<Expert> = (0..6).map(|_| h.choose(&obs(r, 0.0))).collect();
@@ -210,8 +247,8 @@ mod tests {
     fn a_robot_that_hovers_near_the_point_gets_scoop_toss_after_its_patience() {
         let rule = HandoverRule { patience_ticks: 3, ..HandoverRule::default() };
         let mut h = Handover::new(rule);
-        let r = crate::kinematics::ready_point();
-        let near = obs([r[0] + 0.07, r[1]], 4.0);
+        let r = place();
+        let near = obs([r[0] + 0.045, r[1]], 4.0);
         let picks: Vec<Expert> = (0..4).map(|_| h.choose(&near)).collect();
         assert_eq!(picks, [Expert::Approach, Expert::Approach, Expert::Approach, Expert::ScoopToss]);
     }

@@ -77,6 +77,23 @@ struct Args {
     /// Rollouts from the hand-over states (default `--rollouts`).
     #[arg(long)]
     arrival_rollouts: Option<usize>,
+    /// More hand-over states, each with its own motion:
+    /// `RADIUS,SPEED,POSE,AHEAD,LEFT,MOTION.json,ROLLOUTS` (the rule's disc
+    /// centred AHEAD, LEFT m off the ready point; `--arrivals` approach
+    /// episodes, `--arrival-settle` steps). Repeatable.
+    #[arg(long)]
+    extra_arrival: Vec<String>,
+}
+
+/// One `--extra-arrival`: the rule, the motion file, the rollouts.
+fn parse_extra(spec: &str) -> (scoop_sim::tasks::approach::Arrival, String, usize) {
+    let p: Vec<&str> = spec.split(',').collect();
+    assert!(p.len() == 7, "--extra-arrival {spec}: RADIUS,SPEED,POSE,AHEAD,LEFT,MOTION,ROLLOUTS");
+    let f = |i: usize| p[i].parse::<f32>().unwrap_or_else(|e| panic!("--extra-arrival {spec}: {}: {e}", p[i]));
+    let mut rule = scoop_sim::tasks::approach::Arrival::fixed(f(0), f(1), f(2));
+    rule.offset = [f(3), f(4)];
+    let n = p[6].parse().unwrap_or_else(|e| panic!("--extra-arrival {spec}: {}: {e}", p[6]));
+    (rule, p[5].to_string(), n)
 }
 
 fn main() {
@@ -114,6 +131,33 @@ fn main() {
             d.falls,
             states.len()
         );
+        data.extend(d);
+    }
+    let mut extra = Vec::new();
+    for (i, spec) in a.extra_arrival.iter().enumerate() {
+        let (rule, motion, n) = parse_extra(spec);
+        let m = Model::load(&a.approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
+        let approach = PolicyNetwork::new(&m, Role::Approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
+        let states =
+            scoop_sim::sti::arrival_states_under(&approach, &rule, 1.5, a.arrivals, 20.0, 6000 + 1000 * i as u64);
+        let motion_m = Motion::read(&motion).unwrap_or_else(|e| panic!("{e}"));
+        let d = record_motion(
+            &motion_m,
+            RecordStart::States(&states, a.arrival_settle),
+            a.noise,
+            n,
+            100,
+            14 + i as u64,
+            a.only_loaded,
+        );
+        println!(
+            "extra hand-over rollouts ({spec}): {} of {} loaded, {} fell ({} states)",
+            d.loads,
+            d.rollouts,
+            d.falls,
+            states.len()
+        );
+        extra.push(format!("{} hand-over states under {spec}", states.len()));
         data.extend(d);
     }
     if let Some(lib) = &a.library {
@@ -164,6 +208,7 @@ fn main() {
         ),
         None => from,
     };
+    let from = if extra.is_empty() { from } else { format!("{from} and {}", extra.join(" and ")) };
     let prov = format!(
         "behaviour clone of scripted::demo_targets from {from} (DART noise {}{}, {} rollouts, {} epochs)",
         a.noise,

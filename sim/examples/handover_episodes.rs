@@ -1,7 +1,10 @@
 //! The main job's episodes in-process with the hand-over selector
 //! (`scoop_toss::handover`), told as events: each hand-over and what came
 //! of it (loaded, missed), each fall with the expert that ran and the steps
-//! since the last switch. Shows which side of the hand-over fails.
+//! since the last switch. Shows which side of the hand-over fails; with
+//! `--time-split`, where approach's time goes (how long the target lay at
+//! each distance from the ready point, and where it lay while approach
+//! circled within 15 cm of it).
 //!
 //! `cargo run -p scoop-sim --release --example handover_episodes -- --models models --episodes 8`
 
@@ -17,9 +20,12 @@ struct Args {
     /// Directory with the model files.
     #[arg(long, default_value = "models")]
     models: String,
-    /// Episodes (seeds 900..).
+    /// Episodes (seeds `--seed`..).
     #[arg(long, default_value_t = 8)]
     episodes: u64,
+    /// The first episode's seed.
+    #[arg(long, default_value_t = 900)]
+    seed: u64,
     /// Cubes per episode.
     #[arg(long, default_value_t = 10)]
     objects: usize,
@@ -38,6 +44,9 @@ struct Args {
     /// the totals only.
     #[arg(long)]
     controller: bool,
+    /// The selector's disc centre, m off the ready point (`HandoverRule::centre`).
+    #[arg(long, value_names = ["AHEAD", "LEFT"], num_args = 2, allow_negative_numbers = true)]
+    centre: Option<Vec<f32>>,
     /// The selector's patience, ticks (default `HandoverRule::default()`).
     #[arg(long)]
     patience: Option<u32>,
@@ -56,9 +65,21 @@ struct Args {
     /// Leave the directory's walk network out (approach alone).
     #[arg(long)]
     no_walk: bool,
+    /// In-process: hold the default pose this many ticks before the
+    /// policy's first tick (as the controller's stand-up does).
+    #[arg(long, default_value_t = 0)]
+    stand_first: u32,
+    /// Rapier solver iterations of the scene (default the simulator's).
+    #[arg(long)]
+    solver_iterations: Option<usize>,
     /// Steps between two lines of the trace.
     #[arg(long, default_value_t = 50)]
     trace_every: u64,
+    /// Print where approach's time goes: its ticks by the target's distance
+    /// from the ready point, and where the target lies (2 cm cells, ahead
+    /// and left of the ready point) while approach runs within 15 cm of it.
+    #[arg(long)]
+    time_split: bool,
     /// A trunk tilted over 30 degrees for this long, s, counts as a fall
     /// (`EpisodeConfig::down_limit`; default the main job's, 1 s).
     #[arg(long)]
@@ -68,7 +89,48 @@ struct Args {
 /// One episode: its events, objects loaded, hand-overs, hand-backs (the
 /// switches from scoop_toss to approach), steps, and the fall (the expert
 /// that ran, steps since the last switch).
-type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>);
+type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>, Split);
+
+/// Approach's ticks by the target's distance from the ready point (over
+/// 0.3 m, 0.15-0.3, 0.045-0.15, closer), scoop_toss's ticks, and the ticks
+/// by the target's 2 cm cell (ahead, left) while approach runs within 15 cm.
+#[derive(Default, Clone)]
+struct Split {
+    bands: [u64; 4],
+    scoop_toss: u64,
+    near: std::collections::BTreeMap<(i32, i32), u64>,
+}
+
+impl Split {
+    fn add(&mut self, o: &Split) {
+        for (a, b) in self.bands.iter_mut().zip(o.bands) {
+            *a += b;
+        }
+        self.scoop_toss += o.scoop_toss;
+        for (k, v) in &o.near {
+            *self.near.entry(*k).or_default() += v;
+        }
+    }
+
+    fn print(&self) {
+        let s = |t: u64| t as f32 * CONTROL_DT;
+        let b = self.bands;
+        println!(
+            "time split: approach {:.0} s with the target over 0.3 m from the ready point, {:.0} s at 0.15-0.3 m, {:.0} s at 0.045-0.15 m, {:.0} s closer; scoop_toss {:.0} s",
+            s(b[0]),
+            s(b[1]),
+            s(b[2]),
+            s(b[3]),
+            s(self.scoop_toss)
+        );
+        println!("approach's seconds within 15 cm, by the target's cell (ahead, left of the ready point, cm):");
+        let mut cells: Vec<_> = self.near.iter().collect();
+        cells.sort_by(|a, b| b.1.cmp(a.1));
+        for ((x, y), t) in cells.into_iter().take(16) {
+            println!("  ({:+3}..{:+3}, {:+3}..{:+3}): {:.0} s", 2 * x, 2 * x + 2, 2 * y, 2 * y + 2, s(*t));
+        }
+    }
+}
 
 fn main() {
     let a = Args::parse();
@@ -88,6 +150,9 @@ fn main() {
     if let Some(r) = &a.rule {
         (rule.radius, rule.pose, rule.joint_speed) = (r[0], r[1], r[2]);
     }
+    if let Some(v) = &a.centre {
+        rule.centre = [v[0], v[1]];
+    }
     if let Some(p) = a.patience {
         rule.patience_ticks = p;
     }
@@ -103,27 +168,126 @@ fn main() {
             selector: scoop_toss::controller::Selector::Handover,
             ..Default::default()
         };
-        let (mut c, _, _) =
-            scoop_toss::controller::load(std::path::Path::new(&a.models), p, cfg).unwrap_or_else(|e| panic!("{e}"));
-        let r = scoop_sim::serve::in_process(&scene(a.objects, a.down_limit), 900, a.episodes as u32, &mut c);
+        // The policy above (its rule and walk network) under the controller.
+        let mut c = scoop_toss::controller::Controller::new(policy.clone(), cfg);
+        if let Some(e) = a.trace {
+            // One episode through the controller, told tick by tick.
+            use scoop_toss::controller::TickInput;
+            use scoop_toss::messages::TeleopMsg;
+            let seed = a.seed + e;
+            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations), seed);
+            let mut seq = 0;
+            let (mut k, mut last) = (0u64, None);
+            let mut last_q = scoop_toss::robot::DEFAULT_POSE;
+            let step = scoop_toss::controller::max_step();
+            let report = scoop_sim::serve::run_episode(
+                &mut w,
+                (e as u32, seed),
+                &mut seq,
+                || 0,
+                |state, objects| {
+                    let cmd = c.tick(&TickInput { state, objects, teleop: &TeleopMsg::IDLE });
+                    let now = c.expert();
+                    if k % a.trace_every == 0 || now != last {
+                        let t = objects.nearest_uncollected().unwrap_or([f32::NAN; 3]);
+                        let g = state.robot_state().projected_gravity();
+                        eprintln!(
+                            "{:5.2}s mode {} expert {:?}; target base ({:+.2} {:+.2} {:+.2}); gravity {:+.2?}; faults {:#x}",
+                            k as f32 * CONTROL_DT, cmd.mode, now.map(|x| x.name()), t[0], t[1], t[2], g, cmd.fault_flags
+                        );
+                    }
+                    let limited: Vec<usize> =
+                        (0..12).filter(|&j| (cmd.q_target[j] - last_q[j]).abs() >= step[j] * 0.999).collect();
+                    if !limited.is_empty() && cmd.kp[0] > 0.0 {
+                        eprintln!("{:5.2}s rate limit on joints {limited:?}", k as f32 * CONTROL_DT);
+                    }
+                    last_q = cmd.q_target;
+                    if cmd.fault_flags != 0 {
+                        let m = |v: &[f32]| v.iter().fold(0f32, |a, x| a.max(x.abs()));
+                        eprintln!(
+                            "        fault state: max |dq| {:.1} (joint {:?}), max |gyro| {:.1}, max |accel| {:.1}, |quat|^2 {:.3}, q {:+.2?}",
+                            m(&state.dq),
+                            state.dq.iter().map(|x| x.abs()).enumerate().max_by(|a, b| a.1.total_cmp(&b.1)).map(|x| x.0),
+                            m(&state.gyro),
+                            m(&state.accel),
+                            state.orientation.iter().map(|x| x * x).sum::<f32>(),
+                            state.q
+                        );
+                    }
+                    last = now;
+                    k += 1;
+                    Ok(Some(cmd))
+                },
+                |_, _| {},
+                |_| {},
+            )
+            .expect("in-process");
+            println!(
+                "episode {e}: {} loaded, {:.1} s{}",
+                report.loaded,
+                report.seconds,
+                if report.fell { ", fell" } else { "" }
+            );
+            return;
+        }
+        let r = scoop_sim::serve::in_process(
+            &scene(a.objects, a.down_limit, a.solver_iterations),
+            a.seed,
+            a.episodes as u32,
+            &mut c,
+        );
+        for e in &r {
+            println!(
+                "episode {}: {} loaded, {:.1} s{}",
+                e.episode,
+                e.loaded,
+                e.seconds,
+                if e.fell { ", fell" } else { "" }
+            );
+        }
         let loaded: u32 = r.iter().map(|e| e.loaded).sum();
         let falls = r.iter().filter(|e| e.fell).count();
         println!("{} episodes through the controller: {loaded} loaded, {falls} ended in a fall", a.episodes);
+        let f = c.counters().faults;
+        println!(
+            "fault ticks: {}",
+            scoop_toss::controller::Fault::ALL
+                .iter()
+                .map(|x| format!("{x:?} {}", f[*x as usize]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         return;
     }
     let stories: Vec<Story> = (0..a.episodes)
         .into_par_iter()
         .map(|e| {
-            let seed = 900 + e;
+            let seed = a.seed + e;
             let mut policy = policy.clone();
-            let mut w = World::new(scene(a.objects, a.down_limit), seed);
+            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations), seed);
             let mut info = w.reset(seed);
+            for _ in 0..a.stand_first {
+                info = w.step(&[0.0; scoop_toss::robot::NUM_JOINTS]);
+            }
             let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
             let mut walk =
                 a.walk.as_ref().map(|p| scoop_sim::load_network(p, Role::Approach, Precision::F32).expect("walk model"));
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
+            let mut split = Split::default();
             while info.done.is_none() {
                 let mut step = policy.step(&info.observation, Selection::Handover);
+                if step.expert == Expert::ScoopToss {
+                    split.scoop_toss += 1;
+                } else {
+                    let (d, _, _) = scoop_toss::handover::measure(&info.observation);
+                    split.bands[[0.3, 0.15, 0.045].iter().take_while(|&&b| d < b).count()] += 1;
+                    if d < 0.15 {
+                        let (ahead, left) = scoop_toss::handover::level_target(&info.observation);
+                        let r = scoop_toss::kinematics::ready_point();
+                        let cell = |v: f32| (v * 50.0).floor() as i32;
+                        *split.near.entry((cell(ahead - r[0]), cell(left - r[1]))).or_default() += 1;
+                    }
+                }
                 if let Some(far) = walk.as_mut() {
                     let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                     if step.expert == Expert::Approach && d > a.walk_distance {
@@ -175,6 +339,13 @@ fn main() {
                     eprintln!("        on the ground: {}", ground_contacts(&w));
                 }
                 info = w.step(&step.action);
+                // The controller faults a joint read 0.3 rad past its limit.
+                let over = (0..12)
+                    .map(|j| (info.state.q[j] - scoop_toss::robot::Q_MAX[j]).max(scoop_toss::robot::Q_MIN[j] - info.state.q[j]))
+                    .fold(f32::MIN, f32::max);
+                if over > 0.3 && (a.trace == Some(e) || std::env::var_os("OVER_LIMIT").is_some()) {
+                    eprintln!("{:5.2}s {} a joint {over:.2} rad past its limit: q {:+.2?}", k as f32 * CONTROL_DT, step.expert.name(), info.state.q);
+                }
                 k += 1;
                 since += 1;
             }
@@ -182,13 +353,13 @@ fn main() {
             if let Some((e, s)) = fell {
                 story += &format!(" {:.1}s FELL ({}, {s} steps after the switch)", k as f32 * CONTROL_DT, e.name());
             }
-            (story, info.metrics.loaded_objects, handovers, handbacks, k as u32, fell)
+            (story, info.metrics.loaded_objects, handovers, handbacks, k as u32, fell, split)
         })
         .collect();
     // The switch test: falls within 1 s (50 steps) of a switch, by the
     // expert switched to.
     let (mut falls, mut soon) = ([0u32; 2], [0u32; 2]);
-    for (e, (story, loaded, handovers, handbacks, steps, fell)) in stories.iter().enumerate() {
+    for (e, (story, loaded, handovers, handbacks, steps, fell, _)) in stories.iter().enumerate() {
         println!("episode {e}: {loaded} loaded, {handovers} hand-overs, {:.1} s:{story}", *steps as f32 * CONTROL_DT);
         if let Some((x, since)) = fell {
             falls[*x as usize] += 1;
@@ -211,11 +382,21 @@ fn main() {
         "switch test: {handovers} switches approach -> scoop_toss, {} falls within 1 s; {handbacks} switches scoop_toss -> approach, {} falls within 1 s",
         soon[1], soon[0]
     );
+    if a.time_split {
+        let mut all = Split::default();
+        for s in &stories {
+            all.add(&s.6);
+        }
+        all.print();
+    }
 }
 
 /// The main job's scene, with the down limit asked.
-fn scene(objects: usize, down_limit: Option<f32>) -> scoop_sim::SceneConfig {
+fn scene(objects: usize, down_limit: Option<f32>, solver_iterations: Option<usize>) -> scoop_sim::SceneConfig {
     let mut s = scoop_sim::serve::collect_scene(objects);
+    if let Some(i) = solver_iterations {
+        s.solver_iterations = i;
+    }
     if let Some(d) = down_limit {
         s.episode.down_limit = d;
     }

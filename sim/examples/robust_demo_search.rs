@@ -23,7 +23,8 @@
 //! starts are where that approach expert hands over under the arrival rule
 //! (`sti::arrival_states`, cubes within 1.5 m), then the default pose is
 //! held `settle` steps before the motion: a motion for the main job's
-//! hand-over instead of the settled robot. `jitter` is then unused.
+//! hand-over instead of the settled robot. `jitter` is then unused. A rule
+//! `radius,speed,pose,ahead,left` puts the disc's centre off the ready point.
 //!
 //! `cargo run -p scoop-sim --release --example robust_demo_search -- [generations] [population] [placements] [jitter_m] [out.json] [seed.json] [noise] [approach.f32] [settle] [rule]`
 
@@ -171,7 +172,11 @@ fn main() {
             .split(',')
             .map(|v| v.parse().expect("rule"))
             .collect();
-        let collect = |n, seed| scoop_sim::sti::arrival_states(&net, (rule[0], rule[1], rule[2]), 1.5, n, 20.0, seed);
+        // An optional fourth and fifth number: the disc's centre off the
+        // ready point (ahead, left; m).
+        let mut rule_at = scoop_sim::tasks::approach::Arrival::fixed(rule[0], rule[1], rule[2]);
+        rule_at.offset = [rule.get(3).copied().unwrap_or(0.0), rule.get(4).copied().unwrap_or(0.0)];
+        let collect = |n, seed| scoop_sim::sti::arrival_states_under(&net, &rule_at, 1.5, n, 20.0, seed);
         let (pool, held) = (collect((gens * k) as u64 * 5 / 4, 50_000), collect(250, 900_000));
         println!(
             "{} hand-over starts for the search, {} held out ({:.0} s)",

@@ -55,13 +55,27 @@ pub struct ServeConfig {
     pub gif: Option<std::path::PathBuf>,
 }
 
+/// Rapier solver iterations of the main job's world (training runs
+/// [`crate::model::SOLVER_ITERATIONS`], 4, for throughput). At 4 the
+/// joint limits give: the shipped approach drove the front-right hip up to
+/// 0.54 rad past its limit (94 ticks over 0.3 rad in 96 in-process
+/// episodes), which the controller rightly takes for a broken sensor and
+/// damps, so the robot falls (24 episodes through the controller: 15 such
+/// faults, 19 falls, 70 loaded). At 8 the limits hold (0 ticks over 0.3
+/// rad in 48 episodes) and the same 24 episodes load 105 with 10 falls
+/// (`sim/examples/handover_episodes.rs --controller --solver-iterations
+/// 4|8`).
+pub const MAIN_JOB_SOLVER_ITERATIONS: usize = 8;
+
 /// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
 /// base, 100 s per episode, an object counts as collected once it stayed in
 /// the tray 0.5 s (then the next-nearest becomes the target). A robot tilted
 /// over 30 degrees for 1 s has fallen ([`EpisodeConfig::down_limit`]): it can
-/// rest on a thigh there and collect nothing more.
+/// rest on a thigh there and collect nothing more. The physics runs
+/// [`MAIN_JOB_SOLVER_ITERATIONS`] solver iterations.
 pub fn collect_scene(n: usize) -> SceneConfig {
     SceneConfig {
+        solver_iterations: MAIN_JOB_SOLVER_ITERATIONS,
         objects: vec![ObjectKind::Cube; n],
         placement: Placement::AroundBase { radius: 5.0, min: 0.5 },
         episode: EpisodeConfig {

@@ -197,6 +197,21 @@ pub fn arrival_states(
     time_limit: f32,
     seed: u64,
 ) -> Vec<crate::world::Snapshot> {
+    let rule = crate::tasks::approach::Arrival::fixed(radius, speed, pose);
+    arrival_states_under(approach, &rule, placement_radius, episodes, time_limit, seed)
+}
+
+/// [`arrival_states`] under any fixed arrival rule, e.g. one whose disc
+/// lies off the ready point ([`crate::tasks::approach::Arrival::offset`]:
+/// where approach parks a cube it does not quite reach).
+pub fn arrival_states_under(
+    approach: &PolicyNetwork,
+    rule: &crate::tasks::approach::Arrival,
+    placement_radius: f32,
+    episodes: u64,
+    time_limit: f32,
+    seed: u64,
+) -> Vec<crate::world::Snapshot> {
     use rayon::prelude::*;
     let mut cfg = SceneConfig {
         placement: crate::config::Placement::AroundBase { radius: placement_radius, min: 0.3 },
@@ -204,7 +219,6 @@ pub fn arrival_states(
     };
     cfg.episode.load_time_limit = f32::INFINITY;
     cfg.episode.timeout = f32::INFINITY;
-    let rule = crate::tasks::approach::Arrival::fixed(radius, speed, pose);
     (seed..seed + episodes)
         .into_par_iter()
         .map_init(
@@ -290,6 +304,8 @@ pub fn collect_takeovers(approach: &Model, scoop_toss: &Model, states: usize, se
     let st = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| e.to_string())?;
     let mut cfg = crate::serve::collect_scene(10);
     cfg.episode.timeout = TAKEOVER_EPISODE_S;
+    // The training worlds' physics, so a resumed run rebuilds this buffer.
+    cfg.solver_iterations = crate::model::SOLVER_ITERATIONS;
     let episode = |s: u64| {
         let (mut a, mut st) = (a.clone(), st.clone());
         let mut selector = scoop_toss::handover::Handover::new(Default::default());
