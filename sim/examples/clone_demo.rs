@@ -90,8 +90,10 @@ fn parse_extra(spec: &str) -> (scoop_sim::tasks::approach::Arrival, String, usiz
     let p: Vec<&str> = spec.split(',').collect();
     assert!(p.len() == 7, "--extra-arrival {spec}: RADIUS,SPEED,POSE,AHEAD,LEFT,MOTION,ROLLOUTS");
     let f = |i: usize| p[i].parse::<f32>().unwrap_or_else(|e| panic!("--extra-arrival {spec}: {}: {e}", p[i]));
-    let mut rule = scoop_sim::tasks::approach::Arrival::fixed(f(0), f(1), f(2));
-    rule.offset = [f(3), f(4)];
+    let rule = scoop_sim::tasks::approach::Arrival {
+        offset: [f(3), f(4)],
+        ..scoop_sim::tasks::approach::Arrival::fixed(f(0), f(1), f(2))
+    };
     let n = p[6].parse().unwrap_or_else(|e| panic!("--extra-arrival {spec}: {}: {e}", p[6]));
     (rule, p[5].to_string(), n)
 }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use scoop_sim::World;
 use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
-use scoop_toss::robot::CONTROL_DT;
+use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS, Q_MAX, Q_MIN};
 
 #[derive(Parser)]
 struct Args {
@@ -72,6 +72,10 @@ struct Args {
     /// Rapier solver iterations of the scene (default the simulator's).
     #[arg(long)]
     solver_iterations: Option<usize>,
+    /// Print every tick a joint reads past its limit by more than the
+    /// controller's margin (`controller::Q_MARGIN`, where it faults).
+    #[arg(long)]
+    over_limit: bool,
     /// Steps between two lines of the trace.
     #[arg(long, default_value_t = 50)]
     trace_every: u64,
@@ -197,7 +201,7 @@ fn main() {
                         );
                     }
                     let limited: Vec<usize> =
-                        (0..12).filter(|&j| (cmd.q_target[j] - last_q[j]).abs() >= step[j] * 0.999).collect();
+                        (0..NUM_JOINTS).filter(|&j| (cmd.q_target[j] - last_q[j]).abs() >= step[j] * 0.999).collect();
                     if !limited.is_empty() && cmd.kp[0] > 0.0 {
                         eprintln!("{:5.2}s rate limit on joints {limited:?}", k as f32 * CONTROL_DT);
                     }
@@ -222,12 +226,7 @@ fn main() {
                 |_| {},
             )
             .expect("in-process");
-            println!(
-                "episode {e}: {} loaded, {:.1} s{}",
-                report.loaded,
-                report.seconds,
-                if report.fell { ", fell" } else { "" }
-            );
+            print_report(&report);
             return;
         }
         let r = scoop_sim::serve::in_process(
@@ -236,15 +235,7 @@ fn main() {
             a.episodes as u32,
             &mut c,
         );
-        for e in &r {
-            println!(
-                "episode {}: {} loaded, {:.1} s{}",
-                e.episode,
-                e.loaded,
-                e.seconds,
-                if e.fell { ", fell" } else { "" }
-            );
-        }
+        r.iter().for_each(print_report);
         let loaded: u32 = r.iter().map(|e| e.loaded).sum();
         let falls = r.iter().filter(|e| e.fell).count();
         println!("{} episodes through the controller: {loaded} loaded, {falls} ended in a fall", a.episodes);
@@ -267,7 +258,7 @@ fn main() {
             let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations), seed);
             let mut info = w.reset(seed);
             for _ in 0..a.stand_first {
-                info = w.step(&[0.0; scoop_toss::robot::NUM_JOINTS]);
+                info = w.step(&[0.0; NUM_JOINTS]);
             }
             let (mut last, mut since, mut k) = (Expert::Approach, 0u64, 0u64);
             let mut walk =
@@ -276,10 +267,10 @@ fn main() {
             let mut split = Split::default();
             while info.done.is_none() {
                 let mut step = policy.step(&info.observation, Selection::Handover);
+                let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                 if step.expert == Expert::ScoopToss {
                     split.scoop_toss += 1;
                 } else {
-                    let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                     split.bands[[0.3, 0.15, 0.045].iter().take_while(|&&b| d < b).count()] += 1;
                     if d < 0.15 {
                         let (ahead, left) = scoop_toss::handover::level_target(&info.observation);
@@ -288,11 +279,11 @@ fn main() {
                         *split.near.entry((cell(ahead - r[0]), cell(left - r[1]))).or_default() += 1;
                     }
                 }
-                if let Some(far) = walk.as_mut() {
-                    let (d, _, _) = scoop_toss::handover::measure(&info.observation);
-                    if step.expert == Expert::Approach && d > a.walk_distance {
-                        far.run(&info.observation, &mut step.action);
-                    }
+                if let Some(far) = walk.as_mut()
+                    && step.expert == Expert::Approach
+                    && d > a.walk_distance
+                {
+                    far.run(&info.observation, &mut step.action);
                 }
                 if step.expert != last {
                     let t = k as f32 * CONTROL_DT;
@@ -339,12 +330,17 @@ fn main() {
                     eprintln!("        on the ground: {}", ground_contacts(&w));
                 }
                 info = w.step(&step.action);
-                // The controller faults a joint read 0.3 rad past its limit.
-                let over = (0..12)
-                    .map(|j| (info.state.q[j] - scoop_toss::robot::Q_MAX[j]).max(scoop_toss::robot::Q_MIN[j] - info.state.q[j]))
+                // The controller faults a joint read this far past its limit.
+                let over = (0..NUM_JOINTS)
+                    .map(|j| (info.state.q[j] - Q_MAX[j]).max(Q_MIN[j] - info.state.q[j]))
                     .fold(f32::MIN, f32::max);
-                if over > 0.3 && (a.trace == Some(e) || std::env::var_os("OVER_LIMIT").is_some()) {
-                    eprintln!("{:5.2}s {} a joint {over:.2} rad past its limit: q {:+.2?}", k as f32 * CONTROL_DT, step.expert.name(), info.state.q);
+                if over > scoop_toss::controller::Q_MARGIN && (a.trace == Some(e) || a.over_limit) {
+                    eprintln!(
+                        "{:5.2}s {} a joint {over:.2} rad past its limit: q {:+.2?}",
+                        k as f32 * CONTROL_DT,
+                        step.expert.name(),
+                        info.state.q
+                    );
                 }
                 k += 1;
                 since += 1;
@@ -389,6 +385,11 @@ fn main() {
         }
         all.print();
     }
+}
+
+/// One controller episode's line.
+fn print_report(r: &scoop_sim::serve::EpisodeReport) {
+    println!("episode {}: {} loaded, {:.1} s{}", r.episode, r.loaded, r.seconds, if r.fell { ", fell" } else { "" });
 }
 
 /// The main job's scene, with the down limit asked.

@@ -174,8 +174,10 @@ fn main() {
             .collect();
         // An optional fourth and fifth number: the disc's centre off the
         // ready point (ahead, left; m).
-        let mut rule_at = scoop_sim::tasks::approach::Arrival::fixed(rule[0], rule[1], rule[2]);
-        rule_at.offset = [rule.get(3).copied().unwrap_or(0.0), rule.get(4).copied().unwrap_or(0.0)];
+        let rule_at = scoop_sim::tasks::approach::Arrival {
+            offset: [rule.get(3).copied().unwrap_or(0.0), rule.get(4).copied().unwrap_or(0.0)],
+            ..scoop_sim::tasks::approach::Arrival::fixed(rule[0], rule[1], rule[2])
+        };
         let collect = |n, seed| scoop_sim::sti::arrival_states_under(&net, &rule_at, 1.5, n, 20.0, seed);
         let (pool, held) = (collect((gens * k) as u64 * 5 / 4, 50_000), collect(250, 900_000));
         println!(

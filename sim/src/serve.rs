@@ -57,9 +57,10 @@ pub struct ServeConfig {
 
 /// Rapier solver iterations of the main job's world (training runs
 /// [`crate::model::SOLVER_ITERATIONS`], 4, for throughput). At 4 the
-/// joint limits give: the shipped approach drove the front-right hip up to
-/// 0.54 rad past its limit (94 ticks over 0.3 rad in 96 in-process
-/// episodes), which the controller rightly takes for a broken sensor and
+/// joint limits give way: the shipped approach drove the front-right hip up
+/// to 0.54 rad past its limit (94 ticks over 0.3 rad in 96 in-process
+/// episodes, `handover_episodes --int8 --episodes 96 --over-limit
+/// --solver-iterations 4`), which the controller rightly takes for a broken sensor and
 /// damps, so the robot falls (24 episodes through the controller: 15 such
 /// faults, 19 falls, 70 loaded). At 8 the limits hold (0 ticks over 0.3
 /// rad in 48 episodes) and the same 24 episodes load 105 with 10 falls

@@ -469,8 +469,9 @@ fn interpolate(a: &[f32; NUM_JOINTS], b: &[f32; NUM_JOINTS], tick: u32) -> [f32;
     core::array::from_fn(|j| a[j] + (b[j] - a[j]) * s)
 }
 
-/// Margin beyond the joint limits a measured position may read, rad.
-const Q_MARGIN: f32 = 0.3;
+/// Margin beyond the joint limits a measured position may read, rad; past
+/// it the state is out of range ([`Fault::OutOfRangeState`]).
+pub const Q_MARGIN: f32 = 0.3;
 
 /// Fault bits of a robot state's content (not its age).
 pub fn check_state(s: &RobotStateMsg) -> u32 {
