@@ -306,7 +306,8 @@ impl HierarchicalPolicy {
     }
 
     /// The walk network beside approach (`None`: approach alone). With the
-    /// hand-over selector it runs in approach's turn while the target lies
+    /// hand-over selector or the meta-policy (not a forced expert) it runs
+    /// in approach's turn while the target lies
     /// farther than [`crate::handover::WALK_DISTANCE`] from the ready point:
     /// an approach fine-tuned from the states approach takes over in (STI)
     /// walks away from a hand-back without the falls and stalls of the
@@ -335,7 +336,7 @@ impl HierarchicalPolicy {
         let mut action = [0.0f32; NUM_JOINTS];
         match (expert, &mut self.walk) {
             (Expert::Approach, Some(walk))
-                if selection == Selection::Handover
+                if !matches!(selection, Selection::Forced(_))
                     && crate::handover::measure(obs).0 > crate::handover::WALK_DISTANCE =>
             {
                 walk.run(obs, &mut action)

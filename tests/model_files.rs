@@ -95,8 +95,8 @@ fn int8_input_digits_are_stored_and_default_for_older_files() {
 
 /// A directory with `approach_walk.*`: under the hand-over selector the
 /// walk network runs while the target is far from the ready point, the
-/// approach network near it; forced approach and the meta-policy's choice
-/// always run approach.
+/// approach network near it; so under the meta-policy when it picks
+/// approach; forced approach always runs approach.
 #[test]
 fn a_walk_network_walks_far_from_the_target_and_approach_arrives() {
     use scoop_toss::policy::Expert;
@@ -108,6 +108,14 @@ fn a_walk_network_walks_far_from_the_target_and_approach_arrives() {
     assert!(!plain.has_walk());
     let walk = f32_model(Role::Approach, 9);
     walk.save(dir.path().join(scoop_toss::policy::Precision::F32.walk_file_name())).unwrap();
+    // A meta-policy that always picks approach: its output layer a bias.
+    let mut meta = f32_model(Role::Meta, 1);
+    if let Weights::F32(m) = &mut meta.weights {
+        let out = m.layers.last_mut().unwrap();
+        out.weight.fill(0.0);
+        out.bias = vec![1.0, -1.0];
+    }
+    meta.save(dir.path().join("meta.f32.safetensors")).unwrap();
     let mut p = HierarchicalPolicy::load_dir(dir.path(), scoop_toss::policy::Precision::F32).unwrap();
     assert!(p.has_walk());
     let ready = scoop_toss::kinematics::ready_point();
@@ -128,6 +136,10 @@ fn a_walk_network_walks_far_from_the_target_and_approach_arrives() {
     assert_eq!((out.expert, out.action), (Expert::Approach, net_on(&approach, &near)), "near: approach");
     let forced = p.step(&far, Selection::Forced(Expert::Approach));
     assert_eq!(forced.action, net_on(&approach, &far), "forced approach is approach");
+    for (o, net, what) in [(&far, &walk, "far: the walk network"), (&near, &approach, "near: approach")] {
+        let out = p.step(o, Selection::Meta);
+        assert_eq!((out.expert, out.action), (Expert::Approach, net_on(net, o)), "meta's approach, {what}");
+    }
 }
 
 #[test]

@@ -1,18 +1,19 @@
 //! The meta-policy network cloned from the hand-over selector
 //! (`scoop_toss::handover`): episodes of the main job's scene (cubes within
-//! 5 m, the nearest uncollected one the target) run with the given experts,
-//! every step labelled with the selector's choice; the 49 -> 256 -> 128 ->
-//! 64 -> 2 network is fitted to the labels (logit +1 for the chosen expert,
-//! -1 for the other), then DAgger rounds run the fitted network and label
-//! the states it reaches. Writes `meta.{f32,int8}.safetensors` into `--out`
-//! and reports objects loaded per episode with the selector and with the
-//! network (f32 and int8), over held-out seeds.
+//! 5 m, the nearest uncollected one the target) run with the given experts
+//! and walk network, every step labelled with the selector's choice; the
+//! 49 -> 256 -> 128 -> 64 -> 2 network is fitted to the labels (logit +1
+//! for the chosen expert, -1 for the other), then DAgger rounds run the
+//! fitted network and label the states it reaches, with the selector kept
+//! in step with what ran (see `record`). Writes `meta.{f32,int8}.safetensors`
+//! into `--out` and reports objects loaded per episode with the selector
+//! and with the network (f32 and int8), over held-out seeds.
 //!
 //! A deviation from the paper (its meta-policy is trained by PPO on
 //! r_toss + b_load_objs): a warm start for that training, and a meta-policy
 //! that works with the experts at hand.
 //!
-//! `cargo run -p scoop-sim --release --example clone_meta -- --experts models --out /tmp/meta`
+//! `cargo run -p scoop-sim --release --example clone_meta -- --experts models/handover --out /tmp/meta`
 
 use clap::Parser;
 use rand::SeedableRng;
@@ -63,18 +64,33 @@ fn load(dir: &str, precision: Precision, role: Role) -> Model {
     })
 }
 
-/// One episode: (scaled observations, labels), driven by the selector
-/// (`net` None) or by the network.
+/// The directory's experts (and walk network, as the controller loads it)
+/// under the given meta model.
+fn hierarchy(dir: &str, meta: &Model, precision: Precision) -> HierarchicalPolicy {
+    let (ap, st) = (load(dir, precision, Role::Approach), load(dir, precision, Role::ScoopToss));
+    let mut p = HierarchicalPolicy::with_precision(meta, &ap, &st, precision).expect("experts");
+    let walk = precision.load_walk(std::path::Path::new(dir)).expect("walk network");
+    p.set_walk(walk.map(|m| PolicyNetwork::with_precision(&m, Role::Approach, precision).expect("walk network")));
+    p
+}
+
+/// One episode: (scaled observations, labels, objects loaded), driven by
+/// the selector (`by_network` false) or by the policy's meta network.
+///
+/// The labels come from a selector kept in step with what ran: where the
+/// network keeps approach going at a tick the selector starts (or
+/// continues) scoop_toss, the label says scoop_toss and the selector's
+/// turn ends there, so later ticks are labelled from the robot's actual
+/// state rather than from a motion that never ran.
 fn record(
     policy: &HierarchicalPolicy,
-    net: Option<&PolicyNetwork>,
+    by_network: bool,
     objects: usize,
     seed: u64,
     start_copies: usize,
 ) -> (Vec<f32>, Vec<f32>, u32) {
     let scales = scoop_sim::rl::training_scales();
     let mut policy = policy.clone();
-    let mut net = net.cloned();
     let mut rule = Handover::new(HandoverRule::default());
     let mut w = World::new(scoop_sim::serve::collect_scene(objects), seed);
     let mut info = w.reset(seed);
@@ -90,16 +106,11 @@ fn record(
             xs.extend_from_slice(&x);
             ys.extend_from_slice(y);
         }
-        previous = label;
-        let run = match net.as_mut() {
-            Some(n) => {
-                let mut logits = [0.0; 2];
-                n.run(&info.observation, &mut logits);
-                Expert::choose(&logits)
-            }
-            None => label,
-        };
-        let step = policy.step(&info.observation, Selection::Forced(run));
+        let step = policy.step(&info.observation, if by_network { Selection::Meta } else { Selection::Handover });
+        if step.expert == Expert::Approach && label == Expert::ScoopToss {
+            rule.reset();
+        }
+        previous = step.expert;
         info = w.step(&step.action);
     }
     (xs, ys, info.metrics.loaded_objects)
@@ -108,24 +119,17 @@ fn record(
 fn main() {
     let a = Args::parse();
     let t = std::time::Instant::now();
-    let experts = |p| {
-        let (m, ap, st) = (
-            load(&a.experts, p, Role::Meta),
-            load(&a.experts, p, Role::Approach),
-            load(&a.experts, p, Role::ScoopToss),
-        );
-        HierarchicalPolicy::with_precision(&m, &ap, &st, p).expect("experts")
-    };
-    let (hf, hq) = (experts(Precision::F32), experts(Precision::Int8));
+    let shipped_meta = load(&a.experts, Precision::Int8, Role::Meta);
+    let mut policy = hierarchy(&a.experts, &shipped_meta, Precision::Int8);
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    let mut net: Option<PolicyNetwork> = None;
-    let mut model = None;
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let mut mlp = scoop_ppo::mlp::Mlp::new(&[OBS_DIM, 256, 128, 64, 2], &mut rng);
+    let out = std::path::Path::new(&a.out);
+    std::fs::create_dir_all(out).expect("output directory");
     for round in 0..=a.rounds {
         let runs: Vec<_> = (0..a.episodes)
             .into_par_iter()
-            .map(|e| record(&hq, net.as_ref(), a.objects, 10_000 * (round as u64 + 1) + e as u64, a.start_copies))
+            .map(|e| record(&policy, round > 0, a.objects, 10_000 * (round as u64 + 1) + e as u64, a.start_copies))
             .collect();
         let loaded: u32 = runs.iter().map(|r| r.2).sum();
         for (x, y, _) in runs {
@@ -146,33 +150,30 @@ fn main() {
             t.elapsed().as_secs_f32()
         );
         let prov = format!(
-            "behaviour clone of the hand-over selector (scoop_toss::handover, default rule) over {} episodes of {} cubes, {} DAgger rounds, experts from {}",
+            "behaviour clone of the hand-over selector (scoop_toss::handover, default rule) over {} episodes of {} cubes, {} DAgger rounds, {} extra copies of each hand-over tick, experts from {}",
             a.episodes * (round + 1),
             a.objects,
             round,
+            a.start_copies,
             a.experts
         );
-        let out = std::path::Path::new(&a.out);
-        std::fs::create_dir_all(out).expect("output directory");
         let scales = scoop_sim::rl::training_scales();
         scoop_sim::train::export_models(Role::Meta, &mlp.to_dense(), &scales, &prov, out).expect("write the meta");
         let m = Model::load(out.join(Precision::Int8.file_name(Role::Meta))).expect("written");
-        net = Some(PolicyNetwork::new(&m, Role::Meta).expect("a meta model"));
-        model = Some(m);
+        policy = hierarchy(&a.experts, &m, Precision::Int8);
     }
-    let out = std::path::Path::new(&a.out);
     let mf = Model::load(out.join(Precision::F32.file_name(Role::Meta))).expect("written");
-    let mq = model.expect("at least one round");
-    let with_meta = |m: &Model, p| {
-        let ap = load(&a.experts, p, Role::Approach);
-        let st = load(&a.experts, p, Role::ScoopToss);
-        HierarchicalPolicy::with_precision(m, &ap, &st, p).expect("policy")
-    };
+    let mq = Model::load(out.join(Precision::Int8.file_name(Role::Meta))).expect("written");
+    let shipped_f32 = load(&a.experts, Precision::F32, Role::Meta);
     for (name, policy, selection) in [
-        ("hand-over selector, f32 experts", hf.clone(), Selection::Handover),
-        ("hand-over selector, int8 experts", hq.clone(), Selection::Handover),
-        ("cloned meta f32", with_meta(&mf, Precision::F32), Selection::Meta),
-        ("cloned meta int8", with_meta(&mq, Precision::Int8), Selection::Meta),
+        ("hand-over selector, f32 experts", hierarchy(&a.experts, &shipped_f32, Precision::F32), Selection::Handover),
+        (
+            "hand-over selector, int8 experts",
+            hierarchy(&a.experts, &shipped_meta, Precision::Int8),
+            Selection::Handover,
+        ),
+        ("cloned meta f32", hierarchy(&a.experts, &mf, Precision::F32), Selection::Meta),
+        ("cloned meta int8", hierarchy(&a.experts, &mq, Precision::Int8), Selection::Meta),
     ] {
         let s = MetaSummary::of(&run_episodes(&policy, selection, a.objects, a.eval_episodes, 900));
         println!(

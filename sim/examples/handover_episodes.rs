@@ -65,6 +65,14 @@ struct Args {
     /// Leave the directory's walk network out (approach alone).
     #[arg(long)]
     no_walk: bool,
+    /// Choose the expert by the meta network instead of the selector
+    /// (`Selection::Meta`; the controller's `Selector::Meta`).
+    #[arg(long)]
+    meta: bool,
+    /// With `--meta`: this meta model file instead of the directory's
+    /// (`meta.{f32,int8}.safetensors` by the precision).
+    #[arg(long)]
+    meta_file: Option<String>,
     /// In-process: hold the default pose this many ticks before the
     /// policy's first tick (as the controller's stand-up does).
     #[arg(long, default_value_t = 0)]
@@ -147,9 +155,13 @@ fn main() {
         let path = std::path::Path::new(&a.models).join(p.file_name(r));
         Model::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
     };
+    let meta = match &a.meta_file {
+        Some(f) => Model::load(f).unwrap_or_else(|e| panic!("{f}: {e}")),
+        None => load(Role::Meta),
+    };
     let mut policy =
-        HierarchicalPolicy::with_precision(&load(Role::Meta), &load(Role::Approach), &load(Role::ScoopToss), p)
-            .expect("models");
+        HierarchicalPolicy::with_precision(&meta, &load(Role::Approach), &load(Role::ScoopToss), p).expect("models");
+    let selection = if a.meta { Selection::Meta } else { Selection::Handover };
     let mut rule = scoop_toss::handover::HandoverRule::default();
     if let Some(r) = &a.rule {
         (rule.radius, rule.pose, rule.joint_speed) = (r[0], r[1], r[2]);
@@ -169,7 +181,11 @@ fn main() {
     }
     if a.controller {
         let cfg = scoop_toss::controller::ControllerConfig {
-            selector: scoop_toss::controller::Selector::Handover,
+            selector: if a.meta {
+                scoop_toss::controller::Selector::Meta
+            } else {
+                scoop_toss::controller::Selector::Handover
+            },
             ..Default::default()
         };
         // The policy above (its rule and walk network) under the controller.
@@ -266,7 +282,7 @@ fn main() {
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
             let mut split = Split::default();
             while info.done.is_none() {
-                let mut step = policy.step(&info.observation, Selection::Handover);
+                let mut step = policy.step(&info.observation, selection);
                 let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                 if step.expert == Expert::ScoopToss {
                     split.scoop_toss += 1;

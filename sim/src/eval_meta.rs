@@ -12,7 +12,7 @@
 
 use rayon::prelude::*;
 use scoop_toss::model::{Model, Role};
-use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
+use scoop_toss::policy::{Expert, HierarchicalPolicy, PolicyNetwork, Precision, Selection};
 use scoop_toss::robot::CONTROL_DT;
 
 use crate::world::World;
@@ -123,10 +123,25 @@ pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model)
     };
     let (af, sf) = experts(Precision::F32)?;
     let (aq, sq) = experts(Precision::Int8)?;
-    let hf = HierarchicalPolicy::new(meta_f32, &af, &sf).map_err(|e| e.to_string())?;
-    let hq = HierarchicalPolicy::new(meta_int8, &aq, &sq).map_err(|e| e.to_string())?;
+    // The directory's walk network beside approach, as the controller loads it.
+    let walks = [Precision::F32, Precision::Int8].map(|p| {
+        p.load_walk(&dir)
+            .map_err(|e| format!("{}: {e}", dir.join(p.walk_file_name()).display()))?
+            .map(|m| PolicyNetwork::with_precision(&m, Role::Approach, p).map_err(|e| e.to_string()))
+            .transpose()
+    });
+    let [wf, wq] = walks;
+    let (wf, wq) = (wf?, wq?);
+    let with_walk = |meta: &Model, ap: &Model, st: &Model, walk: &Option<PolicyNetwork>| {
+        let mut h = HierarchicalPolicy::new(meta, ap, st).map_err(|e| e.to_string())?;
+        h.set_walk(walk.clone());
+        Ok::<_, String>(h)
+    };
+    let hf = with_walk(meta_f32, &af, &sf, &wf)?;
+    let hq = with_walk(meta_int8, &aq, &sq, &wq)?;
     let mut variants: Vec<(String, HierarchicalPolicy, HierarchicalPolicy, Selection)> = vec![
         ("meta".into(), hf.clone(), hq.clone(), Selection::Meta),
+        ("hand-over selector".into(), hf.clone(), hq.clone(), Selection::Handover),
         ("scoop_toss only".into(), hf.clone(), hq.clone(), Selection::Forced(Expert::ScoopToss)),
         ("approach only".into(), hf.clone(), hq.clone(), Selection::Forced(Expert::Approach)),
     ];
@@ -135,8 +150,8 @@ pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model)
         let m = Model::load(path).map_err(|e| format!("{path}: {e}"))?;
         let obs = scoop_toss::model::quantize::synthetic_observations(2000, 0);
         let q = scoop_toss::model::quantize::quantize_model(&m, &obs).map_err(|e| e.to_string())?;
-        let a = HierarchicalPolicy::new(&m, &af, &sf).map_err(|e| e.to_string())?;
-        let b = HierarchicalPolicy::new(&q, &aq, &sq).map_err(|e| e.to_string())?;
+        let a = with_walk(&m, &af, &sf, &wf)?;
+        let b = with_walk(&q, &aq, &sq, &wq)?;
         variants.push((name.to_string(), a, b, Selection::Meta));
     }
     let t0 = std::time::Instant::now();

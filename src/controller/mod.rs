@@ -175,13 +175,13 @@ pub fn load(
         loaded.push(m);
     }
     let mut policy = HierarchicalPolicy::with_precision(&loaded[0], &loaded[1], &loaded[2], precision)?;
-    // The optional walk network beside approach (hand-over selector only).
+    // The optional walk network beside approach (hand-over selector and meta-policy).
     let walk = dir.join(precision.walk_file_name());
     let found = precision.load_walk(dir).map_err(|e| ModelError::Incompatible(format!("{}: {e}", walk.display())))?;
     if let Some(m) = found {
         let hash = m.content_hash()?;
         lines.push(format!(
-            "loaded {} ({hash}) as {}: walks while the target is over {} m from the ready point (hand-over selector): {}",
+            "loaded {} ({hash}) as {}: walks while the target is over {} m from the ready point (hand-over selector, meta-policy): {}",
             walk.display(),
             precision.name(),
             crate::handover::WALK_DISTANCE,
