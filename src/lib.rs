@@ -32,3 +32,10 @@ pub mod observation;
 pub mod plot;
 pub mod policy;
 pub mod robot;
+
+/// The model directory the main job and the controller load by default
+/// (relative to the repository root): the set that collects (the
+/// experts, the walk network, the meta-policy cloned from the hand-over
+/// selector; `models/README.md`). `models/` itself holds the first
+/// trained experts and meta with their cards.
+pub const SHIPPED_MODELS: &str = "models/handover";

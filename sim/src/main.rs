@@ -92,7 +92,7 @@ enum Cmd {
     /// multi-object experiment: 100 s per episode).
     Collect {
         /// Directory with meta/approach/scoop_toss.{f32,int8}.safetensors.
-        #[arg(long, default_value = "models")]
+        #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
         models: String,
         /// Model precision the controller runs.
         #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
@@ -148,7 +148,7 @@ enum Cmd {
     /// lockstep, event wake-up); `collect` starts it as its own process.
     Controller {
         /// Directory with the model files.
-        #[arg(long, default_value = "models")]
+        #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
         models: String,
         /// Model precision.
         #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]

@@ -66,7 +66,7 @@ enum WakeArg {
 #[derive(clap::Args)]
 struct ModelArgs {
     /// Directory with meta/approach/scoop_toss.{f32,int8}.safetensors.
-    #[arg(long, default_value = "models")]
+    #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
     models: PathBuf,
     /// Which files to load.
     #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
