@@ -172,6 +172,8 @@ impl EpisodeCounts {
 /// owns its scratch buffers); outputs depend on the inputs alone.
 struct Experts {
     nets: [PolicyNetwork; 2],
+    /// The walk network beside approach (`HierarchicalPolicy::set_walk`).
+    walk: Option<PolicyNetwork>,
     /// Each world's latest raw (unscaled) observation: the experts' input.
     raw: Vec<Observation>,
 }
@@ -316,8 +318,20 @@ impl<T: Task> TaskEnv<T> {
         let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| format!("approach model: {e}"))?;
         let s = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| format!("scoop_toss model: {e}"))?;
         let mut env = Self::new(task, num_envs, seed);
-        env.experts = Some(Experts { nets: [a, s], raw: vec![Observation([0.0; OBS_DIM]); num_envs] });
+        env.experts = Some(Experts { nets: [a, s], walk: None, raw: vec![Observation([0.0; OBS_DIM]); num_envs] });
         Ok(env)
+    }
+
+    /// With experts: a walk network that runs in approach's turn while the
+    /// target lies farther than [`scoop_toss::handover::WALK_DISTANCE`]
+    /// from the ready point, as the hierarchy runs it on the robot.
+    pub fn with_walk(mut self, walk: Option<&Model>) -> Result<Self, String> {
+        let net =
+            walk.map(|m| PolicyNetwork::new(m, Role::Approach)).transpose().map_err(|e| format!("walk model: {e}"))?;
+        if let Some(e) = &mut self.experts {
+            e.walk = net;
+        }
+        Ok(self)
     }
 
     /// STI fine-tuning: from the next reset on, every episode starts from a
@@ -460,11 +474,18 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             let chosen: Vec<Expert> = actions.chunks_exact(2).map(|c| Expert::choose(&[c[0], c[1]])).collect();
             self.counts.steps += n as u64;
             self.counts.scoop_toss_steps += chosen.iter().filter(|&&c| c == Expert::ScoopToss).count() as u64;
-            self.applied
-                .par_iter_mut()
-                .zip(&e.raw)
-                .zip(&chosen)
-                .for_each_init(|| e.nets.clone(), |nets, ((out, raw), c)| nets[*c as usize].run(raw, out));
+            self.applied.par_iter_mut().zip(&e.raw).zip(&chosen).for_each_init(
+                || (e.nets.clone(), e.walk.clone()),
+                |(nets, walk), ((out, raw), c)| match walk {
+                    Some(w)
+                        if *c == Expert::Approach
+                            && scoop_toss::handover::measure(raw).0 > scoop_toss::handover::WALK_DISTANCE =>
+                    {
+                        w.run(raw, out)
+                    }
+                    _ => nets[*c as usize].run(raw, out),
+                },
+            );
         } else {
             assert_eq!(actions.len(), n * NUM_JOINTS, "actions are [N][12]");
             self.applied.iter_mut().zip(actions.chunks_exact(NUM_JOINTS)).for_each(|(a, row)| a.copy_from_slice(row));
@@ -631,6 +652,52 @@ mod tests {
 
     fn failure(c: &mut EpisodeCounts) {
         c.episodes += 1;
+    }
+
+    /// The meta-policy's training worlds run the walk network in approach's
+    /// turn while the target is far, approach near it, scoop_toss in its
+    /// own: as the hierarchy runs them on the robot.
+    #[test]
+    fn meta_worlds_run_the_walk_network_far_from_the_target() {
+        use scoop_ppo::VecEnv as _;
+        use scoop_toss::mlp::DenseMlp;
+        use scoop_toss::model::{ModelMeta, Weights};
+        let model = |role: Role, seed| Model {
+            meta: ModelMeta::contract(role, "test"),
+            weights: Weights::F32(DenseMlp::random(&[OBS_DIM, 32, role.out_dim()], seed)),
+        };
+        let (a, st, w) = (model(Role::Approach, 1), model(Role::ScoopToss, 2), model(Role::Approach, 3));
+        let task = crate::tasks::meta::Meta::new(Default::default());
+        let mut env = TaskEnv::with_experts(task, 1, 5, &a, &st).unwrap().with_walk(Some(&w)).unwrap();
+        let mut obs = vec![0.0; OBS_DIM];
+        env.reset_all(&mut obs);
+        let mut out = scoop_ppo::StepOut::new(1, OBS_DIM, true);
+        let run = |m: &Model, o: &Observation| {
+            let mut n = PolicyNetwork::new(m, Role::Approach).unwrap();
+            let mut y = [0.0; NUM_JOINTS];
+            n.run(o, &mut y);
+            y.map(|x| x.clamp(-ACTION_CLIP, ACTION_CLIP))
+        };
+        let raw = env.experts.as_ref().unwrap().raw[0];
+        assert!(
+            scoop_toss::handover::measure(&raw).0 > scoop_toss::handover::WALK_DISTANCE,
+            "cubes start >= 0.5 m away"
+        );
+        env.step(&[1.0, -1.0], &mut out);
+        assert_eq!(env.applied[0], run(&w, &raw), "approach's turn, far: the walk network");
+        let raw = env.experts.as_ref().unwrap().raw[0];
+        env.step(&[-1.0, 1.0], &mut out);
+        let mut n = PolicyNetwork::new(&st, Role::ScoopToss).unwrap();
+        let mut y = [0.0; NUM_JOINTS];
+        n.run(&raw, &mut y);
+        assert_eq!(env.applied[0], y.map(|x| x.clamp(-ACTION_CLIP, ACTION_CLIP)), "scoop_toss's turn");
+        // Without a walk network approach runs far away too.
+        let task = crate::tasks::meta::Meta::new(Default::default());
+        let mut env = TaskEnv::with_experts(task, 1, 5, &a, &st).unwrap().with_walk(None).unwrap();
+        env.reset_all(&mut obs);
+        let raw = env.experts.as_ref().unwrap().raw[0];
+        env.step(&[1.0, -1.0], &mut out);
+        assert_eq!(env.applied[0], run(&a, &raw), "no walk network: approach");
     }
 
     #[test]

@@ -1133,13 +1133,17 @@ effect column says what each is for.
 
 /// The int8 expert files the meta-policy trains over (`--experts`, default
 /// `models`).
-fn meta_experts(settings: &RunSettings) -> Result<(Model, Model), String> {
+/// The experts' int8 files and, where the directory has one, its walk
+/// network (run beside approach as the controller runs it).
+fn meta_experts(settings: &RunSettings) -> Result<(Model, Model, Option<Model>), String> {
     let dir = settings.experts.clone().unwrap_or_else(|| PathBuf::from("models"));
+    let int8 = scoop_toss::policy::Precision::Int8;
     let load = |role: Role| {
-        let p = dir.join(scoop_toss::policy::Precision::Int8.file_name(role));
+        let p = dir.join(int8.file_name(role));
         Model::load(&p).map_err(|e| format!("{}: {e} (train and export the experts first)", p.display()))
     };
-    Ok((load(Role::Approach)?, load(Role::ScoopToss)?))
+    let walk = int8.load_walk(&dir).map_err(|e| format!("{}: {e}", dir.join(int8.walk_file_name()).display()))?;
+    Ok((load(Role::Approach)?, load(Role::ScoopToss)?, walk))
 }
 
 /// Names the experts by content hash and training, for the provenance.
@@ -1167,10 +1171,13 @@ impl PolicyTask for Meta {
     }
 
     fn make_env(settings: &RunSettings) -> Result<TaskEnv<Self>, String> {
-        let (a, s) = meta_experts(settings)?;
+        let (a, s, walk) = meta_experts(settings)?;
         let mut task = Self::from_settings(settings);
         task.experts = experts_provenance(&a, &s);
-        TaskEnv::with_experts(task, settings.num_envs, settings.seed, &a, &s)
+        if let Some(w) = &walk {
+            task.experts += &format!(", walk network {}", w.content_hash().unwrap_or_default());
+        }
+        TaskEnv::with_experts(task, settings.num_envs, settings.seed, &a, &s)?.with_walk(walk.as_ref())
     }
 
     fn restore_provenance(&mut self, settings: &RunSettings) -> Result<(), String> {
