@@ -166,10 +166,11 @@ pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model)
     }
     println!("{rows}({:.1} s)", t0.elapsed().as_secs_f32());
     let md = format!(
-        "`scoop-sim eval meta --episodes {} --objects {}` (seed {}): the paper's Table 4 protocol, {} cubes within \
+        "`scoop-sim eval meta --model {} --episodes {} --objects {}` (seed {}): the paper's Table 4 protocol, {} cubes within \
          5 m (at least 0.5 m from the base), 100 s per episode, a load counts once the cube stayed 0.5 s in the tray. \
          Time per object = time from the previous load (or the start) to this one, over the loaded objects. \
          Hierarchy through `scoop_toss::policy::HierarchicalPolicy`.\n\nMeta model: content hash {}, trained: {}.\n\n{rows}",
+        cli.model_path().display(),
         cli.episodes,
         cli.objects,
         cli.seed,
