@@ -296,16 +296,23 @@ fn in_rounds<T>(
 /// start and each hand-back from scoop_toss, with the place of the object
 /// approach then walks to (the next cube after a load, the same one after
 /// a miss). Episodes of [`TAKEOVER_EPISODE_S`] s, one per seed from `seed`
-/// on, in rounds, until `states` are kept; deterministic.
-pub fn collect_takeovers(approach: &Model, scoop_toss: &Model, states: usize, seed: u64) -> Result<StiBuffer, String> {
+/// on, in rounds, until `states` are kept; deterministic. The worlds run
+/// `solver_iterations` (the fine-tune's own physics, so a resumed run
+/// rebuilds this buffer).
+pub fn collect_takeovers(
+    approach: &Model,
+    scoop_toss: &Model,
+    states: usize,
+    seed: u64,
+    solver_iterations: usize,
+) -> Result<StiBuffer, String> {
     use rayon::prelude::*;
     use scoop_toss::policy::Expert;
     let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| e.to_string())?;
     let st = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| e.to_string())?;
     let mut cfg = crate::serve::collect_scene(10);
     cfg.episode.timeout = TAKEOVER_EPISODE_S;
-    // The training worlds' physics, so a resumed run rebuilds this buffer.
-    cfg.solver_iterations = crate::model::SOLVER_ITERATIONS;
+    cfg.solver_iterations = solver_iterations;
     let episode = |s: u64| {
         let (mut a, mut st) = (a.clone(), st.clone());
         let mut selector = scoop_toss::handover::Handover::new(Default::default());
@@ -496,7 +503,7 @@ mod tests {
         let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/handover");
         let load = |r: Role| Model::load(models.join(format!("{}.f32.safetensors", r.name()))).expect("shipped model");
         let (a, st) = (load(Role::Approach), load(Role::ScoopToss));
-        let b = collect_takeovers(&a, &st, 6, 7).expect("take-overs");
+        let b = collect_takeovers(&a, &st, 6, 7, crate::model::SOLVER_ITERATIONS).expect("take-overs");
         assert_eq!(b.takeovers.len(), 6);
         assert!(b.states.is_empty() && b.worlds.is_empty());
         let first = &b.takeovers[0];
@@ -504,7 +511,7 @@ mod tests {
         assert_eq!(first.robot, w.robot_snapshot(), "the first take-over is the episode's start");
         assert_eq!(Some(first.target), w.target().map(|i| w.object_position(i)));
         assert!(b.takeovers.iter().any(|t| t.robot != first.robot), "hand-backs too");
-        assert_eq!(collect_takeovers(&a, &st, 6, 7).expect("again"), b);
+        assert_eq!(collect_takeovers(&a, &st, 6, 7, crate::model::SOLVER_ITERATIONS).expect("again"), b);
     }
 
     /// Arrival worlds: exactly as many as asked, the same for the same

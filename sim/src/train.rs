@@ -71,7 +71,7 @@ pub trait PolicyTask: Task + Sized {
             (Some(_), None) => return Err(format!("{}: --sti-arrival needs approach as the STI source", Self::NAME)),
             (None, Some(a)) if role == Role::ScoopToss => {
                 let approach = Model::load(a).map_err(|e| format!("--sti-takeover {}: {e}", a.display()))?;
-                crate::sti::collect_takeovers(&approach, &model, n, settings.seed)?
+                crate::sti::collect_takeovers(&approach, &model, n, settings.seed, settings.solver_iterations)?
             }
             (None, Some(_)) => {
                 return Err(format!("{}: --sti-takeover needs scoop_toss as the STI source", Self::NAME));
