@@ -22,6 +22,13 @@ use crate::policy::Expert;
 /// without.
 pub const WALK_DISTANCE: f32 = 0.3;
 
+/// Whether approach's turn goes to the walk network here: the target lies
+/// farther than [`WALK_DISTANCE`] from the ready point. The one rule the
+/// hierarchy and the meta-policy's training worlds both follow.
+pub fn walk_turn(obs: &Observation) -> bool {
+    measure(obs).0 > WALK_DISTANCE
+}
+
 /// When approach hands over, and for how long scoop_toss then runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HandoverRule {

@@ -292,6 +292,14 @@ impl HierarchicalPolicy {
         })
     }
 
+    /// Replaces the meta-policy network (`meta` in `precision`, see
+    /// [`PolicyNetwork::with_precision`]); the experts, the walk network and
+    /// the selector stay.
+    pub fn set_meta(&mut self, meta: &Model, precision: Precision) -> Result<(), ModelError> {
+        self.meta = PolicyNetwork::with_precision(meta, Role::Meta, precision)?;
+        Ok(())
+    }
+
     /// Loads `meta`, `approach` and `scoop_toss` files of one precision from
     /// a directory (see [`Precision::file_name`]).
     pub fn load_dir(dir: impl AsRef<Path>, precision: Precision) -> Result<Self, ModelError> {
@@ -336,8 +344,7 @@ impl HierarchicalPolicy {
         let mut action = [0.0f32; NUM_JOINTS];
         match (expert, &mut self.walk) {
             (Expert::Approach, Some(walk))
-                if !matches!(selection, Selection::Forced(_))
-                    && crate::handover::measure(obs).0 > crate::handover::WALK_DISTANCE =>
+                if !matches!(selection, Selection::Forced(_)) && crate::handover::walk_turn(obs) =>
             {
                 walk.run(obs, &mut action)
             }

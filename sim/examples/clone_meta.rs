@@ -24,7 +24,7 @@ use scoop_sim::eval_meta::{MetaSummary, run_episodes};
 use scoop_toss::handover::{Handover, HandoverRule};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::OBS_DIM;
-use scoop_toss::policy::{Expert, HierarchicalPolicy, PolicyNetwork, Precision, Selection};
+use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
 
 #[derive(Parser)]
 struct Args {
@@ -56,21 +56,10 @@ struct Args {
     start_copies: usize,
 }
 
-fn load(dir: &str, precision: Precision, role: Role) -> Model {
-    let p = std::path::Path::new(dir).join(precision.file_name(role));
-    Model::load(&p).unwrap_or_else(|e| {
-        eprintln!("{}: {e}", p.display());
-        std::process::exit(1)
-    })
-}
-
-/// The directory's experts (and walk network, as the controller loads it)
-/// under the given meta model.
-fn hierarchy(dir: &str, meta: &Model, precision: Precision) -> HierarchicalPolicy {
-    let (ap, st) = (load(dir, precision, Role::Approach), load(dir, precision, Role::ScoopToss));
-    let mut p = HierarchicalPolicy::with_precision(meta, &ap, &st, precision).expect("experts");
-    let walk = precision.load_walk(std::path::Path::new(dir)).expect("walk network");
-    p.set_walk(walk.map(|m| PolicyNetwork::with_precision(&m, Role::Approach, precision).expect("walk network")));
+/// `policy` with its meta network replaced by `meta`.
+fn with_meta(policy: &HierarchicalPolicy, meta: &Model, precision: Precision) -> HierarchicalPolicy {
+    let mut p = policy.clone();
+    p.set_meta(meta, precision).expect("a meta model");
     p
 }
 
@@ -119,8 +108,15 @@ fn record(
 fn main() {
     let a = Args::parse();
     let t = std::time::Instant::now();
-    let shipped_meta = load(&a.experts, Precision::Int8, Role::Meta);
-    let mut policy = hierarchy(&a.experts, &shipped_meta, Precision::Int8);
+    // The directory's experts and walk network, as the controller loads them.
+    let experts = |p| {
+        HierarchicalPolicy::load_dir(&a.experts, p).unwrap_or_else(|e| {
+            eprintln!("{}: {e}", a.experts);
+            std::process::exit(1)
+        })
+    };
+    let (hf, hq) = (experts(Precision::F32), experts(Precision::Int8));
+    let mut policy = hq.clone();
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
     let mut mlp = scoop_ppo::mlp::Mlp::new(&[OBS_DIM, 256, 128, 64, 2], &mut rng);
@@ -160,20 +156,15 @@ fn main() {
         let scales = scoop_sim::rl::training_scales();
         scoop_sim::train::export_models(Role::Meta, &mlp.to_dense(), &scales, &prov, out).expect("write the meta");
         let m = Model::load(out.join(Precision::Int8.file_name(Role::Meta))).expect("written");
-        policy = hierarchy(&a.experts, &m, Precision::Int8);
+        policy = with_meta(&hq, &m, Precision::Int8);
     }
     let mf = Model::load(out.join(Precision::F32.file_name(Role::Meta))).expect("written");
     let mq = Model::load(out.join(Precision::Int8.file_name(Role::Meta))).expect("written");
-    let shipped_f32 = load(&a.experts, Precision::F32, Role::Meta);
     for (name, policy, selection) in [
-        ("hand-over selector, f32 experts", hierarchy(&a.experts, &shipped_f32, Precision::F32), Selection::Handover),
-        (
-            "hand-over selector, int8 experts",
-            hierarchy(&a.experts, &shipped_meta, Precision::Int8),
-            Selection::Handover,
-        ),
-        ("cloned meta f32", hierarchy(&a.experts, &mf, Precision::F32), Selection::Meta),
-        ("cloned meta int8", hierarchy(&a.experts, &mq, Precision::Int8), Selection::Meta),
+        ("hand-over selector, f32 experts", hf.clone(), Selection::Handover),
+        ("hand-over selector, int8 experts", hq.clone(), Selection::Handover),
+        ("cloned meta f32", with_meta(&hf, &mf, Precision::F32), Selection::Meta),
+        ("cloned meta int8", with_meta(&hq, &mq, Precision::Int8), Selection::Meta),
     ] {
         let s = MetaSummary::of(&run_episodes(&policy, selection, a.objects, a.eval_episodes, 900));
         println!(

@@ -114,31 +114,26 @@ impl MetaSummary {
 /// Runs `scoop-sim eval meta`.
 pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model) -> Result<(), String> {
     let dir = cli.model_path().parent().map(std::path::Path::to_path_buf).unwrap_or_default();
-    let experts = |precision: Precision| -> Result<(Model, Model), String> {
+    // The directory's experts and walk network under `meta`, as the
+    // controller loads them.
+    let hierarchy = |meta: &Model, precision: Precision| -> Result<HierarchicalPolicy, String> {
         let load = |role| {
             let p = dir.join(precision.file_name(role));
             Model::load(&p).map_err(|e| format!("{}: {e}", p.display()))
         };
-        Ok((load(Role::Approach)?, load(Role::ScoopToss)?))
+        let mut h = HierarchicalPolicy::new(meta, &load(Role::Approach)?, &load(Role::ScoopToss)?)
+            .map_err(|e| e.to_string())?;
+        let walk = precision
+            .load_walk(&dir)
+            .map_err(|e| format!("{}: {e}", dir.join(precision.walk_file_name()).display()))?;
+        h.set_walk(
+            walk.map(|m| PolicyNetwork::with_precision(&m, Role::Approach, precision))
+                .transpose()
+                .map_err(|e| e.to_string())?,
+        );
+        Ok(h)
     };
-    let (af, sf) = experts(Precision::F32)?;
-    let (aq, sq) = experts(Precision::Int8)?;
-    // The directory's walk network beside approach, as the controller loads it.
-    let walks = [Precision::F32, Precision::Int8].map(|p| {
-        p.load_walk(&dir)
-            .map_err(|e| format!("{}: {e}", dir.join(p.walk_file_name()).display()))?
-            .map(|m| PolicyNetwork::with_precision(&m, Role::Approach, p).map_err(|e| e.to_string()))
-            .transpose()
-    });
-    let [wf, wq] = walks;
-    let (wf, wq) = (wf?, wq?);
-    let with_walk = |meta: &Model, ap: &Model, st: &Model, walk: &Option<PolicyNetwork>| {
-        let mut h = HierarchicalPolicy::new(meta, ap, st).map_err(|e| e.to_string())?;
-        h.set_walk(walk.clone());
-        Ok::<_, String>(h)
-    };
-    let hf = with_walk(meta_f32, &af, &sf, &wf)?;
-    let hq = with_walk(meta_int8, &aq, &sq, &wq)?;
+    let (hf, hq) = (hierarchy(meta_f32, Precision::F32)?, hierarchy(meta_int8, Precision::Int8)?);
     let mut variants: Vec<(String, HierarchicalPolicy, HierarchicalPolicy, Selection)> = vec![
         ("meta".into(), hf.clone(), hq.clone(), Selection::Meta),
         ("hand-over selector".into(), hf.clone(), hq.clone(), Selection::Handover),
@@ -150,8 +145,9 @@ pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model)
         let m = Model::load(path).map_err(|e| format!("{path}: {e}"))?;
         let obs = scoop_toss::model::quantize::synthetic_observations(2000, 0);
         let q = scoop_toss::model::quantize::quantize_model(&m, &obs).map_err(|e| e.to_string())?;
-        let a = with_walk(&m, &af, &sf, &wf)?;
-        let b = with_walk(&q, &aq, &sq, &wq)?;
+        let (mut a, mut b) = (hf.clone(), hq.clone());
+        a.set_meta(&m, Precision::F32).map_err(|e| e.to_string())?;
+        b.set_meta(&q, Precision::Int8).map_err(|e| e.to_string())?;
         variants.push((name.to_string(), a, b, Selection::Meta));
     }
     let t0 = std::time::Instant::now();

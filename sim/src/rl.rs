@@ -477,12 +477,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             self.applied.par_iter_mut().zip(&e.raw).zip(&chosen).for_each_init(
                 || (e.nets.clone(), e.walk.clone()),
                 |(nets, walk), ((out, raw), c)| match walk {
-                    Some(w)
-                        if *c == Expert::Approach
-                            && scoop_toss::handover::measure(raw).0 > scoop_toss::handover::WALK_DISTANCE =>
-                    {
-                        w.run(raw, out)
-                    }
+                    Some(w) if *c == Expert::Approach && scoop_toss::handover::walk_turn(raw) => w.run(raw, out),
                     _ => nets[*c as usize].run(raw, out),
                 },
             );
@@ -679,10 +674,7 @@ mod tests {
             y.map(|x| x.clamp(-ACTION_CLIP, ACTION_CLIP))
         };
         let raw = env.experts.as_ref().unwrap().raw[0];
-        assert!(
-            scoop_toss::handover::measure(&raw).0 > scoop_toss::handover::WALK_DISTANCE,
-            "cubes start >= 0.5 m away"
-        );
+        assert!(scoop_toss::handover::walk_turn(&raw), "cubes start >= 0.5 m away");
         env.step(&[1.0, -1.0], &mut out);
         assert_eq!(env.applied[0], run(&w, &raw), "approach's turn, far: the walk network");
         let raw = env.experts.as_ref().unwrap().raw[0];
