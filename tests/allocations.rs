@@ -153,7 +153,7 @@ fn controller_ticks_and_recording_allocate_nothing() {
             let teleop = TeleopMsg::IDLE;
             let cmd = c.tick(&TickInput { state: &s, objects: &objects, teleop: &teleop });
             ran += (cmd.expert != 255) as u32;
-            rec.record(&Record { tick: seq, state: s, objects, teleop, cmd }).unwrap();
+            rec.record(&Record { tick: seq, state: s, objects, teleop, cmd, latency_ns: 0 }).unwrap();
         }
         ran
     });

@@ -251,7 +251,7 @@ fn record_and_replay_are_bit_identical() {
         s.gyro[2] = 0.3 * (seq as f32 * 0.05).cos();
         let teleop = TeleopMsg::IDLE;
         let cmd = c.tick(&scoop_toss::controller::TickInput { state: &s, objects: &o, teleop: &teleop });
-        rec.record(&Record { tick: seq, state: s, objects: o, teleop, cmd }).unwrap();
+        rec.record(&Record { tick: seq, state: s, objects: o, teleop, cmd, latency_ns: 0 }).unwrap();
         outputs.push(cmd);
     }
     rec.flush().unwrap();

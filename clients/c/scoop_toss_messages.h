@@ -1,8 +1,8 @@
 /* scoop-toss message layouts for C and C++ peers (little-endian, packed by
  * their explicit padding fields). Generated from src/messages.rs by
- * tests/c_header.rs: do not edit; `SCOOP_BLESS=1 cargo test --test c_header`
- * rewrites it. The field meanings, services and codes are in the README,
- * "Pairing a robot side". */
+ * tests/peer_bindings.rs: do not edit; `SCOOP_BLESS=1 cargo test --test
+ * peer_bindings` rewrites it. The field meanings, services and codes are
+ * in the README, "Pairing a robot side". */
 #ifndef SCOOP_TOSS_MESSAGES_H
 #define SCOOP_TOSS_MESSAGES_H
 

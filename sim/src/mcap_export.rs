@@ -1,15 +1,15 @@
 //! Flight recordings (`scoop_toss::controller::recorder`) as MCAP files, the
 //! container Foxglove and the other robotics log tools open: one channel per
 //! message of a tick, JSON-encoded with a JSON schema, so a reader plots
-//! joint targets, states, modes and faults over time without this project's
-//! types.
+//! joint targets, states, modes, faults and the controller's tick latency
+//! over time without this project's types.
 //!
 //! | topic | from | fields |
 //! |---|---|---|
 //! | `/robot/state` | `RobotStateMsg` | sequence, timestamp_ns, orientation (w x y z), gyro, accel, q, dq, tau_est, status |
 //! | `/robot/objects` | `ObjectsMsg` | sequence, timestamp_ns, objects (position, collected) |
 //! | `/robot/teleop` | `TeleopMsg` | sequence, mode_request, scoop_button, stick |
-//! | `/controller/joint_cmd` | `JointCmdMsg` | sequence, state_sequence, q_target, kp, kd, expert, mode, fault_flags |
+//! | `/controller/joint_cmd` | `JointCmdMsg` | sequence, state_sequence, q_target, kp, kd, expert, mode, fault_flags, latency_ns (the tick's, from the record) |
 //!
 //! A message's log time is its tick times the 20 ms control period (a
 //! recording's own clock, deterministic); its publish time is the state's
@@ -110,7 +110,7 @@ pub fn bodies(r: &Record) -> [Value; 4] {
         json!({"sequence": t.sequence, "mode_request": t.mode_request, "scoop_button": t.scoop_button, "stick": t.stick}),
         json!({
             "sequence": c.sequence, "state_sequence": c.state_sequence, "q_target": c.q_target, "kp": c.kp,
-            "kd": c.kd, "expert": c.expert, "mode": c.mode, "fault_flags": c.fault_flags,
+            "kd": c.kd, "expert": c.expert, "mode": c.mode, "fault_flags": c.fault_flags, "latency_ns": r.latency_ns,
         }),
     ]
 }
@@ -131,7 +131,7 @@ fn schema(topic: &str) -> Value {
         "/robot/teleop" => json!({"sequence": int, "mode_request": int, "scoop_button": int, "stick": arr(2)}),
         _ => json!({
             "sequence": int, "state_sequence": int, "q_target": arr(12), "kp": arr(12), "kd": arr(12),
-            "expert": int, "mode": int, "fault_flags": int,
+            "expert": int, "mode": int, "fault_flags": int, "latency_ns": int,
         }),
     };
     json!({"type": "object", "title": schema_name(topic), "properties": props})

@@ -23,7 +23,7 @@ fn a_recording_exports_to_mcap_and_reads_back() {
         cmd.q_target[0] = -0.1;
         cmd.expert = (tick % 2) as u8;
         cmd.fault_flags = if tick == 17 { 4 } else { 0 };
-        rec.record(&Record { tick, state, objects, teleop: TeleopMsg::IDLE, cmd }).unwrap();
+        rec.record(&Record { tick, state, objects, teleop: TeleopMsg::IDLE, cmd, latency_ns: 1000 + tick }).unwrap();
     }
     rec.flush().unwrap();
     drop(rec);
@@ -50,6 +50,7 @@ fn a_recording_exports_to_mcap_and_reads_back() {
     let cmd = &by_topic["/controller/joint_cmd"];
     assert_eq!(cmd[16].1["fault_flags"], 4);
     assert_eq!(cmd[16].1["state_sequence"], 17);
+    assert_eq!(cmd[16].1["latency_ns"], 1017, "the tick's latency rides with its command");
     let objects = &by_topic["/robot/objects"][0].1["objects"];
     assert_eq!(objects.as_array().unwrap().len(), 2, "only the valid entries");
     assert_eq!(objects[1]["collected"], true);

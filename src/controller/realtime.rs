@@ -346,7 +346,7 @@ pub fn run(controller: &mut Controller, cfg: &LoopConfig) -> Result<Summary, Ipc
             tele_window.record(ns);
         }
         ticks += 1;
-        side.record(Record { tick: ticks, state: input_state, objects, teleop, cmd });
+        side.record(Record { tick: ticks, state: input_state, objects, teleop, cmd, latency_ns: ns });
         if cfg.sync == Sync::FreeRun {
             deadline_misses += deadline.next_after_tick();
         }

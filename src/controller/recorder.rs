@@ -5,13 +5,17 @@
 //!
 //! ```text
 //! magic    8 bytes  "SCOOPREC"
-//! version  u32      1
+//! version  u32      2
 //! hlen     u32      length of the JSON header that follows
 //! header   hlen bytes of UTF-8 JSON: {"layout_version", "record_size", "mode",
 //!          "auto_start", "models": {"meta", "approach", "scoop_toss"} (content hashes)}
-//! records  until EOF, each `record_size` (704) bytes:
+//! records  until EOF, each `record_size` (712) bytes:
 //!          tick u64 | RobotStateMsg (208) | ObjectsMsg (280) | TeleopMsg (32) | JointCmdMsg (176)
+//!          | latency_ns u64 (the tick's latency: state in hand -> command published)
 //! ```
+//!
+//! Version 1 files (704-byte records without the latency) read with a
+//! latency of 0.
 //!
 //! Each message is its `#[repr(C)]` bytes as documented in
 //! [`crate::messages`]; e.g. in Python `numpy.fromfile(f, dtype=..., offset=16 + hlen)`
@@ -28,13 +32,15 @@ use crate::messages::{JointCmdMsg, LAYOUT_VERSION, ObjectsMsg, RobotStateMsg, Te
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"SCOOPREC";
 /// Format version.
-pub const VERSION: u32 = 1;
-/// Bytes per record.
-pub const RECORD_SIZE: usize = 8
+pub const VERSION: u32 = 2;
+/// Bytes per record of version 1 (no latency field).
+pub const RECORD_SIZE_V1: usize = 8
     + core::mem::size_of::<RobotStateMsg>()
     + core::mem::size_of::<ObjectsMsg>()
     + core::mem::size_of::<TeleopMsg>()
     + core::mem::size_of::<JointCmdMsg>();
+/// Bytes per record.
+pub const RECORD_SIZE: usize = RECORD_SIZE_V1 + 8;
 
 /// The JSON header.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -118,6 +124,9 @@ pub struct Record {
     pub teleop: TeleopMsg,
     /// Command output.
     pub cmd: JointCmdMsg,
+    /// The tick's latency, ns: state in hand -> command published (0: not
+    /// measured, or a version 1 file).
+    pub latency_ns: u64,
 }
 
 /// Appends records to a file through a buffer; no allocation per record.
@@ -143,7 +152,8 @@ impl Recorder {
         self.out.write_all(bytes_of(&r.state))?;
         self.out.write_all(bytes_of(&r.objects))?;
         self.out.write_all(bytes_of(&r.teleop))?;
-        self.out.write_all(bytes_of(&r.cmd))
+        self.out.write_all(bytes_of(&r.cmd))?;
+        self.out.write_all(&r.latency_ns.to_le_bytes())
     }
 
     /// Flushes buffered records to the file.
@@ -183,9 +193,10 @@ pub fn read(path: impl AsRef<Path>) -> Result<(Header, Vec<Record>), RecordingEr
     let mut fixed = [0u8; 16];
     f.read_exact(&mut fixed)?;
     let version = u32::from_le_bytes(fixed[8..12].try_into().expect("4 bytes"));
-    if &fixed[..8] != MAGIC || version != VERSION {
+    if &fixed[..8] != MAGIC || !(1..=VERSION).contains(&version) {
         return Err(RecordingError::Format(version));
     }
+    let record_size = if version == 1 { RECORD_SIZE_V1 } else { RECORD_SIZE };
     let hlen = u32::from_le_bytes(fixed[12..16].try_into().expect("4 bytes")) as usize;
     if hlen > 1 << 20 {
         return Err(RecordingError::Header(format!("header length {hlen} is implausible")));
@@ -193,13 +204,13 @@ pub fn read(path: impl AsRef<Path>) -> Result<(Header, Vec<Record>), RecordingEr
     let mut json = vec![0u8; hlen];
     f.read_exact(&mut json)?;
     let header: Header = serde_json::from_slice(&json).map_err(|e| RecordingError::Header(e.to_string()))?;
-    if header.layout_version != LAYOUT_VERSION || header.record_size != RECORD_SIZE {
+    if header.layout_version != LAYOUT_VERSION || header.record_size != record_size {
         return Err(RecordingError::Layout { found: header.layout_version, size: header.record_size });
     }
     let mut data = Vec::new();
     f.read_to_end(&mut data)?;
     let records = data
-        .chunks_exact(RECORD_SIZE)
+        .chunks_exact(record_size)
         .map(|b| {
             let (s, o, t) =
                 (8, 8 + size_of::<RobotStateMsg>(), 8 + size_of::<RobotStateMsg>() + size_of::<ObjectsMsg>());
@@ -210,6 +221,9 @@ pub fn read(path: impl AsRef<Path>) -> Result<(Header, Vec<Record>), RecordingEr
                 objects: from_bytes(&b[o..]),
                 teleop: from_bytes(&b[t..]),
                 cmd: from_bytes(&b[c..]),
+                latency_ns: b
+                    .get(RECORD_SIZE_V1..RECORD_SIZE)
+                    .map_or(0, |l| u64::from_le_bytes(l.try_into().expect("8 bytes"))),
             }
         })
         .collect();
@@ -217,3 +231,64 @@ pub fn read(path: impl AsRef<Path>) -> Result<(Header, Vec<Record>), RecordingEr
 }
 
 use core::mem::size_of;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn record(tick: u64) -> Record {
+        let mut cmd = JointCmdMsg::ZERO;
+        cmd.state_sequence = tick;
+        Record {
+            tick,
+            state: RobotStateMsg::ZERO,
+            objects: ObjectsMsg::EMPTY,
+            teleop: TeleopMsg::IDLE,
+            cmd,
+            latency_ns: 25_000 + tick,
+        }
+    }
+
+    #[test]
+    fn records_read_back_with_their_latency() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.rec");
+        let mut r = Recorder::create(&path, &Header::new("auto", true, Default::default(), "int8")).unwrap();
+        for t in 1..=3 {
+            r.record(&record(t)).unwrap();
+        }
+        r.flush().unwrap();
+        let (h, back) = read(&path).unwrap();
+        assert_eq!(h.record_size, RECORD_SIZE);
+        assert_eq!(back, (1..=3).map(record).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_version_1_recording_reads_with_no_latency() {
+        // Version 1: the same header and records without the latency field.
+        let header = Header { record_size: RECORD_SIZE_V1, ..Header::new("auto", true, Default::default(), "f32") };
+        let json = serde_json::to_vec(&header).unwrap();
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend(1u32.to_le_bytes());
+        bytes.extend((json.len() as u32).to_le_bytes());
+        bytes.extend(&json);
+        for t in 1..=2u64 {
+            let r = record(t);
+            bytes.extend(t.to_le_bytes());
+            bytes.extend(bytes_of(&r.state));
+            bytes.extend(bytes_of(&r.objects));
+            bytes.extend(bytes_of(&r.teleop));
+            bytes.extend(bytes_of(&r.cmd));
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("v1.rec");
+        std::fs::write(&path, bytes).unwrap();
+        let (_, back) = read(&path).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[1], Record { latency_ns: 0, ..record(2) });
+        let mut bad = std::fs::read(&path).unwrap();
+        bad[8] = 3;
+        std::fs::write(&path, bad).unwrap();
+        assert!(matches!(read(&path), Err(RecordingError::Format(3))));
+    }
+}

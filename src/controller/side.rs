@@ -338,6 +338,7 @@ mod tests {
             objects: ObjectsMsg::EMPTY,
             teleop: TeleopMsg::IDLE,
             cmd: JointCmdMsg::ZERO,
+            latency_ns: 10 * tick,
         }
     }
 
