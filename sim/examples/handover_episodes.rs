@@ -96,12 +96,16 @@ struct Args {
     /// (`EpisodeConfig::down_limit`; default the main job's, 1 s).
     #[arg(long)]
     down_limit: Option<f32>,
+    /// After a hand-back, hold the default pose while the trunk is tilted
+    /// over DEG degrees, for at most TICKS ticks, before approach runs.
+    #[arg(long, value_names = ["DEG", "TICKS"], num_args = 2)]
+    settle: Option<Vec<f32>>,
 }
 
 /// One episode: its events, objects loaded, hand-overs, hand-backs (the
 /// switches from scoop_toss to approach), steps, and the fall (the expert
 /// that ran, steps since the last switch).
-type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>, Split);
+type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>, Split, Vec<(f32, f32, bool)>);
 
 /// Approach's ticks by the target's distance from the ready point (over
 /// 0.3 m, 0.15-0.3, 0.045-0.15, closer), scoop_toss's ticks, and the ticks
@@ -281,9 +285,21 @@ fn main() {
                 a.walk.as_ref().map(|p| scoop_sim::load_network(p, Role::Approach, Precision::F32).expect("walk model"));
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
             let mut split = Split::default();
+            // The fall's context: the ready-point distance at the last tick
+            // and the largest tilt (deg) over the last second's ticks.
+            let (mut last_d, mut tilts) = (0f32, std::collections::VecDeque::with_capacity(51));
+            // Each hand-back's tilt (deg) and angular speed (rad/s), and
+            // whether a fall came within 3 s of it.
+            let mut backs: Vec<(f32, f32, bool)> = Vec::new();
             while info.done.is_none() {
                 let mut step = policy.step(&info.observation, selection);
                 let (d, _, _) = scoop_toss::handover::measure(&info.observation);
+                last_d = d;
+                let g = &info.observation.0[scoop_toss::observation::GRAVITY];
+                tilts.push_back((-g[2]).clamp(-1.0, 1.0).acos().to_degrees());
+                if tilts.len() > 50 {
+                    tilts.pop_front();
+                }
                 if step.expert == Expert::ScoopToss {
                     split.scoop_toss += 1;
                 } else {
@@ -319,12 +335,23 @@ fn main() {
                         );
                     } else {
                         handbacks += 1;
+                        let w = &info.observation.0[scoop_toss::observation::ANGULAR_VELOCITY];
+                        let tilt = tilts.back().copied().unwrap_or(0.0);
+                        backs.push((tilt, (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt(), false));
                         let got = info.metrics.loaded_objects > loads_at_start;
                         let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
                         story += &format!(" {t:.1}s {} (pose {pose:.2});", if got { "loaded" } else { "missed" });
                     }
                     last = step.expert;
                     since = 0;
+                }
+                if let Some(v) = &a.settle
+                    && step.expert == Expert::Approach
+                    && handbacks > 0
+                    && (since as f32) < v[1]
+                    && tilts.back().is_some_and(|&t| t > v[0])
+                {
+                    step.action = [0.0; NUM_JOINTS];
                 }
                 if a.trace == Some(e) && k % a.trace_every == 0 {
                     let p = w.trunk_pose();
@@ -362,16 +389,27 @@ fn main() {
                 since += 1;
             }
             let fell = info.metrics.fell.then_some((last, since));
-            if let Some((e, s)) = fell {
-                story += &format!(" {:.1}s FELL ({}, {s} steps after the switch)", k as f32 * CONTROL_DT, e.name());
+            if let (Some((Expert::Approach, s)), Some(b)) = (fell, backs.last_mut())
+                && s <= 150
+            {
+                b.2 = true;
             }
-            (story, info.metrics.loaded_objects, handovers, handbacks, k as u32, fell, split)
+            if let Some((e, s)) = fell {
+                let who = if e == Expert::Approach && last_d > scoop_toss::handover::WALK_DISTANCE { "walk" } else { "close" };
+                let first = tilts.front().copied().unwrap_or(0.0);
+                story += &format!(
+                    " {:.1}s FELL ({}, {s} steps after the switch; {who}, ready-point distance {last_d:.2} m, tilt {first:.0} deg 1 s before)",
+                    k as f32 * CONTROL_DT,
+                    e.name()
+                );
+            }
+            (story, info.metrics.loaded_objects, handovers, handbacks, k as u32, fell, split, backs)
         })
         .collect();
     // The switch test: falls within 1 s (50 steps) of a switch, by the
     // expert switched to.
     let (mut falls, mut soon) = ([0u32; 2], [0u32; 2]);
-    for (e, (story, loaded, handovers, handbacks, steps, fell, _)) in stories.iter().enumerate() {
+    for (e, (story, loaded, handovers, handbacks, steps, fell, _, _)) in stories.iter().enumerate() {
         println!("episode {e}: {loaded} loaded, {handovers} hand-overs, {:.1} s:{story}", *steps as f32 * CONTROL_DT);
         if let Some((x, since)) = fell {
             falls[*x as usize] += 1;
@@ -394,6 +432,17 @@ fn main() {
         "switch test: {handovers} switches approach -> scoop_toss, {} falls within 1 s; {handbacks} switches scoop_toss -> approach, {} falls within 1 s",
         soon[1], soon[0]
     );
+    // Falls within 3 s of a hand-back by the hand-back's tilt.
+    let bands = [0.0f32, 5.0, 10.0, 15.0, 20.0, 30.0, 180.0];
+    let mut by = vec![(0u32, 0u32); bands.len() - 1];
+    for (tilt, _, fell) in stories.iter().flat_map(|s| s.7.iter()) {
+        let i = bands.windows(2).position(|b| *tilt >= b[0] && *tilt < b[1]).unwrap_or(0);
+        by[i].0 += 1;
+        by[i].1 += u32::from(*fell);
+    }
+    let row: Vec<String> =
+        bands.windows(2).zip(&by).map(|(b, (n, f))| format!("{:.0}-{:.0} deg: {f}/{n}", b[0], b[1])).collect();
+    println!("falls within 3 s of a hand-back, by the trunk's tilt at it: {}", row.join(", "));
     if a.time_split {
         let mut all = Split::default();
         for s in &stories {

@@ -371,6 +371,11 @@ pub struct RunSettings {
     #[arg(long, value_names = ["HEIGHT", "PER_CM"], num_args = 2)]
     #[serde(default)]
     pub height_limit: Option<Vec<f32>>,
+    /// Option (approach): reward subtracted per step times sin^2 of the
+    /// trunk's tilt (before the dt scale; paper: 0).
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub tilt_penalty: f32,
     /// Option: domain randomisation with the standard ranges
     /// (`dynamics::Randomization::standard`: foot friction 0.4-1.25, trunk
     /// mass x0.8-1.2, payload 0-0.5 kg, motor strength and gains x0.9-1.1,
@@ -491,6 +496,7 @@ impl RunSettings {
                 airborne: self.airborne_penalty,
                 max_height: self.height_limit.as_deref().and_then(|h| h.first().copied()),
                 per_cm: self.height_limit.as_deref().and_then(|h| h.get(1).copied()).unwrap_or(0.0),
+                tilt: self.tilt_penalty,
             },
             ..ApproachOptions::default()
         }

@@ -155,6 +155,7 @@ fn tiny() -> RunSettings {
         domain_randomization: false,
         airborne_penalty: 0.0,
         height_limit: None,
+        tilt_penalty: 0.0,
         dr_friction: None,
         dr_mass: None,
         dr_payload: None,

@@ -218,6 +218,12 @@ pub struct GaitPenalty {
     /// Reward subtracted per step per cm above `max_height` (before the dt
     /// scale).
     pub per_cm: f32,
+    /// Reward subtracted per step times sin^2 of the trunk's tilt (the
+    /// squared horizontal part of the gravity in the base frame, legged_gym's
+    /// orientation term; before the dt scale). The walk network falls most
+    /// after a hand-back with the trunk tilted: a level trunk is the dense
+    /// signal the sparse fall penalty lacks.
+    pub tilt: f32,
 }
 
 impl GaitPenalty {
@@ -230,8 +236,18 @@ impl GaitPenalty {
         if let Some(h) = self.max_height {
             p += self.per_cm * (100.0 * (world.trunk_pose().translation.z - h)).max(0.0);
         }
+        if self.tilt > 0.0 {
+            p += self.tilt * tilt_sin2(world.trunk_pose().rotation);
+        }
         p
     }
+}
+
+/// sin^2 of a trunk's tilt from the vertical: the squared horizontal part
+/// of the world's up axis seen from the trunk.
+pub fn tilt_sin2(rotation: rapier3d::math::Rotation) -> f32 {
+    let up = rotation.inverse() * rapier3d::math::Vec3::Z;
+    up.x * up.x + up.y * up.y
 }
 
 impl Default for ApproachOptions {
@@ -604,10 +620,11 @@ impl Task for Approach {
             String::new()
         } else {
             format!(
-                ", gait penalty: {} per airborne step, {} per cm of trunk above {}",
+                ", gait penalty: {} per airborne step, {} per cm of trunk above {}, {} x sin^2(tilt) per step",
                 g.airborne,
                 g.per_cm,
-                g.max_height.map_or("-".into(), |h| format!("{h} m"))
+                g.max_height.map_or("-".into(), |h| format!("{h} m")),
+                g.tilt
             )
         };
         format!(
@@ -835,7 +852,7 @@ mod arrival_tests {
 
     #[test]
     fn gait_penalty_charges_a_trunk_in_the_air() {
-        let g = GaitPenalty { airborne: 2.0, max_height: Some(0.36), per_cm: 0.5 };
+        let g = GaitPenalty { airborne: 2.0, max_height: Some(0.36), per_cm: 0.5, tilt: 0.0 };
         // Spawned 0.6 m up: no foot touches the ground yet.
         let high = crate::world::World::new(SceneConfig { start_height: 0.6, ..SceneConfig::default() }, 1);
         let want = 2.0 + 0.5 * 100.0 * (0.6 - 0.36);
@@ -844,5 +861,17 @@ mod arrival_tests {
         crate::scripted::settle(&mut standing, 25);
         assert_eq!(g.of(&standing), 0.0, "standing on four feet below the limit");
         assert_eq!(GaitPenalty::default().of(&high), 0.0, "off by default");
+        let level = GaitPenalty { tilt: 10.0, ..GaitPenalty::default() };
+        assert!(level.of(&standing) < 0.05, "a standing trunk is about level: {}", level.of(&standing));
+    }
+
+    #[test]
+    fn tilt_term_is_sin_squared_of_the_tilt_whatever_the_heading() {
+        use rapier3d::math::Rotation;
+        let rolled = Rotation::from_rotation_z(1.2) * Rotation::from_rotation_x(30f32.to_radians());
+        assert!((tilt_sin2(rolled) - 0.25).abs() < 1e-5, "{}", tilt_sin2(rolled));
+        assert!(tilt_sin2(Rotation::from_rotation_z(2.0)).abs() < 1e-6, "yaw alone is no tilt");
+        let pitched = Rotation::from_rotation_y(-45f32.to_radians());
+        assert!((tilt_sin2(pitched) - 0.5).abs() < 1e-5);
     }
 }
