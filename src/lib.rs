@@ -29,6 +29,7 @@ pub mod messages;
 pub mod mlp;
 pub mod model;
 pub mod observation;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod policy;
 pub mod robot;

@@ -291,6 +291,9 @@ fn main() {
             // Each hand-back's tilt (deg) and angular speed (rad/s), and
             // whether a fall came within 3 s of it.
             let mut backs: Vec<(f32, f32, bool)> = Vec::new();
+            // During a scoop_toss turn: whether the target sat in the scoop
+            // at some tick, and the highest it rose (m above its rest).
+            let (mut scooped, mut peak, mut turn_target) = (false, 0f32, None);
             while info.done.is_none() {
                 let mut step = policy.step(&info.observation, selection);
                 let (d, _, _) = scoop_toss::handover::measure(&info.observation);
@@ -322,14 +325,23 @@ fn main() {
                     if step.expert == Expert::ScoopToss {
                         handovers += 1;
                         loads_at_start = info.metrics.loaded_objects;
+                        (scooped, peak, turn_target) = (false, 0.0, info.target);
                         // Where the simulator sees the cube and the trunk.
                         let (e, v) = match info.target {
                             Some(i) => scoop_sim::tasks::approach::arrival_error(&w, i),
                             None => ([f32::NAN; 2], f32::NAN),
                         };
                         let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
+                        // The cube's yaw against the trunk's heading, folded
+                        // into (-45, 45] degrees (a cube is the same every 90).
+                        let yaw = info.target.map_or(f32::NAN, |i| {
+                            let rel = scoop_sim::world::heading(w.object_state(i).pose.rotation)
+                                - scoop_sim::world::heading(w.trunk_pose().rotation);
+                            let q = core::f32::consts::FRAC_PI_2;
+                            (rel - q * (rel / q).round()).to_degrees()
+                        });
                         story += &format!(
-                            " {t:.1}s hand-over (cube {:+.0} {:+.0} cm off the ready point, trunk {v:.2} m/s, pose {pose:.2});",
+                            " {t:.1}s hand-over (cube {:+.0} {:+.0} cm off the ready point, yaw {yaw:+.0} deg, trunk {v:.2} m/s, pose {pose:.2});",
                             100.0 * e[0],
                             100.0 * e[1]
                         );
@@ -340,7 +352,12 @@ fn main() {
                         backs.push((tilt, (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt(), false));
                         let got = info.metrics.loaded_objects > loads_at_start;
                         let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
-                        story += &format!(" {t:.1}s {} (pose {pose:.2});", if got { "loaded" } else { "missed" });
+                        let how = if got {
+                            String::new()
+                        } else {
+                            format!(", {}, rose {:.0} cm", if scooped { "scooped" } else { "never in the scoop" }, 100.0 * peak)
+                        };
+                        story += &format!(" {t:.1}s {} (pose {pose:.2}{how});", if got { "loaded" } else { "missed" });
                     }
                     last = step.expert;
                     since = 0;
@@ -373,6 +390,12 @@ fn main() {
                     eprintln!("        on the ground: {}", ground_contacts(&w));
                 }
                 info = w.step(&step.action);
+                if step.expert == Expert::ScoopToss
+                    && let Some(i) = turn_target
+                {
+                    scooped |= scoop_sim::scripted::object_in_scoop(&w, i);
+                    peak = peak.max(w.object_position(i)[2] - scoop_sim::ObjectKind::Cube.rest_height());
+                }
                 // The controller faults a joint read this far past its limit.
                 let over = (0..NUM_JOINTS)
                     .map(|j| (info.state.q[j] - Q_MAX[j]).max(Q_MIN[j] - info.state.q[j]))
