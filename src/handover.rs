@@ -10,8 +10,8 @@
 //! target in the base frame, joint positions and velocities), so a
 //! meta-policy network can be trained to imitate it.
 
+use crate::expert::Expert;
 use crate::observation::{JOINT_POSITIONS, JOINT_VELOCITIES, Observation, TARGET_POSITION};
-use crate::policy::Expert;
 
 /// With a walk network ([`crate::policy::HierarchicalPolicy::set_walk`]):
 /// it runs in approach's turn while the target lies farther than this from

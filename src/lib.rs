@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 pub mod controller;
+pub mod expert;
 pub mod handover;
 pub mod ipc;
 pub mod kinematics;

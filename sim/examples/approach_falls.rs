@@ -5,8 +5,14 @@
 fn main() {
     let path = std::env::args().nth(1).unwrap_or_else(|| "models/approach.f32.safetensors".into());
     let model = scoop_toss::model::Model::load(&path).expect("model");
-    let r =
-        scoop_sim::eval::evaluate(&model, 100, 5.0, 20_240_601, scoop_sim::dynamics::Dynamics::NOMINAL).expect("eval");
+    let r = scoop_sim::evaluation::approach::evaluate(
+        &model,
+        100,
+        5.0,
+        20_240_601,
+        scoop_sim::physics::dynamics::Dynamics::NOMINAL,
+    )
+    .expect("eval");
     for (i, e) in r.iter().enumerate().filter(|(_, e)| e.fell || !e.success) {
         println!(
             "episode {i}: angle {:.0} deg, distance {:.2} m, fell {}, success {}",

@@ -1,5 +1,5 @@
 //! Behaviour cloning of the scripted demonstration (ground scoop, then toss)
-//! into the scoop_toss actor (`scoop_sim::imitation`), as a warm start for
+//! into the scoop_toss actor (`scoop_sim::starts::imitation`), as a warm start for
 //! PPO: records DART-noised rollouts, fits the 49 -> 256 -> 128 -> 64 -> 12
 //! actor, writes it as a scoop_toss model file, and reports how the clone
 //! does from every demonstration state and from settled ground starts
@@ -19,8 +19,8 @@
 //! `cargo run -p scoop-sim --release --example clone_demo -- OUT.f32.safetensors [--noise 0.3] [--rollouts 512] [--epochs 150] [--settled-radius 0.02]`
 
 use clap::Parser;
-use scoop_sim::imitation::{RecordStart, clone_actor, record_motion};
-use scoop_sim::scripted::{DEMO_STATES, Motion};
+use scoop_sim::starts::imitation::{RecordStart, clone_actor, record_motion};
+use scoop_sim::starts::scripted::{DEMO_STATES, Motion};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 
@@ -110,7 +110,7 @@ fn main() {
     if let Some(rule) = a.arrival.as_deref() {
         let m = Model::load(&a.approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
         let approach = PolicyNetwork::new(&m, Role::Approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
-        let states = scoop_sim::sti::arrival_states(
+        let states = scoop_sim::starts::sti::arrival_states(
             &approach,
             (rule[0], rule[1], rule.get(2).copied().unwrap_or(f32::INFINITY)),
             1.5,
@@ -140,8 +140,14 @@ fn main() {
         let (rule, motion, n) = parse_extra(spec);
         let m = Model::load(&a.approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
         let approach = PolicyNetwork::new(&m, Role::Approach).unwrap_or_else(|e| panic!("{}: {e}", a.approach));
-        let states =
-            scoop_sim::sti::arrival_states_under(&approach, &rule, 1.5, a.arrivals, 20.0, 6000 + 1000 * i as u64);
+        let states = scoop_sim::starts::sti::arrival_states_under(
+            &approach,
+            &rule,
+            1.5,
+            a.arrivals,
+            20.0,
+            6000 + 1000 * i as u64,
+        );
         let motion_m = Motion::read(&motion).unwrap_or_else(|e| panic!("{e}"));
         let d = record_motion(
             &motion_m,
@@ -225,7 +231,7 @@ fn main() {
     for (label, n, settled) in
         [("deterministic", 0.0f32, true), ("deterministic", 0.0, false), ("noise 0.1", 0.1, false)]
     {
-        let r = scoop_sim::imitation::outcomes_by_start(
+        let r = scoop_sim::starts::imitation::outcomes_by_start(
             &net,
             n,
             if n > 0.0 { 8 } else { 1 },

@@ -20,7 +20,7 @@ use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rayon::prelude::*;
 use scoop_sim::World;
-use scoop_sim::eval_meta::{MetaSummary, run_episodes};
+use scoop_sim::evaluation::meta::{MetaSummary, run_episodes};
 use scoop_toss::handover::{Handover, HandoverRule};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::OBS_DIM;
@@ -78,10 +78,10 @@ fn record(
     seed: u64,
     start_copies: usize,
 ) -> (Vec<f32>, Vec<f32>, u32) {
-    let scales = scoop_sim::rl::training_scales();
+    let scales = scoop_sim::tasks::training_scales();
     let mut policy = policy.clone();
     let mut rule = Handover::new(HandoverRule::default());
-    let mut w = World::new(scoop_sim::serve::collect_scene(objects), seed);
+    let mut w = World::new(scoop_sim::physics::config::collect_scene(objects), seed);
     let mut info = w.reset(seed);
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     let mut previous = Expert::Approach;
@@ -153,8 +153,9 @@ fn main() {
             a.start_copies,
             a.experts
         );
-        let scales = scoop_sim::rl::training_scales();
-        scoop_sim::train::export_models(Role::Meta, &mlp.to_dense(), &scales, &prov, out).expect("write the meta");
+        let scales = scoop_sim::tasks::training_scales();
+        scoop_sim::training::train::export_models(Role::Meta, &mlp.to_dense(), &scales, &prov, out)
+            .expect("write the meta");
         let m = Model::load(out.join(Precision::Int8.file_name(Role::Meta))).expect("written");
         policy = with_meta(&hq, &m, Precision::Int8);
     }

@@ -35,7 +35,7 @@ fn main() {
     });
     println!("{path}: noise {noise}, {trials} trials per start, load limit {limit} s");
     println!("start      loads  falls");
-    let r = scoop_sim::imitation::outcomes_by_start(&net, noise, trials, limit, radius, ground, settled);
+    let r = scoop_sim::starts::imitation::outcomes_by_start(&net, noise, trials, limit, radius, ground, settled);
     let n = r.len() - 1;
     for (k, o) in r.iter().enumerate() {
         let name = if k < n { format!("demo_{k}") } else { format!("ground r{radius}") };

@@ -31,7 +31,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
-use scoop_sim::scripted::{
+use scoop_sim::starts::scripted::{
     KEY, NK, NP, action_for_targets, keyframe_targets as targets, object_in_scoop as in_scoop,
     object_in_scoop_coords as in_scoop_coords, settle, world_with_cube_in_front,
 };
@@ -119,7 +119,7 @@ fn scoop_pose(w: &World) -> ScoopPose {
     let (m, d, n) = (Vec3::from(scoop::MOUNT), Vec3::from(scoop::FLOOR_DIR), Vec3::from(scoop::FLOOR_NORMAL));
     let lip = m + d * scoop::SIDE_WIDTH;
     let half = Vec3::new(0.0, scoop::FRONT_WIDTH * 0.5, 0.0);
-    let bottom = lip - n * scoop_sim::model::SCOOP_PLATE;
+    let bottom = lip - n * scoop_sim::physics::model::SCOOP_PLATE;
     let lip_low = [bottom + half, bottom - half, lip + half, lip - half]
         .iter()
         .map(|&p| calf.transform_point(p).z)
@@ -172,7 +172,7 @@ fn plate_overlap(calf: &Pose, cube: &Pose) -> f32 {
     }
     let nw = calf.rotation * n;
     let half: f32 = [Vec3::X, Vec3::Y, Vec3::Z].iter().map(|&a| 0.02 * (cube.rotation * a).dot(nw).abs()).sum();
-    let t = scoop_sim::model::SCOOP_PLATE;
+    let t = scoop_sim::physics::model::SCOOP_PLATE;
     (v + half + t).min(half - v).max(0.0)
 }
 
@@ -213,7 +213,7 @@ fn geometry_report() {
     println!("{:>10} {:>8} {:>12} {:>12}", "calf pitch", "slope", "lip top cm", "lip low cm");
     let (m, d, n) = (Vec3::from(scoop::MOUNT), Vec3::from(scoop::FLOOR_DIR), Vec3::from(scoop::FLOOR_NORMAL));
     let lip = m + d * scoop::SIDE_WIDTH;
-    let bottom = lip - n * scoop_sim::model::SCOOP_PLATE;
+    let bottom = lip - n * scoop_sim::physics::model::SCOOP_PLATE;
     let foot = Vec3::new(0.0, 0.0, -geometry::CALF_LENGTH);
     for k in 0..=12 {
         let phi = (-1.2f32 + 0.1 * k as f32).min(0.0);
@@ -234,7 +234,7 @@ fn geometry_report() {
     let phi_settled = q[FR + 1] + q[FR + 2] + pitch_deg(&w).to_radians();
     for depth in [0.17f32, 0.19, 0.21, 0.23] {
         let mount = Vec3::new(0.0, 0.0, -depth);
-        let lipb = mount + d * scoop::SIDE_WIDTH - n * scoop_sim::model::SCOOP_PLATE;
+        let lipb = mount + d * scoop::SIDE_WIDTH - n * scoop_sim::physics::model::SCOOP_PLATE;
         let lipt = mount + d * scoop::SIDE_WIDTH;
         let h = |phi: f32, p: Vec3| {
             let r = Rotation::from_rotation_y(phi);
@@ -287,7 +287,7 @@ fn geometry_report() {
         );
     }
     // The in-scoop criterion on the two reference cases.
-    let ins = scoop_sim::scripted::world_with_object_in_scoop(ObjectKind::Cube);
+    let ins = scoop_sim::starts::scripted::world_with_object_in_scoop(ObjectKind::Cube);
     let ov = plate_overlap(&calf_pose(&ins), ins.physics().bodies[ins.handles().objects[0].body].position());
     let front = world_with_cube_in_front(0.05);
     println!(
@@ -646,7 +646,7 @@ impl Lip {
     /// The scoop's foremost bottom point (mid-width) in the calf frame: the
     /// point a path puts on the ground.
     fn low(self) -> Vec3 {
-        let t = scoop_sim::model::SCOOP_PLATE;
+        let t = scoop_sim::physics::model::SCOOP_PLATE;
         match self {
             Lip::AsBuilt => floor_point(scoop::SIDE_WIDTH, 0.0, -t),
             Lip::Thin(th) => floor_point(scoop::SIDE_WIDTH, 0.0, -th),
@@ -666,7 +666,7 @@ fn scoop_body_pose(low: Vec3, x: f32, h: f32, slope: f32) -> Pose {
 /// speculative-contact distance (rapier's default 2 cm) to test whether
 /// predicted contacts stop a lip from passing under the cube.
 fn lab_params() -> IntegrationParameters {
-    let mut p = scoop_sim::build::integration_parameters(scoop_sim::model::SOLVER_ITERATIONS);
+    let mut p = scoop_sim::physics::build::integration_parameters(scoop_sim::physics::model::SOLVER_ITERATIONS);
     if let Some(d) = std::env::var("LIP_PREDICTION").ok().and_then(|s| s.parse().ok()) {
         p.normalized_prediction_distance = d;
     }
@@ -692,7 +692,7 @@ impl LipLab {
     fn new(slope: f32, gap: f32, lip: Lip) -> Self {
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
-        let g = scoop_sim::model::GROUND;
+        let g = scoop_sim::physics::model::GROUND;
         colliders.insert(
             ColliderBuilder::cuboid(5.0, 5.0, 0.5)
                 .translation(Vec3::new(0.0, 0.0, -0.5))
@@ -701,13 +701,13 @@ impl LipLab {
         );
         let pose = scoop_body_pose(lip.low(), 0.0, 0.0, slope);
         let scoop = bodies.insert(RigidBodyBuilder::kinematic_position_based().pose(pose));
-        let rot = Rotation::from_rotation_y(scoop_sim::model::scoop_rotation_angle());
-        let mut m = scoop_sim::model::SCOOP;
+        let rot = Rotation::from_rotation_y(scoop_sim::physics::model::scoop_rotation_angle());
+        let mut m = scoop_sim::physics::model::SCOOP;
         // `LIP_SCOOP_FRICTION` overrides the scoop's friction (what-if runs).
         if let Some(f) = std::env::var("LIP_SCOOP_FRICTION").ok().and_then(|s| s.parse().ok()) {
             m.friction = f;
         }
-        let mut plates = scoop_sim::model::scoop_plates();
+        let mut plates = scoop_sim::physics::model::scoop_plates();
         if let Lip::Thin(th) = lip {
             plates[0].center = floor_point(scoop::SIDE_WIDTH * 0.5, 0.0, -th * 0.5).to_array();
             plates[0].half[2] = th * 0.5;
@@ -720,7 +720,7 @@ impl LipLab {
             })
             .collect();
         if let Lip::Bevel(len) = lip {
-            let (u, t, w) = (scoop::SIDE_WIDTH, scoop_sim::model::SCOOP_PLATE, scoop::FRONT_WIDTH * 0.5);
+            let (u, t, w) = (scoop::SIDE_WIDTH, scoop_sim::physics::model::SCOOP_PLATE, scoop::FRONT_WIDTH * 0.5);
             let pts: Vec<Vec3> = [-w, w]
                 .iter()
                 .flat_map(|&y| [floor_point(u, y, 0.0), floor_point(u, y, -t), floor_point(u + len, y, -t)])
@@ -769,7 +769,7 @@ impl LipLab {
             self.bodies[self.scoop].set_next_kinematic_position(p);
         }
         self.pipeline.step(
-            Vec3::new(0.0, 0.0, -scoop_sim::world::GRAVITY),
+            Vec3::new(0.0, 0.0, -scoop_sim::physics::world::GRAVITY),
             &self.params,
             &mut self.islands,
             &mut self.broad,

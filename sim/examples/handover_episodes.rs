@@ -335,8 +335,8 @@ fn main() {
                         // The cube's yaw against the trunk's heading, folded
                         // into (-45, 45] degrees (a cube is the same every 90).
                         let yaw = info.target.map_or(f32::NAN, |i| {
-                            let rel = scoop_sim::world::heading(w.object_state(i).pose.rotation)
-                                - scoop_sim::world::heading(w.trunk_pose().rotation);
+                            let rel = scoop_sim::physics::world::heading(w.object_state(i).pose.rotation)
+                                - scoop_sim::physics::world::heading(w.trunk_pose().rotation);
                             let q = core::f32::consts::FRAC_PI_2;
                             (rel - q * (rel / q).round()).to_degrees()
                         });
@@ -381,7 +381,7 @@ fn main() {
                         step.expert.name(),
                         p.translation[0],
                         p.translation[1],
-                        scoop_sim::world::heading(p.rotation).to_degrees(),
+                        scoop_sim::physics::world::heading(p.rotation).to_degrees(),
                         info.target,
                         tw[0], tw[1], tw[2], tb[0], tb[1], tb[2], d,
                         p.translation[2],
@@ -393,7 +393,7 @@ fn main() {
                 if step.expert == Expert::ScoopToss
                     && let Some(i) = turn_target
                 {
-                    scooped |= scoop_sim::scripted::object_in_scoop(&w, i);
+                    scooped |= scoop_sim::starts::scripted::object_in_scoop(&w, i);
                     peak = peak.max(w.object_position(i)[2] - scoop_sim::ObjectKind::Cube.rest_height());
                 }
                 // The controller faults a joint read this far past its limit.
@@ -482,7 +482,7 @@ fn print_report(r: &scoop_sim::serve::EpisodeReport) {
 
 /// The main job's scene, with the down limit asked.
 fn scene(objects: usize, down_limit: Option<f32>, solver_iterations: Option<usize>) -> scoop_sim::SceneConfig {
-    let mut s = scoop_sim::serve::collect_scene(objects);
+    let mut s = scoop_sim::physics::config::collect_scene(objects);
     if let Some(i) = solver_iterations {
         s.solver_iterations = i;
     }

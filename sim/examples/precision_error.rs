@@ -84,7 +84,7 @@ fn main() {
 fn scoop_toss_handovers(a: &Args) -> Vec<Observation> {
     let approach = load(&a.models, Precision::F32, Role::Approach);
     let mut net = load(&a.models, Precision::F32, Role::ScoopToss);
-    let states = scoop_sim::sti::arrival_states(&approach, (0.045, 0.2, 0.33), 1.5, a.episodes, 20.0, 7000);
+    let states = scoop_sim::starts::sti::arrival_states(&approach, (0.045, 0.2, 0.33), 1.5, a.episodes, 20.0, 7000);
     let mut seen = Vec::new();
     for s in &states {
         let mut w = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);

@@ -31,7 +31,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use scoop_sim::scripted::{
+use scoop_sim::starts::scripted::{
     DEMO_STEPS, Motion, NK, NP, SCOOP_STEPS, TossParams, action_for_targets, gauss, object_in_scoop, world_with_cube_at,
 };
 use scoop_sim::{Snapshot, World};
@@ -178,7 +178,7 @@ fn main() {
             offset: [rule.get(3).copied().unwrap_or(0.0), rule.get(4).copied().unwrap_or(0.0)],
             ..scoop_sim::tasks::approach::Arrival::fixed(rule[0], rule[1], rule[2])
         };
-        let collect = |n, seed| scoop_sim::sti::arrival_states_under(&net, &rule_at, 1.5, n, 20.0, seed);
+        let collect = |n, seed| scoop_sim::starts::sti::arrival_states_under(&net, &rule_at, 1.5, n, 20.0, seed);
         let (pool, held) = (collect((gens * k) as u64 * 5 / 4, 50_000), collect(250, 900_000));
         println!(
             "{} hand-over starts for the search, {} held out ({:.0} s)",

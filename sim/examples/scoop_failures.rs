@@ -9,7 +9,9 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use scoop_sim::scripted::{DEMO_STEPS, Motion, SCOOP_STEPS, action_for_targets, object_in_scoop, world_with_cube_at};
+use scoop_sim::starts::scripted::{
+    DEMO_STEPS, Motion, SCOOP_STEPS, action_for_targets, object_in_scoop, world_with_cube_at,
+};
 
 /// (in the scoop at the end of the scoop, loaded, fell).
 fn run(ahead: f32, lateral: f32, yaw: f32) -> (bool, bool, bool) {

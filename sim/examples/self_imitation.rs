@@ -14,7 +14,7 @@
 //! `cargo run -p scoop-sim --release --example self_imitation -- OUT.f32.safetensors --start models/handover/scoop_toss.f32.safetensors --approach models/handover/approach.f32.safetensors`
 
 use clap::Parser;
-use scoop_sim::imitation::{DemoData, loads_from_states, record_successes};
+use scoop_sim::starts::imitation::{DemoData, loads_from_states, record_successes};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 
@@ -84,7 +84,7 @@ fn main() {
             std::process::exit(1)
         });
     let rule = (a.arrival[0], a.arrival[1], a.arrival[2]);
-    let arrivals = |n, seed| scoop_sim::sti::arrival_states(&approach, rule, 1.5, n, 20.0, seed);
+    let arrivals = |n, seed| scoop_sim::starts::sti::arrival_states(&approach, rule, 1.5, n, 20.0, seed);
     let train = arrivals(a.train_episodes, 20_000);
     let held_out = arrivals(a.eval_episodes, 90_000);
     println!(

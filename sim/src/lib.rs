@@ -6,47 +6,41 @@
 //! the runtime crate `scoop_toss`; this crate adds only masses, collision
 //! primitives, materials and solver settings ([`model`]).
 //!
-//! - [`world::World`]: one world, 50 Hz policy step = 4 x 200 Hz physics
-//!   substeps with PD torques we compute (impulse joints).
-//! - [`vec_env::VecEnv`]: N worlds stepped in parallel, deterministic.
-//! - [`dynamics`]: changes from the nominal world (friction, mass, motor
-//!   strength, latency, sensor noise, pushes) and domain randomisation.
-//! - [`metrics`]: the paper's approach/scoop/toss/load criteria, falls.
-//! - [`render`]: records episodes and renders them to an animated GIF.
-//! - [`urdf`]: the URDF generated from the same numbers.
-//! - [`tasks`], [`rl`]: the training tasks (the approach reward in
-//!   [`tasks::approach`]) as `scoop_ppo` environments; [`train`]: the PPO
-//!   runs, checkpoints, export and model card; [`eval`]: expert evaluation.
+//! - [`physics`]: the robot and its world. [`physics::world::World`]: one
+//!   world, 50 Hz policy step = 4 x 200 Hz physics substeps with PD
+//!   torques we compute (impulse joints); [`physics::vec_env::VecEnv`]: N
+//!   worlds stepped in parallel, deterministic; [`physics::dynamics`]:
+//!   changes from the nominal world and domain randomisation;
+//!   [`physics::metrics`]: the paper's approach/scoop/toss/load criteria,
+//!   falls; [`physics::urdf`]: the URDF generated from the same numbers.
+//! - [`starts`]: where episodes start: the scripted scoop and toss motions,
+//!   STI buffers (the other expert's states), demonstrations.
+//! - [`tasks`]: the paper's tasks, each owning its reward, curriculum and
+//!   terminations (the approach reward in [`tasks::approach`]).
+//! - [`training`]: the tasks as `scoop_ppo` environments
+//!   ([`training::rl`]) and the PPO runs, checkpoints, export and model
+//!   card ([`training::train`]).
+//! - [`evaluation`]: `scoop-sim eval`, one module per task.
+//! - [`serve`]: the simulator paired with the controller over iceoryx2;
+//!   [`render`]: episodes as animated GIFs; [`mcap_export`]: recordings as
+//!   MCAP.
 
 #![warn(missing_docs)]
 
-pub mod build;
-pub mod config;
-pub mod dynamics;
-pub mod eval;
-pub mod eval_meta;
-pub mod eval_scoop_toss;
-pub mod imitation;
+pub mod evaluation;
 pub mod mcap_export;
-pub mod metrics;
-pub mod model;
-pub mod objects;
+pub mod physics;
 pub use scoop_toss::plot;
 pub mod render;
-pub mod rl;
-pub mod scripted;
 pub mod serve;
-pub mod sti;
+pub mod starts;
 pub mod tasks;
-pub mod train;
-pub mod urdf;
-pub mod vec_env;
-pub mod world;
+pub mod training;
 
-pub use config::{EpisodeConfig, Placement, SceneConfig};
-pub use objects::ObjectKind;
-pub use vec_env::VecEnv;
-pub use world::{DoneReason, RobotSnapshot, Snapshot, StartKind, StepInfo, World};
+pub use physics::config::{EpisodeConfig, Placement, SceneConfig};
+pub use physics::objects::ObjectKind;
+pub use physics::vec_env::VecEnv;
+pub use physics::world::{DoneReason, RobotSnapshot, Snapshot, StartKind, StepInfo, World};
 
 /// The model file at `path` packed for `role` in `precision` (bf16 rounds
 /// an f32 file); the error names the file.

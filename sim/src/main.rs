@@ -6,7 +6,7 @@
 //! - `render`: records a scripted episode and writes an animated GIF.
 //! - `urdf`: writes the URDF generated from the model.
 //! - `train approach`, `export approach`, `eval approach`: the PPO trainer,
-//!   model export and evaluation ([`scoop_sim::train`], [`scoop_sim::eval`]).
+//!   model export and evaluation ([`scoop_sim::training::train`], [`scoop_sim::eval`]).
 
 use std::time::Instant;
 
@@ -14,7 +14,8 @@ use clap::{Parser, Subcommand};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use scoop_sim::render::{Recorder, RenderOptions};
-use scoop_sim::{ObjectKind, SceneConfig, VecEnv, World, scripted};
+use scoop_sim::starts::scripted;
+use scoop_sim::{ObjectKind, SceneConfig, VecEnv, World};
 use scoop_toss::robot::{DECIMATION, NUM_JOINTS};
 
 #[derive(Parser)]
@@ -179,11 +180,11 @@ enum Cmd {
         out: String,
     },
     /// Train an expert with PPO (resumable; Ctrl-C checkpoints and exits).
-    Train(Box<scoop_sim::train::TrainCli>),
+    Train(Box<scoop_sim::training::train::TrainCli>),
     /// Export a task's latest checkpoint into models/ (f32, int8, card).
-    Export(scoop_sim::train::ExportCli),
+    Export(scoop_sim::training::train::ExportCli),
     /// Evaluate an expert (f32 and int8 through the runtime's kernels).
-    Eval(scoop_sim::eval::EvalCli),
+    Eval(scoop_sim::evaluation::EvalCli),
 }
 
 /// Expert selector on the command line.
@@ -454,7 +455,7 @@ fn main() {
             println!("controller process {} paired with the simulator on {prefix}/robot/*", controller.id());
             let serve = scoop_sim::serve::ServeConfig {
                 prefix: prefix.clone(),
-                scene: scoop_sim::serve::collect_scene(objects),
+                scene: scoop_sim::physics::config::collect_scene(objects),
                 seed,
                 episodes,
                 clock: scoop_sim::serve::Clock::Lockstep,
@@ -490,7 +491,7 @@ fn main() {
         Cmd::Serve { prefix, objects, episodes, seed, realtime, give_up_after } => {
             let serve = scoop_sim::serve::ServeConfig {
                 prefix,
-                scene: scoop_sim::serve::collect_scene(objects),
+                scene: scoop_sim::physics::config::collect_scene(objects),
                 seed,
                 episodes,
                 clock: if realtime { scoop_sim::serve::Clock::RealTime } else { scoop_sim::serve::Clock::Lockstep },
@@ -552,11 +553,11 @@ fn main() {
             }
         },
         Cmd::Urdf { out } => {
-            std::fs::write(&out, scoop_sim::urdf::to_urdf()).expect("writing the URDF");
+            std::fs::write(&out, scoop_sim::physics::urdf::to_urdf()).expect("writing the URDF");
             println!("wrote {out}");
         }
-        Cmd::Train(a) => exit_on_error("train", scoop_sim::train::run_train(&a)),
-        Cmd::Export(a) => exit_on_error("export", scoop_sim::train::run_export(&a)),
-        Cmd::Eval(a) => exit_on_error("eval", scoop_sim::eval::run_eval(&a)),
+        Cmd::Train(a) => exit_on_error("train", scoop_sim::training::train::run_train(&a)),
+        Cmd::Export(a) => exit_on_error("export", scoop_sim::training::train::run_export(&a)),
+        Cmd::Eval(a) => exit_on_error("eval", scoop_sim::evaluation::run_eval(&a)),
     }
 }

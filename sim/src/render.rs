@@ -11,7 +11,7 @@
 use plotters::prelude::*;
 use rapier3d::prelude::*;
 
-use crate::world::World;
+use crate::physics::world::World;
 
 /// What a drawn part is, for its colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

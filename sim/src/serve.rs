@@ -20,9 +20,8 @@ use scoop_toss::ipc::{IpcError, RobotPorts, publish, receive_newest, wait_event}
 use scoop_toss::messages::{JointCmdMsg, MAX_OBJECTS, ObjectEntry, ObjectsMsg, RobotStateMsg, ServiceNames, status};
 use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
 
-use crate::config::{EpisodeConfig, Placement, SceneConfig};
-use crate::objects::ObjectKind;
-use crate::world::{StepInfo, World};
+use crate::physics::config::SceneConfig;
+use crate::physics::world::{StepInfo, World};
 
 /// How the sim is clocked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -53,41 +52,6 @@ pub struct ServeConfig {
     /// Record the first episode and write it as an animated GIF here
     /// (side and top view, `render::Recorder`).
     pub gif: Option<std::path::PathBuf>,
-}
-
-/// Rapier solver iterations of the main job's world (training runs
-/// [`crate::model::SOLVER_ITERATIONS`], 4, for throughput). At 4 the
-/// joint limits give way: the shipped approach drove the front-right hip up
-/// to 0.54 rad past its limit (94 ticks over 0.3 rad in 96 in-process
-/// episodes, `handover_episodes --int8 --episodes 96 --over-limit
-/// --solver-iterations 4`), which the controller rightly takes for a broken sensor and
-/// damps, so the robot falls (24 episodes through the controller: 15 such
-/// faults, 19 falls, 70 loaded). At 8 the limits hold (0 ticks over 0.3
-/// rad in 48 episodes) and the same 24 episodes load 105 with 10 falls
-/// (`sim/examples/handover_episodes.rs --controller --solver-iterations
-/// 4|8`).
-pub const MAIN_JOB_SOLVER_ITERATIONS: usize = 8;
-
-/// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
-/// base, 100 s per episode, an object counts as collected once it stayed in
-/// the tray 0.5 s (then the next-nearest becomes the target). A robot tilted
-/// over 30 degrees for 1 s has fallen ([`EpisodeConfig::down_limit`]): it can
-/// rest on a thigh there and collect nothing more. The physics runs
-/// [`MAIN_JOB_SOLVER_ITERATIONS`] solver iterations.
-pub fn collect_scene(n: usize) -> SceneConfig {
-    SceneConfig {
-        solver_iterations: MAIN_JOB_SOLVER_ITERATIONS,
-        objects: vec![ObjectKind::Cube; n],
-        placement: Placement::AroundBase { radius: 5.0, min: 0.5 },
-        episode: EpisodeConfig {
-            load_time_limit: 100.0,
-            retain: 0.5,
-            timeout: 100.0,
-            terminate_on_fall: true,
-            down_limit: 1.0,
-        },
-        ..SceneConfig::default()
-    }
 }
 
 /// What one episode did.

@@ -1,7 +1,7 @@
-//! Changed worlds (`scoop_sim::dynamics`): each change does what it says,
+//! Changed worlds (`scoop_sim::physics::dynamics`): each change does what it says,
 //! nominal changes nothing, randomisation draws per episode seed.
 
-use scoop_sim::dynamics::{Dynamics, Push, Randomization};
+use scoop_sim::physics::dynamics::{Dynamics, Push, Randomization};
 use scoop_sim::{SceneConfig, World};
 use scoop_toss::robot::NUM_JOINTS;
 
@@ -42,7 +42,7 @@ fn friction_and_mass_change_the_build() {
     let m = |w: &World| w.physics().bodies[w.handles().trunk].mass();
     // The trunk's body carries the tray (0.4 kg) and the scoop mount
     // besides the trunk's own inertial, which alone is scaled.
-    let trunk = scoop_sim::model::TRUNK.mass;
+    let trunk = scoop_sim::physics::model::TRUNK.mass;
     let want = m(&n) + 0.2 * trunk + 0.5;
     assert!((m(&w) - want).abs() < 1e-3, "{} vs {want}", m(&w));
 }

@@ -1,9 +1,9 @@
 //! The evaluation runners on untrained networks: plumbing and bookkeeping
 //! (the trained numbers are in models/*_eval.md).
 
-use scoop_sim::eval_meta::{MetaSummary, run_episodes};
-use scoop_sim::eval_scoop_toss::{SECTORS, Stages, run_trials, sample_trials};
-use scoop_sim::objects::ObjectKind;
+use scoop_sim::evaluation::meta::{MetaSummary, run_episodes};
+use scoop_sim::evaluation::scoop_toss::{SECTORS, Stages, run_trials, sample_trials};
+use scoop_sim::physics::objects::ObjectKind;
 use scoop_toss::mlp::DenseMlp;
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::{Expert, HierarchicalPolicy, Selection};

@@ -4,7 +4,8 @@
 //! the simulator supplies the robot. Steering near and pressing the button
 //! loads cubes.
 
-use scoop_sim::serve::{collect_scene, run_episode};
+use scoop_sim::physics::config::collect_scene;
+use scoop_sim::serve::run_episode;
 use scoop_toss::controller::{ASSIST_RADIUS, ControllerConfig, RunMode, Selector, TickInput};
 use scoop_toss::messages::TeleopMsg;
 use scoop_toss::policy::Precision;

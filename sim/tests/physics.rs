@@ -9,8 +9,9 @@
 
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
-use scoop_sim::scripted::{self, action_for_targets, settle};
-use scoop_sim::{ObjectKind, Placement, SceneConfig, StepInfo, VecEnv, World, metrics};
+use scoop_sim::physics::metrics;
+use scoop_sim::starts::scripted::{self, action_for_targets, settle};
+use scoop_sim::{ObjectKind, Placement, SceneConfig, StepInfo, VecEnv, World};
 use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, NUM_JOINTS, Q_MAX, Q_MIN, tray};
 
 const ZERO: [f32; NUM_JOINTS] = [0.0; NUM_JOINTS];
@@ -228,7 +229,7 @@ fn parallel_stepping_is_deterministic_across_thread_counts() {
     // Worlds differ from each other (distinct seeds).
     assert_ne!(one[0][0], one[0][1]);
     // A world of the vector env equals a lone world with its derived seed.
-    let mut lone = World::new(cfg.clone(), scoop_sim::vec_env::episode_seed(5, 2, 0));
+    let mut lone = World::new(cfg.clone(), scoop_sim::physics::vec_env::episode_seed(5, 2, 0));
     for (k, a) in per_step.iter().enumerate() {
         assert_eq!(bits(&lone.step(&a[2])), one[k][2], "step {k}");
     }
@@ -282,7 +283,7 @@ fn scoop_front_placement_and_time_limit() {
         ..SceneConfig::default()
     };
     let mut w = World::new(cfg, 0);
-    let tip = scoop_sim::world::default_scoop_tip_in_base();
+    let tip = scoop_sim::physics::world::default_scoop_tip_in_base();
     let o = w.object_position(0);
     assert!((o[0] - (tip[0] + 0.05)).abs() < 1e-4 && (o[1] - tip[1]).abs() < 1e-4, "{o:?} vs tip {tip:?}");
     let mut steps = 0;
@@ -302,7 +303,7 @@ fn urdf_asset_is_up_to_date() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/go1_scoop.urdf");
     let on_disk = std::fs::read_to_string(path).expect("sim/assets/go1_scoop.urdf");
     assert!(
-        on_disk == scoop_sim::urdf::to_urdf(),
+        on_disk == scoop_sim::physics::urdf::to_urdf(),
         "sim/assets/go1_scoop.urdf is stale: run `cargo run -p scoop-sim --release -- urdf`"
     );
 }

@@ -5,7 +5,8 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use scoop_sim::serve::{collect_scene, in_process};
+use scoop_sim::physics::config::collect_scene;
+use scoop_sim::serve::in_process;
 use scoop_toss::controller::{Controller, ControllerConfig};
 use scoop_toss::mlp::DenseMlp;
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};

@@ -2,12 +2,12 @@
 //! scaling, auto-reset, exact checkpoint resume, export -> runtime load.
 
 use scoop_ppo::{StepOut, Trainer, VecEnv as _};
-use scoop_sim::rl::TaskEnv;
 use scoop_sim::tasks::Task as _;
 use scoop_sim::tasks::approach::{Approach, ApproachOptions};
 use scoop_sim::tasks::meta::Meta;
 use scoop_sim::tasks::scoop_toss::ScoopToss;
-use scoop_sim::train::{Drive, RunPaths, RunSettings, export_models, read_csv, train};
+use scoop_sim::training::rl::TaskEnv;
+use scoop_sim::training::train::{Drive, RunPaths, RunSettings, export_models, read_csv, train};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
 use scoop_toss::policy::PolicyNetwork;
@@ -189,7 +189,7 @@ fn drive(iterations: u64, resume: bool) -> Drive {
 /// The CSV without its timing columns.
 fn csv_learning(path: &std::path::Path) -> Vec<Vec<String>> {
     let timing = ["wall_s", "steps_per_s", "collect_s", "update_s"];
-    let names: Vec<&str> = scoop_sim::train::CSV_HEADER.split(',').collect();
+    let names: Vec<&str> = scoop_sim::training::train::CSV_HEADER.split(',').collect();
     read_csv(path)
         .into_iter()
         .map(|r| r.into_iter().zip(&names).filter(|(_, n)| !timing.contains(n)).map(|(v, _)| v).collect())
@@ -218,7 +218,7 @@ fn tiny_training_checkpoints_and_resumes_identically() {
     assert!(card.contains("| iterations | 2 |"), "{card}");
     // Export from the checkpoint alone gives the same weights.
     let before = std::fs::read(pa.models.join("approach.f32.safetensors")).unwrap();
-    scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
+    scoop_sim::training::train::export_from_checkpoint::<Approach>(&pa).unwrap();
     let m0 = Model::from_bytes(&before).unwrap();
     let m1 = Model::load(pa.models.join("approach.f32.safetensors")).unwrap();
     assert_eq!(m0.weights, m1.weights);
@@ -261,19 +261,19 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     assert!(std::fs::read_to_string(models.join("README.md")).unwrap().contains("## meta ("));
     // run.json keeps the experts it started over; an export names them even
     // after the expert files change.
-    let recorded = scoop_sim::train::load_settings(&pm).unwrap().experts_provenance.unwrap();
+    let recorded = scoop_sim::training::train::load_settings(&pm).unwrap().experts_provenance.unwrap();
     let approach_hash = Model::load(models.join("approach.int8.safetensors")).unwrap().content_hash().unwrap();
     assert!(recorded.contains(&approach_hash), "{recorded}");
     // One more approach iteration: new expert files.
     let before = std::fs::read(models.join("approach.int8.safetensors")).unwrap();
     train::<Approach>(&tiny(), &pa, &drive(3, true)).unwrap();
     assert_ne!(std::fs::read(models.join("approach.int8.safetensors")).unwrap(), before);
-    scoop_sim::train::export_from_checkpoint::<Meta>(&pm).unwrap();
+    scoop_sim::training::train::export_from_checkpoint::<Meta>(&pm).unwrap();
     let prov = Model::load(models.join("meta.f32.safetensors")).unwrap().meta.provenance;
     assert!(prov.contains(&recorded), "{prov}");
     // Resumed over the changed files, the run says so and records them.
     train::<Meta>(&meta_settings, &pm, &drive(2, true)).unwrap();
-    let saved = scoop_sim::train::load_settings(&pm).unwrap();
+    let saved = scoop_sim::training::train::load_settings(&pm).unwrap();
     assert!(saved.changes.last().unwrap().starts_with("iteration 1: experts now"), "{:?}", saved.changes);
     assert_ne!(saved.experts_provenance.unwrap(), recorded);
     // STI: approach fine-tuning from the scoop_toss expert's states. The
@@ -297,7 +297,7 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     };
     for seed in [3, 77] {
         let w = scoop_sim::World::new(cfg.clone(), seed);
-        let Some(scoop_sim::sti::StiStart::Robot(want)) = buf.pick(seed) else { panic!("a robot state") };
+        let Some(scoop_sim::starts::sti::StiStart::Robot(want)) = buf.pick(seed) else { panic!("a robot state") };
         assert_eq!(w.robot_snapshot().bodies, want.bodies, "the world starts in the buffer's state");
         let mut again = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);
         again.set_config(cfg.clone());
@@ -307,12 +307,12 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let resumed = train::<Approach>(&sti, &pf, &drive(2, true)).unwrap();
     assert_eq!(resumed.env().sti().unwrap(), &buf);
     // Re-exporting the approach leaves the scoop_toss section alone.
-    scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
+    scoop_sim::training::train::export_from_checkpoint::<Approach>(&pa).unwrap();
     let again = std::fs::read_to_string(models.join("README.md")).unwrap();
     assert_eq!(again.matches("## scoop_toss (").count(), 1);
     assert_eq!(again.matches("## approach (").count(), 1);
     // And writes the same card again (no blank lines piling up at the end).
-    scoop_sim::train::export_from_checkpoint::<Approach>(&pa).unwrap();
+    scoop_sim::training::train::export_from_checkpoint::<Approach>(&pa).unwrap();
     assert_eq!(std::fs::read_to_string(models.join("README.md")).unwrap(), again);
     assert!(again.ends_with("-->\n"), "{:?}", &again[again.len() - 20..]);
 }
@@ -362,7 +362,7 @@ fn a_resumed_run_can_lower_the_entropy_bonus_and_records_it() {
     let d = Drive { set_entropy_coef: Some(0.001), ..drive(2, true) };
     let t = train::<Approach>(&tiny(), &p, &d).unwrap();
     assert_eq!(t.config().entropy_coef, 0.001);
-    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
     assert_eq!(saved.entropy_coef, 0.001);
     assert_eq!(saved.changes, vec!["iteration 1: entropy coef 0.01 -> 0.001".to_string()]);
     let m = Model::load(p.models.join("approach.f32.safetensors")).unwrap();
@@ -383,7 +383,7 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     train::<Approach>(&s, &p, &drive(1, false)).unwrap();
     let t = train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-150.0), ..drive(2, true) }).unwrap();
     assert_eq!(t.env().task().options.fall_penalty, -150.0);
-    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
     assert_eq!(saved.fall_penalty, -150.0);
     assert_eq!(saved.changes, vec!["iteration 1: fall penalty -50 -> -150".to_string()]);
     // A later plain resume keeps it (through run.json).
@@ -392,7 +392,7 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     // A change outside the settings is recorded as said.
     let d = Drive { record_change: Some("scoop mounted lower".into()), ..drive(3, true) };
     train::<Approach>(&s, &p, &d).unwrap();
-    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
     assert_eq!(saved.changes.last().unwrap(), "iteration 3: scoop mounted lower");
 }
 
@@ -406,7 +406,7 @@ fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
     let t = train::<ScoopToss>(&s, &p, &d).unwrap();
     assert_eq!(t.env().task().level, 3);
     assert_eq!(t.env().task().options.curriculum.min_episodes, 500);
-    let saved = scoop_sim::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
     assert_eq!(saved.curriculum_episodes, Some(500));
     assert_eq!(saved.changes.len(), 2, "{:?}", saved.changes);
     // The next resume keeps both (the level through the checkpoint, the
@@ -414,12 +414,12 @@ fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
     let t = train::<ScoopToss>(&s, &p, &drive(3, true)).unwrap();
     assert_eq!((t.env().task().level, t.env().task().options.curriculum.min_episodes), (3, 500));
     // Export reads the same task from the checkpoint without building worlds.
-    let saved_settings = scoop_sim::train::load_settings(&p).unwrap();
-    let (run, task) = scoop_sim::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).unwrap();
+    let saved_settings = scoop_sim::training::train::load_settings(&p).unwrap();
+    let (run, task) = scoop_sim::training::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).unwrap();
     assert_eq!((run.state.iteration, task.level, task.options.curriculum.min_episodes), (3, 3, 500));
     assert_eq!(&run.state, t.state());
     std::fs::write(p.checkpoint(), b"not a checkpoint").unwrap();
-    assert!(scoop_sim::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).is_err());
+    assert!(scoop_sim::training::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).is_err());
     let bad = Drive { set_curriculum_level: Some(99), ..drive(4, true) };
     assert!(train::<ScoopToss>(&s, &p, &bad).is_err());
     assert!(train::<Approach>(&tiny(), &RunPaths { dir: tmp.path().join("a"), ..p.clone() }, &drive(1, false)).is_ok());
@@ -448,7 +448,7 @@ fn scoop_toss_demonstration_options_reach_the_task_the_log_and_a_resume() {
     assert_eq!((o.curriculum.time_limit_start, o.retain, o.load_limit_terminal), (2.0, 1.0, true));
     let b = o.backplay.expect("backplay on");
     assert_eq!((b.threshold, b.min_episodes, b.step), (0.5, 4, 3));
-    assert!(task.demo_first <= scoop_sim::scripted::DEMO_STATES - 3);
+    assert!(task.demo_first <= scoop_sim::starts::scripted::DEMO_STATES - 3);
     // The log has the start-kind columns, filled.
     let csv = std::fs::read_to_string(ps.csv()).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();

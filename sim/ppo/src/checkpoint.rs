@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::config::PpoConfig;
-use crate::trainer::TrainerState;
+use crate::state::TrainerState;
 
 /// First bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"SCOOPPPO";

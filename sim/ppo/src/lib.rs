@@ -81,9 +81,11 @@ mod matmul;
 pub mod mlp;
 pub mod point_mass;
 pub mod regression;
+pub mod state;
 pub mod storage;
 pub mod trainer;
 
 pub use config::{PpoConfig, Schedule};
 pub use env::{EpisodeEnd, StepOut, VecEnv};
-pub use trainer::{Imitation, IterationStats, SavedRun, Trainer, TrainerError, TrainerState};
+pub use state::TrainerState;
+pub use trainer::{Imitation, IterationStats, SavedRun, Trainer, TrainerError};

@@ -26,6 +26,7 @@ use crate::env::{StepOut, VecEnv};
 use crate::loss::{Batch, Grads, LossStats, LossWorkspace, ppo_loss};
 use crate::mlp::{Mlp, MlpCache};
 use crate::regression::{MseScratch, mse_gradient};
+use crate::state::TrainerState;
 use crate::storage::RolloutStorage;
 
 /// Why a trainer could not be built or restored.
@@ -43,29 +44,6 @@ pub enum TrainerError {
     /// Reading or writing a checkpoint failed.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
-}
-
-/// Everything that carries over between iterations (and into checkpoints).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrainerState {
-    /// Networks and log-std.
-    pub ac: ActorCritic,
-    /// Optimizer moments and step count.
-    pub adam: Adam,
-    /// Current learning rate (moves under [`Schedule::Adaptive`]).
-    pub learning_rate: f32,
-    /// Iterations completed.
-    pub iteration: u64,
-    /// Environment steps taken (summed over worlds).
-    pub total_steps: u64,
-    /// The random stream (action noise, shuffles).
-    pub rng: Xoshiro256PlusPlus,
-    /// Current observations `[N][obs_dim]`.
-    pub obs: Vec<f32>,
-    /// Return so far of each world's running episode (raw rewards).
-    pub episode_return: Vec<f32>,
-    /// Length so far of each world's running episode.
-    pub episode_length: Vec<u32>,
 }
 
 /// What one iteration did.

@@ -22,7 +22,7 @@
 //! w8 -1e-5 ([`ApproachWeights::PAPER`]).
 //!
 //! Episode: success (terminal) when the scoop centre is within 10 cm of the
-//! object ([`crate::metrics::APPROACH_RADIUS`]); 20 s time limit (a time-out:
+//! object ([`crate::physics::metrics::APPROACH_RADIUS`]); 20 s time limit (a time-out:
 //! the trainer bootstraps it).
 //!
 //! Options ([`ApproachOptions`]; all off or at the paper's value by
@@ -38,8 +38,8 @@ use core::f32::consts::PI;
 use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
 
 use super::{Outcome, StepContext, Task};
-use crate::config::{EpisodeConfig, Placement, SceneConfig};
-use crate::objects::ObjectKind;
+use crate::physics::config::{EpisodeConfig, Placement, SceneConfig};
+use crate::physics::objects::ObjectKind;
 
 /// The reward weights of `pi_approach`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -172,10 +172,10 @@ pub struct ApproachOptions {
     /// (paper: 5).
     pub radius: f32,
     /// End the episode when the robot falls (paper: no; the sim's fall
-    /// criterion, [`crate::metrics::fallen`]).
+    /// criterion, [`crate::physics::metrics::fallen`]).
     pub terminate_on_fall: bool,
     /// Seconds a trunk tilted over 30 degrees may last before it counts as
-    /// a fall ([`crate::config::EpisodeConfig::down_limit`]; paper: not
+    /// a fall ([`crate::physics::config::EpisodeConfig::down_limit`]; paper: not
     /// said; default `INFINITY`, never).
     pub down_limit: f32,
     /// Added to the reward of the step the robot falls in (paper: 0).
@@ -228,7 +228,7 @@ pub struct GaitPenalty {
 
 impl GaitPenalty {
     /// The penalty of one step (positive; 0 when off).
-    pub fn of(&self, world: &crate::world::World) -> f32 {
+    pub fn of(&self, world: &crate::physics::world::World) -> f32 {
         let mut p = 0.0;
         if self.airborne > 0.0 && !world.feet_on_ground().iter().any(|&c| c) {
             p += self.airborne;
@@ -262,7 +262,7 @@ impl Default for ApproachOptions {
             reg_scale: 1.0,
             dt_scale: false,
             curriculum: None,
-            solver_iterations: crate::model::SOLVER_ITERATIONS,
+            solver_iterations: crate::physics::model::SOLVER_ITERATIONS,
             rear_fraction: 0.0,
             arrival: None,
             gait: GaitPenalty::default(),
@@ -360,13 +360,13 @@ impl Arrival {
     /// World `w`'s object `i` relative to the rule's place (the ready point
     /// moved by `offset`, trunk heading frame, m), and the trunk's
     /// horizontal speed (m/s).
-    pub fn place_error(&self, w: &crate::world::World, i: usize) -> ([f32; 2], f32) {
+    pub fn place_error(&self, w: &crate::physics::world::World, i: usize) -> ([f32; 2], f32) {
         let (e, speed) = arrival_error(w, i);
         ([e[0] - self.offset[0], e[1] - self.offset[1]], speed)
     }
 
     /// [`Arrival::reached`] for world `w`'s object `i`, its joints at `q`.
-    pub fn reached_in(&self, level: u32, w: &crate::world::World, i: usize, q: &[f32; NUM_JOINTS]) -> bool {
+    pub fn reached_in(&self, level: u32, w: &crate::physics::world::World, i: usize, q: &[f32; NUM_JOINTS]) -> bool {
         let (e, speed) = self.place_error(w, i);
         self.reached(level, e, speed, pose_error(q))
     }
@@ -382,13 +382,13 @@ pub fn ready_point() -> [f32; 2] {
 }
 
 /// The trunk's heading: the yaw of its x axis, rad.
-fn trunk_yaw(w: &crate::world::World) -> f32 {
-    crate::world::heading(w.trunk_pose().rotation)
+fn trunk_yaw(w: &crate::physics::world::World) -> f32 {
+    crate::physics::world::heading(w.trunk_pose().rotation)
 }
 
 /// Object `i` relative to [`ready_point`] in the trunk's heading frame (m),
 /// and the trunk's horizontal speed (m/s).
-pub fn arrival_error(w: &crate::world::World, i: usize) -> ([f32; 2], f32) {
+pub fn arrival_error(w: &crate::physics::world::World, i: usize) -> ([f32; 2], f32) {
     let trunk = w.trunk_pose();
     let (s, c) = trunk_yaw(w).sin_cos();
     let o = w.object_position(i);
@@ -406,7 +406,7 @@ pub fn pose_error(q: &[f32; NUM_JOINTS]) -> f32 {
 
 /// The ready point moved by `offset` (ahead, left), in world coordinates
 /// (horizontal), m.
-fn ready_point_world(w: &crate::world::World, offset: [f32; 2]) -> [f32; 2] {
+fn ready_point_world(w: &crate::physics::world::World, offset: [f32; 2]) -> [f32; 2] {
     let trunk = w.trunk_pose();
     let (s, c) = trunk_yaw(w).sin_cos();
     let r = ready_point();
@@ -796,10 +796,10 @@ mod arrival_tests {
 
     #[test]
     fn the_ready_point_is_where_the_demonstration_starts() {
-        let mut w = crate::world::World::new(SceneConfig::default(), 0);
-        w.restore(&crate::scripted::ground_scoop_starts()[0]);
+        let mut w = crate::physics::world::World::new(SceneConfig::default(), 0);
+        w.restore(&crate::starts::scripted::ground_scoop_starts()[0]);
         let (e, v) = arrival_error(&w, 0);
-        let (ahead, left) = crate::scripted::object_from_scoop_tip(&w, 0);
+        let (ahead, left) = crate::starts::scripted::object_from_scoop_tip(&w, 0);
         // The placement's tip is the default pose's on a level trunk; the
         // settled robot's sits 4 cm further ahead (measured 0.040, 0.004).
         assert!(e[0].hypot(e[1]) < 0.05, "{e:?}");
@@ -811,7 +811,7 @@ mod arrival_tests {
     /// out, one at the offset place is in.
     #[test]
     fn an_arrival_offset_moves_the_place_the_cube_must_lie() {
-        let mut w = crate::world::World::new(SceneConfig::default(), 0);
+        let mut w = crate::physics::world::World::new(SceneConfig::default(), 0);
         let trunk = w.trunk_pose().translation;
         let r = ready_point();
         let q = w.current_info().state.q;
@@ -854,11 +854,11 @@ mod arrival_tests {
     fn gait_penalty_charges_a_trunk_in_the_air() {
         let g = GaitPenalty { airborne: 2.0, max_height: Some(0.36), per_cm: 0.5, tilt: 0.0 };
         // Spawned 0.6 m up: no foot touches the ground yet.
-        let high = crate::world::World::new(SceneConfig { start_height: 0.6, ..SceneConfig::default() }, 1);
+        let high = crate::physics::world::World::new(SceneConfig { start_height: 0.6, ..SceneConfig::default() }, 1);
         let want = 2.0 + 0.5 * 100.0 * (0.6 - 0.36);
         assert!((g.of(&high) - want).abs() < 1e-3, "{} vs {want}", g.of(&high));
-        let mut standing = crate::world::World::new(SceneConfig::default(), 1);
-        crate::scripted::settle(&mut standing, 25);
+        let mut standing = crate::physics::world::World::new(SceneConfig::default(), 1);
+        crate::starts::scripted::settle(&mut standing, 25);
         assert_eq!(g.of(&standing), 0.0, "standing on four feet below the limit");
         assert_eq!(GaitPenalty::default().of(&high), 0.0, "off by default");
         let level = GaitPenalty { tilt: 10.0, ..GaitPenalty::default() };

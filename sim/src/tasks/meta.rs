@@ -14,7 +14,7 @@
 //! - r_reg with the scoop_toss weights ("based on r_scoop_toss").
 //!
 //! The action the policy learns is the expert choice; the experts' joint
-//! actions are what the world receives ([`crate::rl::TaskEnv::with_experts`]).
+//! actions are what the world receives ([`crate::training::rl::TaskEnv::with_experts`]).
 //! The episode ends when all cubes are collected, at a fall, or at the time
 //! limit (a time-out, bootstrapped).
 
@@ -22,8 +22,8 @@ use ::scoop_toss::robot::CONTROL_DT;
 
 use super::scoop_toss::{ScoopTossWeights, toss_term};
 use super::{Outcome, StepContext, Task};
-use crate::config::{Placement, SceneConfig};
-use crate::world::DoneReason;
+use crate::physics::config::{Placement, SceneConfig};
+use crate::physics::world::DoneReason;
 
 /// Per-object bonus of b_load_objs (paper: 100).
 pub const LOAD_OBJS_BONUS: f32 = 100.0;
@@ -94,7 +94,7 @@ impl Default for MetaOptions {
             dt_scale: false,
             fall_penalty: 0.0,
             single_load_bonus: false,
-            solver_iterations: crate::model::SOLVER_ITERATIONS,
+            solver_iterations: crate::physics::model::SOLVER_ITERATIONS,
         }
     }
 }
@@ -115,12 +115,12 @@ impl Meta {
         Self { options, experts: String::new() }
     }
 
-    /// The scene: the evaluation's ([`crate::serve::collect_scene`]: cubes
+    /// The scene: the evaluation's ([`crate::physics::config::collect_scene`]: cubes
     /// within 5 m, at least 0.5 m from the base, a load counts once the
     /// cube stayed 0.5 s in the tray) with `objects` cubes and the time
     /// limit of the options.
     pub fn scene_with(options: &MetaOptions) -> SceneConfig {
-        let mut s = crate::serve::collect_scene(options.objects);
+        let mut s = crate::physics::config::collect_scene(options.objects);
         s.placement = Placement::AroundBase { radius: options.radius, min: 0.5 };
         s.episode.timeout = options.timeout;
         s.episode.load_time_limit = f32::INFINITY;
@@ -192,7 +192,7 @@ impl Task for Meta {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::objects::ObjectKind;
+    use crate::physics::objects::ObjectKind;
 
     #[test]
     fn bonus_grows_with_the_objects_loaded() {
@@ -210,7 +210,7 @@ mod tests {
         let s = Meta::new(MetaOptions::default()).scene();
         assert_eq!(s.objects, vec![ObjectKind::Cube; 5]);
         assert_eq!(s.placement, Placement::AroundBase { radius: 5.0, min: 0.5 });
-        assert_eq!(s.episode.retain, crate::serve::collect_scene(10).episode.retain);
+        assert_eq!(s.episode.retain, crate::physics::config::collect_scene(10).episode.retain);
         assert!(s.episode.terminate_on_fall);
     }
 }

@@ -1,14 +1,15 @@
 //! Training tasks: what a world's step is worth (reward), when an episode
 //! succeeds, and which scene it runs in. Each task's reward lives in ONE
-//! file ([`approach`], [`scoop_toss`]); [`crate::rl::TaskEnv`] turns a task plus the
+//! file ([`approach`], [`scoop_toss`]); [`crate::training::rl::TaskEnv`] turns a task plus the
 //! vectorized simulator into a `scoop_ppo::VecEnv`.
 
 use ::scoop_toss::robot::NUM_JOINTS;
 
-use crate::config::SceneConfig;
-use crate::world::{StepInfo, World};
+use crate::physics::config::SceneConfig;
+use crate::physics::world::{StepInfo, World};
 
 pub mod approach;
+pub mod counts;
 pub mod meta;
 pub mod scoop_toss;
 
@@ -61,13 +62,13 @@ pub trait Task: Sync {
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome;
     /// Which of the ended episodes count as successes for the curriculum
     /// (default: the task's successes).
-    fn curriculum_successes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+    fn curriculum_successes(&self, counts: &counts::EpisodeCounts) -> u64 {
         counts.successes
     }
     /// How many of the ended episodes the curriculum decision pools (default
     /// all; a task whose episodes start in several ways counts only the
     /// start it gates).
-    fn curriculum_episodes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+    fn curriculum_episodes(&self, counts: &counts::EpisodeCounts) -> u64 {
         counts.episodes
     }
     /// Whether an episode cut by the load time limit ends as a failure
@@ -78,7 +79,7 @@ pub trait Task: Sync {
     }
     /// Update of the task's start states between iterations (backplay);
     /// returns whether the scene changed.
-    fn update_starts(&mut self, _counts: &crate::rl::EpisodeCounts) -> bool {
+    fn update_starts(&mut self, _counts: &counts::EpisodeCounts) -> bool {
         false
     }
     /// Curriculum update between iterations from the episodes that ended
@@ -139,4 +140,10 @@ pub fn pooled_rate(pool: &mut (u64, u64), episodes: u64, successes: u64, min_epi
     let rate = pool.1 as f32 / pool.0 as f32;
     *pool = (0, 0);
     Some(rate)
+}
+
+/// The observation scales every task's training environment applies (and every
+/// exported model file therefore records).
+pub fn training_scales() -> ::scoop_toss::observation::ObservationScales {
+    ::scoop_toss::observation::ObservationScales::default()
 }

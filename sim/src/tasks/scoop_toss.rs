@@ -34,9 +34,9 @@
 use ::scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
 
 use super::{Outcome, StepContext, Task};
-use crate::config::{EpisodeConfig, Placement, SceneConfig};
-use crate::objects::ObjectKind;
-use crate::world::DoneReason;
+use crate::physics::config::{EpisodeConfig, Placement, SceneConfig};
+use crate::physics::objects::ObjectKind;
+use crate::physics::world::DoneReason;
 
 /// The reward weights of `pi_scoop_toss`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,7 +264,7 @@ impl Default for ScoopTossOptions {
             dt_scale: false,
             in_scoop_fraction: 0.0,
             ground_scoop_fraction: 0.0,
-            solver_iterations: crate::model::SOLVER_ITERATIONS,
+            solver_iterations: crate::physics::model::SOLVER_ITERATIONS,
             ablation: Ablation::None,
             backplay: None,
             load_limit_terminal: false,
@@ -292,7 +292,7 @@ impl ScoopToss {
     /// The task with `options`, at curriculum level 0 (with backplay, only
     /// the last `step` demonstration states drawn).
     pub fn new(options: ScoopTossOptions) -> Self {
-        let n = crate::scripted::DEMO_STATES;
+        let n = crate::starts::scripted::DEMO_STATES;
         let demo_first = options.backplay.map_or(0, |b| n.saturating_sub(b.step.max(1)));
         Self { options, level: 0, pooled: (0, 0), demo_first, backplay_pooled: (0, 0) }
     }
@@ -384,11 +384,11 @@ impl Task for ScoopToss {
     /// ground where the curriculum placed it) count: in-scoop and
     /// demonstration starts would pass the gate for a policy that never
     /// scoops from the ground.
-    fn curriculum_successes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+    fn curriculum_successes(&self, counts: &crate::tasks::counts::EpisodeCounts) -> u64 {
         counts.by_start.ground.loads
     }
 
-    fn curriculum_episodes(&self, counts: &crate::rl::EpisodeCounts) -> u64 {
+    fn curriculum_episodes(&self, counts: &crate::tasks::counts::EpisodeCounts) -> u64 {
         counts.by_start.ground.episodes
     }
 
@@ -396,7 +396,7 @@ impl Task for ScoopToss {
         self.options.load_limit_terminal
     }
 
-    fn update_starts(&mut self, counts: &crate::rl::EpisodeCounts) -> bool {
+    fn update_starts(&mut self, counts: &crate::tasks::counts::EpisodeCounts) -> bool {
         let Some(b) = self.options.backplay else { return false };
         if self.demo_first == 0 || self.options.ground_scoop_fraction <= 0.0 {
             return false;
@@ -464,7 +464,7 @@ impl Task for ScoopToss {
         self.level = (state[0] as u32).min(self.options.curriculum.max_level());
         self.pooled = (state[1] as u64, state[2] as u64);
         if state.len() == 6 {
-            self.demo_first = (state[3] as usize).min(crate::scripted::DEMO_STATES - 1);
+            self.demo_first = (state[3] as usize).min(crate::starts::scripted::DEMO_STATES - 1);
             self.backplay_pooled = (state[4] as u64, state[5] as u64);
         }
         Ok(())
@@ -609,8 +609,8 @@ mod tests {
         assert!(b.set_curriculum_state(&[f32::NAN, 0.0, 0.0]).is_err());
     }
 
-    fn counts_with(f: impl FnOnce(&mut crate::rl::ByStart)) -> crate::rl::EpisodeCounts {
-        let mut c = crate::rl::EpisodeCounts::default();
+    fn counts_with(f: impl FnOnce(&mut crate::tasks::counts::ByStart)) -> crate::tasks::counts::EpisodeCounts {
+        let mut c = crate::tasks::counts::EpisodeCounts::default();
         f(&mut c.by_start);
         c
     }
@@ -619,16 +619,16 @@ mod tests {
     fn curriculum_gate_counts_only_ground_starts() {
         let s = ScoopToss::new(ScoopTossOptions::default());
         let c = counts_with(|b| {
-            b.in_scoop = crate::rl::StartTally { episodes: 100, loads: 100, falls: 0 };
-            b.demo[3] = crate::rl::StartTally { episodes: 50, loads: 50, falls: 0 };
-            b.ground = crate::rl::StartTally { episodes: 20, loads: 1, falls: 2 };
+            b.in_scoop = crate::tasks::counts::StartTally { episodes: 100, loads: 100, falls: 0 };
+            b.demo[3] = crate::tasks::counts::StartTally { episodes: 50, loads: 50, falls: 0 };
+            b.ground = crate::tasks::counts::StartTally { episodes: 20, loads: 1, falls: 2 };
         });
         assert_eq!((s.curriculum_episodes(&c), s.curriculum_successes(&c)), (20, 1));
     }
 
     #[test]
     fn backplay_moves_back_when_the_newest_states_load() {
-        let n = crate::scripted::DEMO_STATES;
+        let n = crate::starts::scripted::DEMO_STATES;
         let o = ScoopTossOptions {
             ground_scoop_fraction: 0.8,
             backplay: Some(Backplay { threshold: 0.5, min_episodes: 100, step: 2 }),
@@ -637,7 +637,7 @@ mod tests {
         let mut s = ScoopToss::new(o);
         assert_eq!(s.demo_first, n - 2);
         assert_eq!(s.scene().demo_first_state, n - 2);
-        let tally = |e, l| crate::rl::StartTally { episodes: e, loads: l, falls: 0 };
+        let tally = |e, l| crate::tasks::counts::StartTally { episodes: e, loads: l, falls: 0 };
         // Loads from older states do not count, too few episodes pool.
         let c = counts_with(|b| {
             b.demo[n - 1] = tally(60, 50);

@@ -22,9 +22,9 @@ use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
 use scoop_toss::robot::NUM_JOINTS;
 
-use crate::config::{EpisodeConfig, Placement, SceneConfig};
-use crate::objects::ObjectKind;
-use crate::world::{World, default_scoop_tip_in_base};
+use crate::physics::config::{EpisodeConfig, Placement, SceneConfig};
+use crate::physics::objects::ObjectKind;
+use crate::physics::world::{World, default_scoop_tip_in_base};
 
 /// Trial time limit, s (paper: 20).
 pub const TRIAL_TIME: f32 = 20.0;
@@ -223,7 +223,7 @@ fn sector_label(s: (f32, f32)) -> String {
 
 /// Runs `scoop-sim eval scoop_toss`: prints Tables 1 and 2, writes
 /// `scoop_toss_eval.md`, `scoop_toss_eval_sectors.svg` and updates the card.
-pub fn run_eval(cli: &crate::eval::EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
     let t0 = std::time::Instant::now();
     let bar =
         indicatif::ProgressBar::new((SECTORS.len() * cli.per_sector + ObjectKind::ALL.len() * cli.per_object) as u64);
@@ -275,7 +275,7 @@ pub fn run_eval(cli: &crate::eval::EvalCli, mf: &Model, mq: &Model) -> Result<()
         cli.per_object,
         cli.seed,
         mf.content_hash().unwrap_or_default(),
-        crate::eval::trained_for(&mf.meta.provenance),
+        crate::training::train::trained_for(&mf.meta.provenance),
     );
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("scoop_toss_eval.md"), md).map_err(|e| e.to_string())?;
@@ -291,16 +291,16 @@ pub fn run_eval(cli: &crate::eval::EvalCli, mf: &Model, mq: &Model) -> Result<()
         1.0,
     );
     std::fs::write(cli.out.join("scoop_toss_eval_sectors.svg"), svg).map_err(|e| e.to_string())?;
-    let paths = crate::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
-    if let Ok(settings) = crate::train::load_settings(&paths) {
-        use crate::train::PolicyTask as _;
+    let paths = crate::training::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
+    if let Ok(settings) = crate::training::train::load_settings(&paths) {
+        use crate::training::train::PolicyTask as _;
         // The card shows the curriculum level reached: read it from the
         // checkpoint's task when there is one.
-        let task = crate::train::read_checkpoint::<crate::tasks::scoop_toss::ScoopToss>(&settings, &paths)
+        let task = crate::training::train::read_checkpoint::<crate::tasks::scoop_toss::ScoopToss>(&settings, &paths)
             .map(|(_, task)| task)
             .unwrap_or_else(|_| crate::tasks::scoop_toss::ScoopToss::from_settings(&settings));
-        let summary = crate::train::summarize(&paths.csv());
-        crate::train::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
+        let summary = crate::training::train::summarize(&paths.csv());
+        crate::training::train::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
     }
     Ok(())
 }

@@ -5,7 +5,7 @@
 //! the robot.
 //!
 //! A buffer holds only the robot's state ([`RobotSnapshot`]); goals are
-//! sampled as in the initial training ([`crate::world::World`] places the
+//! sampled as in the initial training ([`crate::physics::world::World`] places the
 //! objects anew around the restored robot). As an option ([`collect_arrivals`])
 //! it holds whole worlds where approach handed over under an arrival rule,
 //! the target kept where approach left it, so scoop_toss learns to start
@@ -19,9 +19,9 @@ use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
 use scoop_toss::robot::NUM_JOINTS;
 
-use crate::config::SceneConfig;
-use crate::vec_env::VecEnv;
-use crate::world::{RobotSnapshot, Snapshot};
+use crate::physics::config::SceneConfig;
+use crate::physics::vec_env::VecEnv;
+use crate::physics::world::{RobotSnapshot, Snapshot};
 
 /// States per buffer (paper: 10 000).
 pub const STI_STATES: usize = 10_000;
@@ -89,7 +89,7 @@ pub struct Takeover {
     /// Where the next target lay, world frame, m.
     pub target: [f32; 3],
     /// The collected cubes inside the tray, world frame.
-    pub tray: Vec<crate::world::BodyState>,
+    pub tray: Vec<crate::physics::world::BodyState>,
 }
 
 impl StiBuffer {
@@ -196,7 +196,7 @@ pub fn arrival_states(
     episodes: u64,
     time_limit: f32,
     seed: u64,
-) -> Vec<crate::world::Snapshot> {
+) -> Vec<crate::physics::world::Snapshot> {
     let rule = crate::tasks::approach::Arrival::fixed(radius, speed, pose);
     arrival_states_under(approach, &rule, placement_radius, episodes, time_limit, seed)
 }
@@ -211,10 +211,10 @@ pub fn arrival_states_under(
     episodes: u64,
     time_limit: f32,
     seed: u64,
-) -> Vec<crate::world::Snapshot> {
+) -> Vec<crate::physics::world::Snapshot> {
     use rayon::prelude::*;
     let mut cfg = SceneConfig {
-        placement: crate::config::Placement::AroundBase { radius: placement_radius, min: 0.3 },
+        placement: crate::physics::config::Placement::AroundBase { radius: placement_radius, min: 0.3 },
         ..SceneConfig::default()
     };
     cfg.episode.load_time_limit = f32::INFINITY;
@@ -224,7 +224,7 @@ pub fn arrival_states_under(
         .map_init(
             || approach.clone(),
             |net, s| {
-                let mut w = crate::world::World::new(cfg.clone(), s);
+                let mut w = crate::physics::world::World::new(cfg.clone(), s);
                 let mut info = w.current_info();
                 let mut act = [0.0; NUM_JOINTS];
                 for _ in 0..(time_limit / scoop_toss::robot::CONTROL_DT) as usize {
@@ -291,7 +291,7 @@ fn in_rounds<T>(
 }
 
 /// Take-over states of the main job (10 cubes within 5 m, the hand-over
-/// selector, [`crate::serve::collect_scene`]) run with `approach` and
+/// selector, [`crate::physics::config::collect_scene`]) run with `approach` and
 /// `scoop_toss` (f32): every state where approach takes over, the episode's
 /// start and each hand-back from scoop_toss, with the place of the object
 /// approach then walks to (the next cube after a load, the same one after
@@ -310,13 +310,13 @@ pub fn collect_takeovers(
     use scoop_toss::policy::Expert;
     let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| e.to_string())?;
     let st = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| e.to_string())?;
-    let mut cfg = crate::serve::collect_scene(10);
+    let mut cfg = crate::physics::config::collect_scene(10);
     cfg.episode.timeout = TAKEOVER_EPISODE_S;
     cfg.solver_iterations = solver_iterations;
     let episode = |s: u64| {
         let (mut a, mut st) = (a.clone(), st.clone());
         let mut selector = scoop_toss::handover::Handover::new(Default::default());
-        let mut w = crate::world::World::new(cfg.clone(), s);
+        let mut w = crate::physics::world::World::new(cfg.clone(), s);
         let mut info = w.current_info();
         let (mut last, mut out) = (Expert::ScoopToss, Vec::new());
         let mut act = [0.0; NUM_JOINTS];
@@ -327,7 +327,7 @@ pub fn collect_takeovers(
                 && let Some(i) = info.target
             {
                 let tray = (0..w.num_objects())
-                    .filter(|&k| w.object_collected(k) && crate::metrics::in_tray(w.object_in_base(k)))
+                    .filter(|&k| w.object_collected(k) && crate::physics::metrics::in_tray(w.object_in_base(k)))
                     .map(|k| w.object_state(k))
                     .collect();
                 out.push(Takeover { robot: w.robot_snapshot(), target: w.object_position(i), tray });
@@ -373,14 +373,14 @@ pub const ARRIVAL_TIME_LIMIT: f32 = 20.0;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::{StartKind, World};
+    use crate::physics::world::{StartKind, World};
 
     /// A buffer of whole worlds: a start restores the robot *and* the
     /// target where they were, as a fresh episode.
     #[test]
     fn world_starts_keep_the_target_where_it_was() {
-        let mut w = crate::scripted::world_with_cube_at(0.07, 0.01, 0.3);
-        crate::scripted::settle(&mut w, 5);
+        let mut w = crate::starts::scripted::world_with_cube_at(0.07, 0.01, 0.3);
+        crate::starts::scripted::settle(&mut w, 5);
         let cube = w.object_position(0);
         let trunk = w.trunk_pose();
         let buf =
@@ -440,7 +440,7 @@ mod tests {
             let trunk = w.trunk_pose();
             let c = scoop_toss::robot::tray::FLOOR_CENTER;
             let p = trunk.transform_point(rapier3d::prelude::Vec3::new(c[0], c[1], c[2] + 0.03));
-            crate::world::BodyState {
+            crate::physics::world::BodyState {
                 pose: rapier3d::prelude::Pose::from_translation(p),
                 linvel: rapier3d::prelude::Vec3::ZERO,
                 angvel: rapier3d::prelude::Vec3::ZERO,
@@ -451,7 +451,7 @@ mod tests {
         let buf = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: vec![loaded], source: "t".into() };
         assert_eq!(buf.tray_capacity(), 1);
         let cfg = SceneConfig {
-            objects: vec![crate::objects::ObjectKind::Cube; 2],
+            objects: vec![crate::physics::objects::ObjectKind::Cube; 2],
             sti: Some(std::sync::Arc::new(buf)),
             ..SceneConfig::default()
         };
@@ -460,7 +460,7 @@ mod tests {
         assert_eq!(s.object_position(0), [1.5, 0.5, 0.0255]);
         assert_eq!(s.object_state(1).pose, in_tray.pose);
         assert!(s.object_collected(1) && !s.object_collected(0));
-        assert!(crate::metrics::in_tray(s.object_in_base(1)));
+        assert!(crate::physics::metrics::in_tray(s.object_in_base(1)));
         let parked = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: vec![empty], source: "e".into() };
         let s = World::new(SceneConfig { sti: Some(std::sync::Arc::new(parked)), ..cfg }, 8);
         assert!(s.object_position(1)[0] > 40.0 && s.object_collected(1), "parked out of the way");
@@ -503,15 +503,15 @@ mod tests {
         let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/handover");
         let load = |r: Role| Model::load(models.join(format!("{}.f32.safetensors", r.name()))).expect("shipped model");
         let (a, st) = (load(Role::Approach), load(Role::ScoopToss));
-        let b = collect_takeovers(&a, &st, 6, 7, crate::model::SOLVER_ITERATIONS).expect("take-overs");
+        let b = collect_takeovers(&a, &st, 6, 7, crate::physics::model::SOLVER_ITERATIONS).expect("take-overs");
         assert_eq!(b.takeovers.len(), 6);
         assert!(b.states.is_empty() && b.worlds.is_empty());
         let first = &b.takeovers[0];
-        let w = World::new(crate::serve::collect_scene(10), 7);
+        let w = World::new(crate::physics::config::collect_scene(10), 7);
         assert_eq!(first.robot, w.robot_snapshot(), "the first take-over is the episode's start");
         assert_eq!(Some(first.target), w.target().map(|i| w.object_position(i)));
         assert!(b.takeovers.iter().any(|t| t.robot != first.robot), "hand-backs too");
-        assert_eq!(collect_takeovers(&a, &st, 6, 7, crate::model::SOLVER_ITERATIONS).expect("again"), b);
+        assert_eq!(collect_takeovers(&a, &st, 6, 7, crate::physics::model::SOLVER_ITERATIONS).expect("again"), b);
     }
 
     /// Arrival worlds: exactly as many as asked, the same for the same

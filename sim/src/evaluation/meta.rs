@@ -15,7 +15,7 @@ use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::{Expert, HierarchicalPolicy, PolicyNetwork, Precision, Selection};
 use scoop_toss::robot::CONTROL_DT;
 
-use crate::world::World;
+use crate::physics::world::World;
 
 /// What one episode achieved.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -39,7 +39,7 @@ pub fn run_episodes(
     episodes: usize,
     seed: u64,
 ) -> Vec<MetaEpisode> {
-    let scene = crate::serve::collect_scene(objects);
+    let scene = crate::physics::config::collect_scene(objects);
     (0..episodes)
         .into_par_iter()
         .map_init(
@@ -112,7 +112,7 @@ impl MetaSummary {
 }
 
 /// Runs `scoop-sim eval meta`.
-pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model) -> Result<(), String> {
+pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &Model) -> Result<(), String> {
     let dir = cli.model_path().parent().map(std::path::Path::to_path_buf).unwrap_or_default();
     // The directory's experts and walk network under `meta`, as the
     // controller loads them.
@@ -172,7 +172,7 @@ pub fn run_eval(cli: &crate::eval::EvalCli, meta_f32: &Model, meta_int8: &Model)
         cli.seed,
         cli.objects,
         meta_f32.content_hash().unwrap_or_default(),
-        crate::eval::trained_for(&meta_f32.meta.provenance),
+        crate::training::train::trained_for(&meta_f32.meta.provenance),
     );
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("meta_eval.md"), md).map_err(|e| e.to_string())

@@ -1,6 +1,6 @@
 //! The paper's success criteria (section 4.2) and fall detection, as pure
 //! functions of world quantities, so each can be tested on a constructed
-//! case; [`crate::world::World`] evaluates them every physics substep or
+//! case; [`crate::physics::world::World`] evaluates them every physics substep or
 //! policy step and accumulates [`EpisodeMetrics`].
 
 use scoop_toss::robot::tray;

@@ -12,7 +12,7 @@
 //! rapier3d-urdf: the joint frames must equal the contract's kinematics
 //! exactly, and typing them a second time into an XML file is a second source
 //! of truth. The URDF in `sim/assets/go1_scoop.urdf` is *generated* from this
-//! module ([`crate::urdf::to_urdf`]) for other tools (MuJoCo, viewers), and a
+//! module ([`crate::physics::urdf::to_urdf`]) for other tools (MuJoCo, viewers), and a
 //! test fails when the checked-in file no longer matches. rapier3d-urdf would
 //! also keep fixed joints (foot, add-ons) as separate bodies welded by
 //! constraints, which costs solver time and drifts.

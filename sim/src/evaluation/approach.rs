@@ -8,10 +8,12 @@ use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::PolicyNetwork;
 use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
 
-use crate::dynamics::Dynamics;
+use super::EvalCli;
+use crate::physics::dynamics::Dynamics;
+use crate::physics::vec_env::VecEnv;
+use crate::physics::world::DoneReason;
 use crate::tasks::approach::{Approach, ApproachOptions, TIME_LIMIT};
-use crate::vec_env::VecEnv;
-use crate::world::DoneReason;
+use crate::training::train::trained_for;
 
 /// One evaluation episode.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -75,8 +77,8 @@ impl Gait {
     /// Adds one policy step (`run_s`: the current airborne run, s).
     fn add(
         &mut self,
-        w: &crate::world::World,
-        info: &crate::world::StepInfo,
+        w: &crate::physics::world::World,
+        info: &crate::physics::world::StepInfo,
         action: &[f32; NUM_JOINTS],
         run_s: &mut f32,
     ) {
@@ -110,7 +112,7 @@ pub fn evaluate(
     dynamics: Dynamics,
 ) -> Result<Vec<EpisodeResult>, String> {
     let task = Approach::new(ApproachOptions { terminate_on_fall: true, ..ApproachOptions::default() });
-    let scene = crate::config::SceneConfig { dynamics, ..task.scene_with_radius(radius) };
+    let scene = crate::physics::config::SceneConfig { dynamics, ..task.scene_with_radius(radius) };
     let mut env = VecEnv::new(scene, episodes, seed);
     env.auto_reset = false;
     let net = PolicyNetwork::new(model, Role::Approach).map_err(|e| e.to_string())?;
@@ -352,6 +354,94 @@ pub fn sector_plot(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
     )
 }
 
+/// `scoop-sim eval approach`: prints the table, writes `approach_eval.md`,
+/// `approach_eval_sectors.svg` and updates the card.
+pub fn run_eval(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+    let model_path = cli.model_path();
+    let t0 = std::time::Instant::now();
+    let dynamics = cli.dynamics.dynamics()?;
+    if cli.robustness {
+        if dynamics != Dynamics::NOMINAL {
+            return Err("--robustness runs its own worlds; leave out --friction and the other world options".into());
+        }
+        return run_robustness(cli, mf, mq);
+    }
+    let rf = evaluate(mf, cli.episodes, cli.radius, cli.seed, dynamics)?;
+    let rq = evaluate(mq, cli.episodes, cli.radius, cli.seed, dynamics)?;
+    let tab = table(&rf, &rq);
+    let gait = gait_table(&rf, &rq);
+    println!("{tab}\n{gait}");
+    println!(
+        "({} targets within {} m, seed {}, world {}, {:.1} s)",
+        cli.episodes,
+        cli.radius,
+        cli.seed,
+        dynamics.describe(),
+        t0.elapsed().as_secs_f32()
+    );
+    if dynamics != Dynamics::NOMINAL {
+        println!("(a changed world: nothing written)");
+        return Ok(());
+    }
+    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
+    let md = format!(
+        "`scoop-sim eval approach`: {} targets uniformly within {} m (seed {}), success = scoop centre within 10 cm \
+         within 20 s without a fall (an episode ends at a fall), policies run through \
+         `scoop_toss::policy::PolicyNetwork` (the runtime's kernels). Time = mean time to reach over the successes; \
+         speed = mean horizontal base speed; sectors = direction of the target from the heading at the start \
+         (positive = left).\n\nEvaluated model: `{}` (content hash {}), trained: {}.\n\n{tab}\n![sectors](approach_eval_sectors.svg)\n\n\
+         Gait over the same episodes (until each ended): airborne = all four feet off the ground.\n\n{gait}",
+        cli.episodes,
+        cli.radius,
+        cli.seed,
+        model_path.display(),
+        mf.content_hash().unwrap_or_default(),
+        trained_for(&mf.meta.provenance),
+    );
+    std::fs::write(cli.out.join("approach_eval.md"), md).map_err(|e| e.to_string())?;
+    std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq)).map_err(|e| e.to_string())?;
+    let paths = crate::training::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
+    if let Ok(settings) = crate::training::train::load_settings(&paths) {
+        let task = Approach::new(settings.approach_options());
+        let summary = crate::training::train::summarize(&paths.csv());
+        crate::training::train::write_card::<Approach>(&cli.out, &settings, &task, &summary)
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// `scoop-sim eval approach --robustness`: every world of
+/// [`robustness_worlds`], f32 and int8, on the same targets.
+fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+    let t0 = std::time::Instant::now();
+    let mut rows = Vec::new();
+    for (name, d) in robustness_worlds() {
+        let f = evaluate(mf, cli.episodes, cli.radius, cli.seed, d)?;
+        let q = evaluate(mq, cli.episodes, cli.radius, cli.seed, d)?;
+        let a = Aggregate::of(&f, |_| true);
+        println!("{name}: f32 {:.1}% ({} falls) ({:.0} s)", 100.0 * a.rate(), a.falls, t0.elapsed().as_secs_f32());
+        rows.push((name, f, q));
+    }
+    let tab = robustness_table(&rows);
+    println!("{tab}");
+    let md = format!(
+        "`scoop-sim eval approach --robustness --episodes {}`: {} targets uniformly within {} m (seed {}), each world \
+         changed in one way from the nominal simulator (friction: the effective foot-ground \
+         coefficient; latency: targets applied 20 ms after the step; sensor noise: `dynamics::NOISE_SCALES`). \
+         Success and falls as in `approach_eval.md`.\n\nEvaluated model: `{}` (content hash {}).\n\n{tab}",
+        cli.episodes,
+        cli.episodes,
+        cli.radius,
+        cli.seed,
+        cli.model_path().display(),
+        mf.content_hash().unwrap_or_default(),
+    );
+    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
+    std::fs::write(cli.out.join("approach_robustness.md"), md).map_err(|e| e.to_string())?;
+    println!("wrote {}", cli.out.join("approach_robustness.md").display());
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -390,250 +480,4 @@ mod tests {
         let rows = vec![("nominal", r.to_vec(), r.to_vec())];
         assert!(robustness_table(&rows).contains("| nominal | 4 | 50.0% | 1 | 5.0 |"), "{}", robustness_table(&rows));
     }
-}
-
-/// `scoop-sim eval <task>`.
-#[derive(Clone, Debug, clap::Args)]
-pub struct EvalCli {
-    /// The task.
-    #[arg(value_enum)]
-    pub task: crate::train::TaskName,
-    /// The f32 model (default `models/<task>.f32.safetensors`).
-    #[arg(long)]
-    pub model: Option<std::path::PathBuf>,
-    /// The int8 model (default: the f32 path with `f32` -> `int8`).
-    #[arg(long)]
-    pub int8: Option<std::path::PathBuf>,
-    /// Targets (approach) or episodes (meta).
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
-    /// Target radius, m (approach).
-    #[arg(long, default_value_t = 5.0)]
-    pub radius: f32,
-    /// Cubes per episode (meta, Table 4; paper: 10).
-    #[arg(long, default_value_t = 10)]
-    pub objects: usize,
-    /// Another meta-policy to evaluate beside the trained one (meta,
-    /// Table 4 ablations), `NAME=PATH` to its f32 file; repeatable.
-    #[arg(long)]
-    pub ablation: Vec<String>,
-    /// Trials per angular sector (scoop_toss, Table 1; paper: 100).
-    #[arg(long, default_value_t = 100)]
-    pub per_sector: usize,
-    /// Trials per object type (scoop_toss, Table 2; paper: 100; 0 skips).
-    #[arg(long, default_value_t = 100)]
-    pub per_object: usize,
-    /// Seed of the targets (fixed: every evaluation sees the same ones).
-    #[arg(long, default_value_t = 20_240_601)]
-    pub seed: u64,
-    /// Rayon threads.
-    #[arg(long, default_value_t = 2)]
-    pub threads: usize,
-    /// Where the tables and plots go. The shipped card (`models/README.md`
-    /// and its eval tables) changes only when this is `models`, so another
-    /// seed or model never rewrites it by accident.
-    #[arg(long, default_value = "runs/eval")]
-    pub out: std::path::PathBuf,
-    /// Checkpoint directory (its run.json and CSV feed the model card;
-    /// default `models/checkpoints/<task>`).
-    #[arg(long)]
-    pub dir: Option<std::path::PathBuf>,
-    /// The world to evaluate in (approach; default nominal). A changed
-    /// world prints its tables and writes nothing.
-    #[command(flatten)]
-    pub dynamics: DynamicsArgs,
-    /// Approach: the robustness table (nominal, foot friction 0.6 and 1.2,
-    /// trunk mass x0.8 and x1.2, 20 ms latency, sensor noise), f32 and
-    /// int8, printed and written to `<out>/approach_robustness.md`.
-    #[arg(long)]
-    pub robustness: bool,
-}
-
-/// A changed world from the command line (`scoop-sim eval approach
-/// --friction 0.6`).
-#[derive(Clone, Debug, Default, clap::Args)]
-pub struct DynamicsArgs {
-    /// Effective foot-ground friction coefficient (nominal 1.0).
-    #[arg(long)]
-    pub friction: Option<f32>,
-    /// Factor on the trunk's mass and inertia.
-    #[arg(long, default_value_t = 1.0)]
-    pub mass_scale: f32,
-    /// Extra mass at the trunk's centre of mass, kg.
-    #[arg(long, default_value_t = 0.0)]
-    pub payload_kg: f32,
-    /// Factor on every joint torque.
-    #[arg(long, default_value_t = 1.0)]
-    pub motor_strength: f32,
-    /// Factor on the proportional gains.
-    #[arg(long, default_value_t = 1.0)]
-    pub kp_scale: f32,
-    /// Factor on the derivative gains.
-    #[arg(long, default_value_t = 1.0)]
-    pub kd_scale: f32,
-    /// Action latency, ms (rounded to the 5 ms physics step, at most 20).
-    #[arg(long, default_value_t = 0.0)]
-    pub latency_ms: f32,
-    /// Sensor noise level (1: `dynamics::NOISE_SCALES`).
-    #[arg(long, default_value_t = 0.0)]
-    pub obs_noise: f32,
-    /// Kicks to the trunk: largest velocity change (m/s) and interval (s).
-    #[arg(long, value_names = ["SPEED", "INTERVAL"], num_args = 2)]
-    pub push: Option<Vec<f32>>,
-}
-
-impl DynamicsArgs {
-    /// The world these arguments describe; an error for a value out of range.
-    pub fn dynamics(&self) -> Result<Dynamics, String> {
-        let positive = |name: &str, v: f32| {
-            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("--{name} must be a positive number, got {v}")) }
-        };
-        if let Some(f) = self.friction {
-            positive("friction", f)?;
-        }
-        if !(0.0..=20.0).contains(&self.latency_ms) {
-            return Err(format!("--latency-ms must be within 0-20 ms (one policy period), got {}", self.latency_ms));
-        }
-        if !(self.obs_noise.is_finite()
-            && self.obs_noise >= 0.0
-            && self.payload_kg.is_finite()
-            && self.payload_kg >= 0.0)
-        {
-            return Err("--obs-noise and --payload-kg must be finite and not negative".into());
-        }
-        Ok(Dynamics {
-            foot_friction: self.friction,
-            mass_scale: positive("mass-scale", self.mass_scale)?,
-            payload_kg: self.payload_kg,
-            motor_strength: positive("motor-strength", self.motor_strength)?,
-            kp_scale: positive("kp-scale", self.kp_scale)?,
-            kd_scale: positive("kd-scale", self.kd_scale)?,
-            latency_substeps: Dynamics::substeps_for_ms(self.latency_ms),
-            obs_noise: self.obs_noise,
-            push: match self.push.as_deref() {
-                Some([speed, interval]) => Some(crate::dynamics::Push {
-                    max_speed: positive("push speed", *speed)?,
-                    interval_s: positive("push interval", *interval)?,
-                }),
-                _ => None,
-            },
-        })
-    }
-}
-
-impl EvalCli {
-    /// The f32 model's path.
-    pub fn model_path(&self) -> std::path::PathBuf {
-        self.model.clone().unwrap_or_else(|| format!("models/{}.f32.safetensors", self.task.name()).into())
-    }
-
-    /// The f32 and int8 models.
-    pub fn models(&self) -> Result<(Model, Model), String> {
-        let f = self.model_path();
-        let q = self.int8.clone().unwrap_or_else(|| f.to_string_lossy().replace("f32", "int8").into());
-        let load = |p: &std::path::Path| Model::load(p).map_err(|e| format!("{}: {e}", p.display()));
-        Ok((load(&f)?, load(&q)?))
-    }
-}
-
-/// The "N iterations, M env steps" part of a provenance string.
-pub fn trained_for(provenance: &str) -> String {
-    provenance
-        .split(';')
-        .find(|p| p.contains("iterations,") && p.contains("env steps"))
-        .map_or_else(|| "unknown".into(), |p| p.trim().to_string())
-}
-
-/// Runs `scoop-sim eval`: prints the table, writes `approach_eval.md`,
-/// `approach_eval_sectors.svg` and updates the card.
-pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
-    crate::train::init_threads(cli.threads);
-    let (mf, mq) = cli.models()?;
-    match cli.task {
-        crate::train::TaskName::ScoopToss => return crate::eval_scoop_toss::run_eval(cli, &mf, &mq),
-        crate::train::TaskName::Meta => return crate::eval_meta::run_eval(cli, &mf, &mq),
-        crate::train::TaskName::Approach => {}
-    }
-    let model_path = cli.model_path();
-    let t0 = std::time::Instant::now();
-    let dynamics = cli.dynamics.dynamics()?;
-    if cli.robustness {
-        if dynamics != Dynamics::NOMINAL {
-            return Err("--robustness runs its own worlds; leave out --friction and the other world options".into());
-        }
-        return run_robustness(cli, &mf, &mq);
-    }
-    let rf = evaluate(&mf, cli.episodes, cli.radius, cli.seed, dynamics)?;
-    let rq = evaluate(&mq, cli.episodes, cli.radius, cli.seed, dynamics)?;
-    let tab = table(&rf, &rq);
-    let gait = gait_table(&rf, &rq);
-    println!("{tab}\n{gait}");
-    println!(
-        "({} targets within {} m, seed {}, world {}, {:.1} s)",
-        cli.episodes,
-        cli.radius,
-        cli.seed,
-        dynamics.describe(),
-        t0.elapsed().as_secs_f32()
-    );
-    if dynamics != Dynamics::NOMINAL {
-        println!("(a changed world: nothing written)");
-        return Ok(());
-    }
-    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
-    let md = format!(
-        "`scoop-sim eval approach`: {} targets uniformly within {} m (seed {}), success = scoop centre within 10 cm \
-         within 20 s without a fall (an episode ends at a fall), policies run through \
-         `scoop_toss::policy::PolicyNetwork` (the runtime's kernels). Time = mean time to reach over the successes; \
-         speed = mean horizontal base speed; sectors = direction of the target from the heading at the start \
-         (positive = left).\n\nEvaluated model: `{}` (content hash {}), trained: {}.\n\n{tab}\n![sectors](approach_eval_sectors.svg)\n\n\
-         Gait over the same episodes (until each ended): airborne = all four feet off the ground.\n\n{gait}",
-        cli.episodes,
-        cli.radius,
-        cli.seed,
-        model_path.display(),
-        mf.content_hash().unwrap_or_default(),
-        trained_for(&mf.meta.provenance),
-    );
-    std::fs::write(cli.out.join("approach_eval.md"), md).map_err(|e| e.to_string())?;
-    std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq)).map_err(|e| e.to_string())?;
-    let paths = crate::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
-    if let Ok(settings) = crate::train::load_settings(&paths) {
-        let task = Approach::new(settings.approach_options());
-        let summary = crate::train::summarize(&paths.csv());
-        crate::train::write_card::<Approach>(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
-    }
-    Ok(())
-}
-
-/// `scoop-sim eval approach --robustness`: every world of
-/// [`robustness_worlds`], f32 and int8, on the same targets.
-fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
-    let t0 = std::time::Instant::now();
-    let mut rows = Vec::new();
-    for (name, d) in robustness_worlds() {
-        let f = evaluate(mf, cli.episodes, cli.radius, cli.seed, d)?;
-        let q = evaluate(mq, cli.episodes, cli.radius, cli.seed, d)?;
-        let a = Aggregate::of(&f, |_| true);
-        println!("{name}: f32 {:.1}% ({} falls) ({:.0} s)", 100.0 * a.rate(), a.falls, t0.elapsed().as_secs_f32());
-        rows.push((name, f, q));
-    }
-    let tab = robustness_table(&rows);
-    println!("{tab}");
-    let md = format!(
-        "`scoop-sim eval approach --robustness --episodes {}`: {} targets uniformly within {} m (seed {}), each world \
-         changed in one way from the nominal simulator (friction: the effective foot-ground \
-         coefficient; latency: targets applied 20 ms after the step; sensor noise: `dynamics::NOISE_SCALES`). \
-         Success and falls as in `approach_eval.md`.\n\nEvaluated model: `{}` (content hash {}).\n\n{tab}",
-        cli.episodes,
-        cli.episodes,
-        cli.radius,
-        cli.seed,
-        cli.model_path().display(),
-        mf.content_hash().unwrap_or_default(),
-    );
-    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
-    std::fs::write(cli.out.join("approach_robustness.md"), md).map_err(|e| e.to_string())?;
-    println!("wrote {}", cli.out.join("approach_robustness.md").display());
-    Ok(())
 }

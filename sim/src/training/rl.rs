@@ -25,147 +25,10 @@ use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
 use scoop_toss::policy::{Expert, PolicyNetwork};
 use scoop_toss::robot::{ACTION_CLIP, CONTROL_DT, NUM_JOINTS};
 
-use crate::tasks::{Outcome, StepContext, Task};
-use crate::vec_env::VecEnv;
-use crate::world::{DoneReason, StartKind, StepInfo, World};
-
-/// Ended episodes of one start kind.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct StartTally {
-    /// Episodes that ended.
-    pub episodes: u64,
-    /// Of them, episodes in which the target entered the tray.
-    pub loads: u64,
-    /// Of them, episodes in which the robot fell.
-    pub falls: u64,
-}
-
-impl StartTally {
-    /// Load rate, if any episode ended.
-    pub fn load_rate(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.loads as f32 / self.episodes as f32)
-    }
-
-    /// Fall rate, if any episode ended.
-    pub fn fall_rate(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.falls as f32 / self.episodes as f32)
-    }
-
-    /// Adds one ended episode.
-    pub fn add(&mut self, loaded: bool, fell: bool) {
-        self.episodes += 1;
-        self.loads += loaded as u64;
-        self.falls += fell as u64;
-    }
-
-    /// The sum of two tallies.
-    pub fn plus(self, o: StartTally) -> StartTally {
-        StartTally { episodes: self.episodes + o.episodes, loads: self.loads + o.loads, falls: self.falls + o.falls }
-    }
-}
-
-/// Ended episodes by where they started ([`StartKind`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ByStart {
-    /// The cube on the ground (the placement).
-    pub ground: StartTally,
-    /// The cube in the scoop.
-    pub in_scoop: StartTally,
-    /// State k of the demonstration.
-    pub demo: [StartTally; crate::scripted::DEMO_STATES],
-    /// An STI state (e.g. where approach arrived).
-    pub sti: StartTally,
-}
-
-impl ByStart {
-    /// The tally of `kind`.
-    pub fn get_mut(&mut self, kind: StartKind) -> &mut StartTally {
-        match kind {
-            StartKind::Ground => &mut self.ground,
-            StartKind::InScoop => &mut self.in_scoop,
-            StartKind::Demo(k) => &mut self.demo[(k as usize).min(crate::scripted::DEMO_STATES - 1)],
-            StartKind::Sti => &mut self.sti,
-        }
-    }
-
-    /// Demonstration states `first..end` (clamped to the states there are),
-    /// pooled.
-    pub fn demo_range(&self, first: usize, end: usize) -> StartTally {
-        let end = end.min(self.demo.len());
-        self.demo[first.min(end)..end].iter().fold(StartTally::default(), |a, t| a.plus(*t))
-    }
-
-    /// Every demonstration state, pooled.
-    pub fn demo_all(&self) -> StartTally {
-        self.demo_range(0, self.demo.len())
-    }
-}
-
-/// Counts of the episodes that ended since the last [`TaskEnv::take_stats`].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct EpisodeCounts {
-    /// Episodes that ended.
-    pub episodes: u64,
-    /// Of them, successes.
-    pub successes: u64,
-    /// Of them, episodes in which the robot fell.
-    pub falls: u64,
-    /// Of them, time-outs.
-    pub time_outs: u64,
-    /// Sum of the successful episodes' durations, s.
-    pub success_time_s: f64,
-    /// Objects loaded (and retained) over the ended episodes.
-    pub loaded_objects: u64,
-    /// Policy steps taken (all worlds), and of them steps on which the
-    /// meta-policy chose scoop_toss (with experts).
-    pub steps: u64,
-    /// See [`EpisodeCounts::steps`].
-    pub scoop_toss_steps: u64,
-    /// Of them, episodes in which the target was scooped (contact force on
-    /// the scoop floor).
-    pub scoops: u64,
-    /// Of them, episodes in which the target entered the tray.
-    pub loads: u64,
-    /// The same episodes by start kind.
-    pub by_start: ByStart,
-}
-
-impl EpisodeCounts {
-    /// Success rate, if any episode ended.
-    pub fn success_rate(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.successes as f32 / self.episodes as f32)
-    }
-
-    /// Fall rate, if any episode ended.
-    pub fn fall_rate(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.falls as f32 / self.episodes as f32)
-    }
-
-    /// Fraction of episodes with a scoop.
-    pub fn scoop_rate(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.scoops as f32 / self.episodes as f32)
-    }
-
-    /// Fraction of episodes with a load.
-    pub fn load_rate(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.loads as f32 / self.episodes as f32)
-    }
-
-    /// Fraction of steps the meta-policy gave to scoop_toss.
-    pub fn scoop_toss_share(&self) -> Option<f32> {
-        (self.steps > 0).then(|| self.scoop_toss_steps as f32 / self.steps as f32)
-    }
-
-    /// Mean objects loaded per ended episode.
-    pub fn loaded_per_episode(&self) -> Option<f32> {
-        (self.episodes > 0).then(|| self.loaded_objects as f32 / self.episodes as f32)
-    }
-
-    /// Mean time to success, s.
-    pub fn mean_success_time(&self) -> Option<f32> {
-        (self.successes > 0).then(|| (self.success_time_s / self.successes as f64) as f32)
-    }
-}
+use crate::physics::vec_env::VecEnv;
+use crate::physics::world::{DoneReason, StepInfo, World};
+use crate::tasks::counts::EpisodeCounts;
+use crate::tasks::{Outcome, StepContext, Task, training_scales};
 
 /// The two experts a meta-policy chooses between, run through the runtime's
 /// kernels as on the robot. Each rayon job works on its own copy (a network
@@ -188,8 +51,8 @@ pub struct TaskEnv<T: Task> {
     prev_dq: Vec<[f32; NUM_JOINTS]>,
     prev_loaded: Vec<u32>,
     experts: Option<Experts>,
-    sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
-    randomization: Option<crate::dynamics::Randomization>,
+    sti: Option<std::sync::Arc<crate::starts::sti::StiBuffer>>,
+    randomization: Option<crate::physics::dynamics::Randomization>,
     fresh: bool,
     counts: EpisodeCounts,
     cohort: Cohort,
@@ -336,7 +199,7 @@ impl<T: Task> TaskEnv<T> {
 
     /// STI fine-tuning: from the next reset on, every episode starts from a
     /// robot state of `buffer` (the other expert's rollouts).
-    pub fn with_sti(mut self, buffer: crate::sti::StiBuffer) -> Self {
+    pub fn with_sti(mut self, buffer: crate::starts::sti::StiBuffer) -> Self {
         self.sti = Some(std::sync::Arc::new(buffer));
         let scene = self.scene();
         self.vec.set_config(&scene);
@@ -345,7 +208,7 @@ impl<T: Task> TaskEnv<T> {
 
     /// Domain randomisation: from the next reset on, every episode draws
     /// its dynamics from `ranges` (by its seed).
-    pub fn with_randomization(mut self, ranges: crate::dynamics::Randomization) -> Self {
+    pub fn with_randomization(mut self, ranges: crate::physics::dynamics::Randomization) -> Self {
         self.randomization = Some(ranges);
         let scene = self.scene();
         self.vec.set_config(&scene);
@@ -353,21 +216,21 @@ impl<T: Task> TaskEnv<T> {
     }
 
     /// The STI buffer in use.
-    pub fn sti(&self) -> Option<&crate::sti::StiBuffer> {
+    pub fn sti(&self) -> Option<&crate::starts::sti::StiBuffer> {
         self.sti.as_deref()
     }
 
     /// The task's current scene with the STI buffer and the domain
     /// randomisation attached.
-    fn scene(&self) -> crate::config::SceneConfig {
-        let mut s = crate::config::SceneConfig {
+    fn scene(&self) -> crate::physics::config::SceneConfig {
+        let mut s = crate::physics::config::SceneConfig {
             sti: self.sti.clone(),
             randomization: self.randomization,
             ..self.task.scene()
         };
         // Take-over starts bring the cubes in their tray along.
         let carried = self.sti.as_ref().map_or(0, |b| b.tray_capacity());
-        s.objects.extend(std::iter::repeat_n(crate::objects::ObjectKind::Cube, carried));
+        s.objects.extend(std::iter::repeat_n(crate::physics::objects::ObjectKind::Cube, carried));
         s
     }
 
@@ -628,12 +491,6 @@ pub fn parse_env_state(state: &[u8]) -> Result<(Vec<u64>, Vec<f32>), String> {
         return Err("trailing bytes in task environment state".into());
     }
     Ok((counts, cur))
-}
-
-/// The observation scales every training environment applies (and every
-/// exported model file therefore records).
-pub fn training_scales() -> ObservationScales {
-    ObservationScales::default()
 }
 
 #[cfg(test)]

@@ -10,8 +10,8 @@
 use rayon::prelude::*;
 use scoop_toss::robot::NUM_JOINTS;
 
-use crate::config::SceneConfig;
-use crate::world::{RobotSnapshot, Snapshot, StepInfo, World};
+use crate::physics::config::SceneConfig;
+use crate::physics::world::{RobotSnapshot, Snapshot, StepInfo, World};
 
 /// Derives the seed of episode `episode` of world `world` (SplitMix64 of the
 /// combination: neighbouring worlds get unrelated streams).
@@ -117,7 +117,7 @@ impl VecEnv {
 
     /// Applies `config` to every world (takes effect at each world's next
     /// reset): curriculum updates.
-    pub fn set_config(&mut self, config: &crate::config::SceneConfig) {
+    pub fn set_config(&mut self, config: &crate::physics::config::SceneConfig) {
         for w in &mut self.worlds {
             w.set_config(config.clone());
         }

@@ -8,8 +8,8 @@ use rapier3d::prelude::*;
 use scoop_toss::kinematics::{hip_origin, leg_poses};
 use scoop_toss::robot::{Leg, NUM_JOINTS, Q_MAX, Q_MIN, geometry};
 
-use crate::model::{self, Inertial, Material};
-use crate::objects::ObjectKind;
+use crate::physics::model::{self, Inertial, Material};
+use crate::physics::objects::ObjectKind;
 
 /// Collision group of the ground.
 pub const GROUP_GROUND: Group = Group::GROUP_1;
@@ -199,7 +199,7 @@ pub struct BuildSpec {
     pub armature: f32,
     /// Friction and mass changes from nominal (robustness; nominal builds
     /// exactly the nominal robot).
-    pub dynamics: crate::dynamics::Dynamics,
+    pub dynamics: crate::physics::dynamics::Dynamics,
 }
 
 /// Builds a world from `spec`.

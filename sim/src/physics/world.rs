@@ -10,9 +10,9 @@ use scoop_toss::robot::{
     self, CONTROL_DT, DECIMATION, DEFAULT_POSE, KD, KP, Leg, NUM_JOINTS, PHYSICS_DT, Q_MAX, Q_MIN, scoop, tray,
 };
 
-use crate::build::{self, BuildSpec, Handles, Physics, joint_axis};
-use crate::config::{Placement, SceneConfig};
-use crate::metrics::{self, EpisodeMetrics};
+use crate::physics::build::{self, BuildSpec, Handles, Physics, joint_axis};
+use crate::physics::config::{Placement, SceneConfig};
+use crate::physics::metrics::{self, EpisodeMetrics};
 
 /// Standard gravity, m/s^2, along world -z.
 pub const GRAVITY: f32 = 9.81;
@@ -42,7 +42,7 @@ pub enum StartKind {
     /// (`SceneConfig::in_scoop_fraction`).
     InScoop,
     /// State `k` of the scripted ground-scoop demonstration
-    /// ([`crate::scripted::ground_scoop_starts`]).
+    /// ([`crate::starts::scripted::ground_scoop_starts`]).
     Demo(u8),
     /// A robot state from an STI buffer (the other expert's rollouts, e.g.
     /// where approach arrived), objects placed anew.
@@ -111,7 +111,7 @@ struct Episode {
     /// latency has passed.
     applied: [f32; NUM_JOINTS],
     /// This episode's changes from the nominal world.
-    dynamics: crate::dynamics::Dynamics,
+    dynamics: crate::physics::dynamics::Dynamics,
     /// Seed of the sensor noise and pushes (drawn per step from it, so an
     /// observation depends only on the seed and the step).
     noise_seed: u64,
@@ -253,7 +253,7 @@ impl World {
             return;
         }
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x3c6e_f372_fe94_f82b);
-        self.restore(&crate::scripted::ground_scoop_starts()[0]);
+        self.restore(&crate::starts::scripted::ground_scoop_starts()[0]);
         // A ground start; the cube keeps its height, so the metrics (toss
         // height) are right before it moves.
         self.start_fresh_episode();
@@ -276,7 +276,7 @@ impl World {
         if rng.random_range(0.0..1.0f32) >= f {
             return;
         }
-        let n = crate::scripted::DEMO_STATES;
+        let n = crate::starts::scripted::DEMO_STATES;
         // Backplay: only the states from `demo_first_state` on.
         let k = rng.random_range(self.config.demo_first_state.min(n - 1)..n);
         self.start_from_demo(k);
@@ -285,7 +285,7 @@ impl World {
     /// Starts a fresh episode from state `k` (clamped to the last) of the
     /// scripted ground-scoop demonstration: full time, no metrics yet.
     pub fn start_from_demo(&mut self, k: usize) {
-        let starts = crate::scripted::ground_scoop_starts();
+        let starts = crate::starts::scripted::ground_scoop_starts();
         let k = k.min(starts.len() - 1);
         self.restore(&starts[k]);
         self.start_fresh_episode();
@@ -334,12 +334,12 @@ impl World {
     fn apply_sti(&mut self, seed: u64) {
         let Some(buf) = self.config.sti.clone() else { return };
         match buf.pick(seed) {
-            Some(crate::sti::StiStart::Robot(robot)) => self.place_robot(robot),
-            Some(crate::sti::StiStart::World(world)) => {
+            Some(crate::starts::sti::StiStart::Robot(robot)) => self.place_robot(robot),
+            Some(crate::starts::sti::StiStart::World(world)) => {
                 self.restore(world);
                 self.start_fresh_episode();
             }
-            Some(crate::sti::StiStart::Takeover(t)) => self.place_takeover(t),
+            Some(crate::starts::sti::StiStart::Takeover(t)) => self.place_takeover(t),
             None => return,
         }
         self.core.episode.start = StartKind::Sti;
@@ -610,7 +610,7 @@ impl World {
     }
 
     /// This episode's changes from the nominal world.
-    pub fn dynamics(&self) -> crate::dynamics::Dynamics {
+    pub fn dynamics(&self) -> crate::physics::dynamics::Dynamics {
         self.core.episode.dynamics
     }
 
@@ -778,7 +778,7 @@ impl World {
     /// where the take-over's target lay, the next objects as the cubes in
     /// its tray, and any further ones parked in a corner of the ground;
     /// all but the target count as collected.
-    fn place_takeover(&mut self, t: &crate::sti::Takeover) {
+    fn place_takeover(&mut self, t: &crate::starts::sti::Takeover) {
         self.place_robot(&t.robot);
         let n = self.core.handles.objects.len();
         if n == 0 {
@@ -934,7 +934,7 @@ pub fn default_scoop_tip_in_base() -> [f32; 3] {
 
 /// Where an object's centre rests on the scoop floor (2 mm above it, at
 /// the scoop centre) in the base frame at the default pose.
-pub fn default_in_scoop_position(kind: crate::objects::ObjectKind) -> [f32; 3] {
+pub fn default_in_scoop_position(kind: crate::physics::objects::ObjectKind) -> [f32; 3] {
     let j = Leg::FrontRight.first_joint();
     let calf = leg_poses(Leg::FrontRight, [DEFAULT_POSE[j], DEFAULT_POSE[j + 1], DEFAULT_POSE[j + 2]]).calf;
     let up = -kind.shape().compute_local_aabb().mins.z + 0.002;
@@ -947,8 +947,8 @@ fn place_objects(
     config: &SceneConfig,
     trunk: &Pose,
     rng: &mut Xoshiro256PlusPlus,
-) -> Vec<(crate::objects::ObjectKind, Pose)> {
-    let mut out: Vec<(crate::objects::ObjectKind, Pose)> = Vec::with_capacity(config.objects.len());
+) -> Vec<(crate::physics::objects::ObjectKind, Pose)> {
+    let mut out: Vec<(crate::physics::objects::ObjectKind, Pose)> = Vec::with_capacity(config.objects.len());
     for (i, &kind) in config.objects.iter().enumerate() {
         let z = kind.rest_height() + 0.001;
         let pos = match &config.placement {
@@ -983,7 +983,7 @@ fn sample_disc(
     radius: f32,
     min: f32,
     trunk: &Pose,
-    placed: &[(crate::objects::ObjectKind, Pose)],
+    placed: &[(crate::physics::objects::ObjectKind, Pose)],
     z: f32,
 ) -> Vec3 {
     sample_disc_in(rng, centre, radius, min, (0.0, core::f32::consts::TAU), trunk, placed, z)
@@ -998,7 +998,7 @@ fn sample_disc_in(
     min: f32,
     sector: (f32, f32),
     trunk: &Pose,
-    placed: &[(crate::objects::ObjectKind, Pose)],
+    placed: &[(crate::physics::objects::ObjectKind, Pose)],
     z: f32,
 ) -> Vec3 {
     let mut p = Vec3::new(centre.x, centre.y, z);
@@ -1053,7 +1053,7 @@ mod tests {
         let w = World::new(scene(0.0), 11);
         let trunk = Pose::from_translation(Vec3::new(0.0, 0.0, w.config().start_height));
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
-        let z = crate::objects::ObjectKind::Cube.rest_height() + 0.001;
+        let z = crate::physics::objects::ObjectKind::Cube.rest_height() + 0.001;
         let want = sample_disc(&mut rng, trunk.translation, 5.0, 0.0, &trunk, &[], z);
         assert_eq!(w.object_position(0), want.to_array());
     }

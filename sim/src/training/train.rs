@@ -35,11 +35,12 @@ use scoop_toss::model::quantize::quantize_model;
 use scoop_toss::model::{Model, ModelMeta, Role};
 use serde::{Deserialize, Serialize};
 
-use crate::rl::{EpisodeCounts, TaskEnv};
 use crate::tasks::Task;
 use crate::tasks::approach::{Approach, ApproachOptions, Arrival, RadiusCurriculum};
+use crate::tasks::counts::EpisodeCounts;
 use crate::tasks::meta::{Meta, MetaOptions};
 use crate::tasks::scoop_toss::{Ablation, Curriculum, ScoopToss, ScoopTossOptions};
+use crate::training::rl::TaskEnv;
 
 /// A task that `scoop-sim train` trains into one policy's model files (an
 /// expert, or the meta-policy over the two trained experts).
@@ -52,7 +53,7 @@ pub trait PolicyTask: Task + Sized {
     fn from_settings(settings: &RunSettings) -> Self;
     /// The expert whose rollouts feed this task's STI buffer, and the scene
     /// they run in (`None`: no STI for this task).
-    fn sti_source() -> Option<(Role, crate::config::SceneConfig)> {
+    fn sti_source() -> Option<(Role, crate::physics::config::SceneConfig)> {
         None
     }
     /// The training environment (the meta-policy's loads the experts; STI
@@ -62,21 +63,21 @@ pub trait PolicyTask: Task + Sized {
         let Some(path) = &settings.sti_from else { return Ok(env) };
         let (role, scene) = Self::sti_source().ok_or_else(|| format!("{}: no STI for this task", Self::NAME))?;
         let model = Model::load(path).map_err(|e| format!("STI source {}: {e}", path.display()))?;
-        let n = settings.sti_states.unwrap_or(crate::sti::STI_STATES);
+        let n = settings.sti_states.unwrap_or(crate::starts::sti::STI_STATES);
         let buffer = match (settings.sti_arrival_rule(), &settings.sti_takeover) {
             (Some(_), Some(_)) => return Err("--sti-arrival and --sti-takeover: one at a time".into()),
             (Some(rule), None) if role == Role::Approach => {
-                crate::sti::collect_arrivals(&model, rule, n, settings.seed)?
+                crate::starts::sti::collect_arrivals(&model, rule, n, settings.seed)?
             }
             (Some(_), None) => return Err(format!("{}: --sti-arrival needs approach as the STI source", Self::NAME)),
             (None, Some(a)) if role == Role::ScoopToss => {
                 let approach = Model::load(a).map_err(|e| format!("--sti-takeover {}: {e}", a.display()))?;
-                crate::sti::collect_takeovers(&approach, &model, n, settings.seed, settings.solver_iterations)?
+                crate::starts::sti::collect_takeovers(&approach, &model, n, settings.seed, settings.solver_iterations)?
             }
             (None, Some(_)) => {
                 return Err(format!("{}: --sti-takeover needs scoop_toss as the STI source", Self::NAME));
             }
-            (None, None) => crate::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?,
+            (None, None) => crate::starts::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?,
         };
         Ok(env.with_sti(buffer))
     }
@@ -327,7 +328,7 @@ pub struct RunSettings {
     #[serde(default)]
     pub arrival_threshold: f32,
     /// Option: solver iterations (sim default 4).
-    #[arg(long, default_value_t = crate::model::SOLVER_ITERATIONS)]
+    #[arg(long, default_value_t = crate::physics::model::SOLVER_ITERATIONS)]
     pub solver_iterations: usize,
     /// Option: warm start the actor from this f32 model file.
     #[arg(long)]
@@ -566,8 +567,8 @@ impl RunSettings {
     /// The domain randomisation these settings ask for (`None`: none, the
     /// paper's), `--domain-randomization` as the base that the single
     /// ranges override.
-    pub fn randomization(&self) -> Result<Option<crate::dynamics::Randomization>, String> {
-        use crate::dynamics::{Push, Randomization};
+    pub fn randomization(&self) -> Result<Option<crate::physics::dynamics::Randomization>, String> {
+        use crate::physics::dynamics::{Push, Randomization};
         let mut r = if self.domain_randomization { Randomization::standard() } else { Randomization::default() };
         // Factors must stay positive; the payload and the latency may be 0.
         let range = |name: &str, v: &Option<Vec<f32>>, zero_ok: bool| -> Result<Option<(f32, f32)>, String> {
@@ -856,7 +857,7 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
     };
     let reach: Vec<(f64, f64)> = series("demo_first_state")
         .into_iter()
-        .map(|(x, k)| (x, 1.0 - k / crate::scripted::DEMO_STATES as f64))
+        .map(|(x, k)| (x, 1.0 - k / crate::starts::scripted::DEMO_STATES as f64))
         .collect();
     let ground = series("load_rate_ground");
     if !reach.is_empty() || !ground.is_empty() {
@@ -908,21 +909,21 @@ pub fn provenance<T: Task>(settings: &RunSettings, task: &T, s: &RunSummary) -> 
         settings.sti_from.as_ref().map_or(String::new(), |p| match settings.sti_arrival_rule() {
             Some((r, v, q)) => format!(
                 ", STI fine-tuning: every episode starts from one of {} worlds where the other expert ({}) handed over under the arrival rule (cube within {r} m of the ready point, trunk below {v} m/s, pose within {q} rad; cubes within {} m), the target kept",
-                settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                settings.sti_states.unwrap_or(crate::starts::sti::STI_STATES),
                 p.display(),
-                crate::sti::ARRIVAL_PLACEMENT_RADIUS
+                crate::starts::sti::ARRIVAL_PLACEMENT_RADIUS
             ),
             None => match &settings.sti_takeover {
                 Some(a) => format!(
                     ", STI fine-tuning: every episode starts from one of {} states where approach takes over in the main job (start and hand-backs; approach {}, scoop_toss {}, {} s episodes), the next target kept",
-                    settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                    settings.sti_states.unwrap_or(crate::starts::sti::STI_STATES),
                     a.display(),
                     p.display(),
-                    crate::sti::TAKEOVER_EPISODE_S
+                    crate::starts::sti::TAKEOVER_EPISODE_S
                 ),
                 None => format!(
                     ", STI fine-tuning: every episode starts from one of {} robot states of the other expert's rollouts ({})",
-                    settings.sti_states.unwrap_or(crate::sti::STI_STATES),
+                    settings.sti_states.unwrap_or(crate::starts::sti::STI_STATES),
                     p.display()
                 ),
             },
@@ -1077,7 +1078,7 @@ impl PolicyTask for Approach {
     const ROLE: Role = Role::Approach;
     const NAME: &'static str = "approach";
 
-    fn sti_source() -> Option<(Role, crate::config::SceneConfig)> {
+    fn sti_source() -> Option<(Role, crate::physics::config::SceneConfig)> {
         let st = ScoopToss::new(ScoopTossOptions::default());
         Some((Role::ScoopToss, st.scene_with(st.options.curriculum.radius_max, st.options.timeout, 0.0)))
     }
@@ -1158,9 +1159,9 @@ fn experts_provenance(approach: &Model, scoop_toss: &Model) -> String {
     format!(
         "approach {} ({}), scoop_toss {} ({})",
         hash(approach),
-        crate::eval::trained_for(&approach.meta.provenance),
+        trained_for(&approach.meta.provenance),
         hash(scoop_toss),
-        crate::eval::trained_for(&scoop_toss.meta.provenance)
+        trained_for(&scoop_toss.meta.provenance)
     )
 }
 
@@ -1248,7 +1249,7 @@ impl PolicyTask for ScoopToss {
     const ROLE: Role = Role::ScoopToss;
     const NAME: &'static str = "scoop_toss";
 
-    fn sti_source() -> Option<(Role, crate::config::SceneConfig)> {
+    fn sti_source() -> Option<(Role, crate::physics::config::SceneConfig)> {
         Some((Role::Approach, Approach::new(ApproachOptions::default()).scene_with_radius(5.0)))
     }
 
@@ -1273,7 +1274,7 @@ impl PolicyTask for ScoopToss {
     /// The scripted demonstration, recorded with DART noise 0.3 (256
     /// rollouts, the same on every start of the run).
     fn demonstration() -> Result<(Vec<f32>, Vec<f32>), String> {
-        let d = crate::imitation::record(0.3, 256, 100, 11);
+        let d = crate::starts::imitation::record(0.3, 256, 100, 11);
         Ok((d.obs, d.actions))
     }
 
@@ -1344,7 +1345,7 @@ Options in force (the paper's value in brackets):
                 b.step, b.threshold, b.min_episodes
             )),
             first = self.demo_first,
-            nstates = crate::scripted::DEMO_STATES,
+            nstates = crate::starts::scripted::DEMO_STATES,
             cw = settings.critic_warmup.unwrap_or(0),
             dss = if settings.desync_starts { "yes" } else { "no" },
             lrm = settings.lr_min.unwrap_or(PpoConfig::default().lr_min),
@@ -1637,7 +1638,7 @@ pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> Result<(PathBu
     let summary = summarize_upto(&paths.csv(), saved.state.iteration);
     std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
     let prov = provenance(&settings, &task, &summary);
-    let scales = crate::rl::training_scales();
+    let scales = crate::tasks::training_scales();
     let out = export_models(T::ROLE, &saved.actor_dense(), &scales, &prov, &paths.models)?;
     write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
     write_card(&paths.models, &settings, &task, &summary).map_err(|e| e.to_string())?;
@@ -1654,7 +1655,7 @@ pub fn read_checkpoint<T: PolicyTask>(
     let saved = scoop_ppo::SavedRun::read(paths.checkpoint()).map_err(|e| e.to_string())?;
     let mut task = T::from_settings(settings);
     if let Some(state) = &saved.env_state {
-        let (_, curriculum) = crate::rl::parse_env_state(state)?;
+        let (_, curriculum) = crate::training::rl::parse_env_state(state)?;
         task.set_curriculum_state(&curriculum)?;
     }
     task.restore_provenance(settings)?;
@@ -1817,4 +1818,12 @@ pub fn run_export(cli: &ExportCli) -> Result<(), String> {
     };
     println!("wrote {} and {}", f.display(), q.display());
     Ok(())
+}
+
+/// The "N iterations, M env steps" part of a provenance string.
+pub fn trained_for(provenance: &str) -> String {
+    provenance
+        .split(';')
+        .find(|p| p.contains("iterations,") && p.contains("env steps"))
+        .map_or_else(|| "unknown".into(), |p| p.trim().to_string())
 }

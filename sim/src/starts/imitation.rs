@@ -1,4 +1,4 @@
-//! Learning from the scripted demonstration ([`crate::scripted::demo_targets`]:
+//! Learning from the scripted demonstration ([`crate::starts::scripted::demo_targets`]:
 //! the ground scoop and the toss): recording (observation, action) pairs with
 //! noise injected into the executed actions (DART, Laskey et al. 2017: the
 //! recorded states then include the drift a learned policy will meet, each
@@ -12,15 +12,15 @@ use rayon::prelude::*;
 use scoop_toss::observation::OBS_DIM;
 use scoop_toss::robot::{ACTION_CLIP, NUM_JOINTS};
 
-use crate::config::SceneConfig;
-use crate::scripted::{DEMO_STEPS, action_for_targets};
-use crate::world::World;
+use crate::physics::config::SceneConfig;
+use crate::physics::world::World;
+use crate::starts::scripted::{DEMO_STEPS, action_for_targets};
 
 /// Recorded pairs: network inputs (scaled as in training) and the
 /// demonstration's actions.
 #[derive(Clone, Debug, Default)]
 pub struct DemoData {
-    /// `[n][OBS_DIM]`, scaled by [`crate::rl::training_scales`].
+    /// `[n][OBS_DIM]`, scaled by [`crate::tasks::training_scales`].
     pub obs: Vec<f32>,
     /// `[n][NUM_JOINTS]`: the demonstration's action at each step.
     pub actions: Vec<f32>,
@@ -49,7 +49,7 @@ impl DemoData {
 /// Gaussian noise of `noise_std` (action units) added to the executed action
 /// (rollout 0 is noise-free).
 pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoData {
-    record_motion(&crate::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed, false)
+    record_motion(&crate::starts::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed, false)
 }
 
 /// Where a recorded rollout starts.
@@ -59,7 +59,7 @@ pub enum RecordStart<'a> {
     /// scoop tip).
     Demo,
     /// The settled robot with the cube at (ahead, lateral, yaw) of the scoop
-    /// tip ([`crate::scripted::world_with_cube_at`]).
+    /// tip ([`crate::starts::scripted::world_with_cube_at`]).
     Cube(f32, f32, f32),
     /// A settled ground start as training draws it (`SceneConfig::settled_start`):
     /// the cube in the disc of this radius (m) around the demonstration's
@@ -70,10 +70,10 @@ pub enum RecordStart<'a> {
     /// this radius, m): the default pose is held for [`DROP_SETTLE_STEPS`]
     /// while the robot lands, then the motion runs.
     Dropped(f32),
-    /// Whole-world states (e.g. [`crate::sti::arrival_states`], where the
+    /// Whole-world states (e.g. [`crate::starts::sti::arrival_states`], where the
     /// approach expert hands over), rollout `r` from state `r % len`; the
     /// default pose is held for the given steps before the motion.
-    States(&'a [crate::world::Snapshot], usize),
+    States(&'a [crate::physics::world::Snapshot], usize),
 }
 
 impl core::fmt::Debug for RecordStart<'_> {
@@ -89,7 +89,7 @@ impl core::fmt::Debug for RecordStart<'_> {
 }
 
 /// Policy steps a dropped robot holds the default pose before the motion:
-/// the robot of [`crate::scripted::world_with_cube_at`] (the demonstration's
+/// the robot of [`crate::starts::scripted::world_with_cube_at`] (the demonstration's
 /// start) is the dropped one after as many (its cube is placed after 25 of
 /// them; the robot still sways then).
 pub const DROP_SETTLE_STEPS: usize = 50;
@@ -99,7 +99,7 @@ pub const DROP_SETTLE_STEPS: usize = 50;
 /// stay): the open-loop labels are then only those that led to a load from
 /// where the noise had taken the robot.
 pub fn record_motion(
-    motion: &crate::scripted::Motion,
+    motion: &crate::starts::scripted::Motion,
     start: RecordStart<'_>,
     noise_std: f32,
     rollouts: usize,
@@ -107,15 +107,19 @@ pub fn record_motion(
     seed: u64,
     only_loaded: bool,
 ) -> DemoData {
-    let scales = crate::rl::training_scales();
+    let scales = crate::tasks::training_scales();
     // A fixed state every rollout restores, or a scene whose start each
     // rollout draws anew; then the steps to hold the default pose first.
-    let one = |s: crate::world::Snapshot| vec![s];
+    let one = |s: crate::physics::world::Snapshot| vec![s];
     let (fixed, cfg, delay) = match start {
-        RecordStart::Demo => (one(crate::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0),
-        RecordStart::Cube(ahead, lateral, yaw) => {
-            (one(crate::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()), SceneConfig::default(), 0)
+        RecordStart::Demo => {
+            (one(crate::starts::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0)
         }
+        RecordStart::Cube(ahead, lateral, yaw) => (
+            one(crate::starts::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()),
+            SceneConfig::default(),
+            0,
+        ),
         RecordStart::Settled(r) => (Vec::new(), settled_config(r), 0),
         RecordStart::Dropped(r) => {
             (Vec::new(), SceneConfig { settled_start: false, ..settled_config(r) }, DROP_SETTLE_STEPS)
@@ -188,7 +192,7 @@ impl DemoData {
 pub fn settled_config(radius: f32) -> SceneConfig {
     SceneConfig {
         settled_start: true,
-        placement: crate::config::Placement::ScoopFront { radius },
+        placement: crate::physics::config::Placement::ScoopFront { radius },
         ..SceneConfig::default()
     }
 }
@@ -236,7 +240,7 @@ pub fn outcomes_by_start(
 ) -> Vec<StartOutcome> {
     let mut cfg = SceneConfig { settled_start, ..settled_config(ground_radius) };
     cfg.episode.load_time_limit = limit;
-    let n = crate::scripted::DEMO_STATES;
+    let n = crate::starts::scripted::DEMO_STATES;
     (0..=n)
         .map(|k| {
             let trials = if k < n { trials } else { ground_trials };
@@ -282,14 +286,14 @@ pub fn outcomes_by_start(
 /// loaded from where it failed before. Counts cover every rollout.
 pub fn record_successes(
     net: &scoop_toss::policy::PolicyNetwork,
-    states: &[crate::world::Snapshot],
+    states: &[crate::physics::world::Snapshot],
     per_state: usize,
     noise: f32,
     limit: f32,
     hold: usize,
     seed: u64,
 ) -> DemoData {
-    let scales = crate::rl::training_scales();
+    let scales = crate::tasks::training_scales();
     let steps = (limit / scoop_toss::robot::CONTROL_DT) as usize;
     let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..states.len() * per_state)
         .into_par_iter()
@@ -349,7 +353,7 @@ pub fn record_successes(
 /// s each.
 pub fn loads_from_states(
     net: &scoop_toss::policy::PolicyNetwork,
-    states: &[crate::world::Snapshot],
+    states: &[crate::physics::world::Snapshot],
     limit: f32,
 ) -> StartOutcome {
     let d = record_successes(net, states, 1, 0.0, limit, 0, 0);
@@ -359,7 +363,7 @@ pub fn loads_from_states(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scripted::demo_targets;
+    use crate::starts::scripted::demo_targets;
 
     #[test]
     fn noise_free_recording_is_the_demonstration_and_loads() {
@@ -372,7 +376,7 @@ mod tests {
 
     #[test]
     fn settled_recordings_draw_a_new_cube_each_rollout() {
-        let d = record_motion(&crate::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3, false);
+        let d = record_motion(&crate::starts::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3, false);
         assert_eq!(d.len(), 2 * DEMO_STEPS);
         assert_eq!(d.falls, 0);
         // Same robot, same first action, another cube: the first

@@ -1,6 +1,6 @@
 //! Scene and episode configuration.
 
-use crate::objects::ObjectKind;
+use crate::physics::objects::ObjectKind;
 
 /// Where reset puts the objects.
 #[derive(Clone, Debug, PartialEq)]
@@ -36,7 +36,7 @@ pub struct EpisodeConfig {
     pub timeout: f32,
     /// End the episode when the robot falls.
     pub terminate_on_fall: bool,
-    /// A trunk tilted over [`crate::metrics::DOWN_TILT`] for this long, s,
+    /// A trunk tilted over [`crate::physics::metrics::DOWN_TILT`] for this long, s,
     /// counts as a fall (`INFINITY`: never; the fall criterion is the
     /// trunk's contact, height and a 60 degree tilt alone).
     pub down_limit: f32,
@@ -70,7 +70,7 @@ pub struct SceneConfig {
     /// (paper: 0), so the toss can be learned before the scoop is.
     pub in_scoop_fraction: f32,
     /// Fraction of resets that start from a state of the scripted ground
-    /// scoop ([`crate::scripted::ground_scoop_starts`]: robot and cube
+    /// scoop ([`crate::starts::scripted::ground_scoop_starts`]: robot and cube
     /// mid-motion) instead of the placement: an option of the scoop_toss
     /// task (paper: 0), a reverse curriculum toward the ground scoop.
     pub ground_scoop_fraction: f32,
@@ -92,15 +92,15 @@ pub struct SceneConfig {
     /// STI (paper, appendix D): every reset starts the robot in a state
     /// drawn from this buffer (objects placed anew around it); `None`: the
     /// default pose.
-    pub sti: Option<std::sync::Arc<crate::sti::StiBuffer>>,
+    pub sti: Option<std::sync::Arc<crate::starts::sti::StiBuffer>>,
     /// Changes from the nominal world every episode runs under (an
     /// evaluation's `--friction` and the like; default nominal).
-    pub dynamics: crate::dynamics::Dynamics,
+    pub dynamics: crate::physics::dynamics::Dynamics,
     /// Domain randomisation: each episode draws its dynamics from these
     /// ranges (by its seed) instead of using `dynamics`. Starts restored
     /// from a snapshot (STI worlds, settled and demonstration starts) keep
     /// the snapshot's dynamics.
-    pub randomization: Option<crate::dynamics::Randomization>,
+    pub randomization: Option<crate::physics::dynamics::Randomization>,
 }
 
 impl Default for SceneConfig {
@@ -110,8 +110,8 @@ impl Default for SceneConfig {
             objects: vec![ObjectKind::Cube],
             placement: Placement::ScoopFront { radius: 0.0 },
             episode: EpisodeConfig::default(),
-            solver_iterations: crate::model::SOLVER_ITERATIONS,
-            armature: crate::model::LINK_ARMATURE,
+            solver_iterations: crate::physics::model::SOLVER_ITERATIONS,
+            armature: crate::physics::model::LINK_ARMATURE,
             start_height: 0.33,
             in_scoop_fraction: 0.0,
             ground_scoop_fraction: 0.0,
@@ -119,7 +119,7 @@ impl Default for SceneConfig {
             demo_first_state: 0,
             rear_fraction: 0.0,
             sti: None,
-            dynamics: crate::dynamics::Dynamics::NOMINAL,
+            dynamics: crate::physics::dynamics::Dynamics::NOMINAL,
             randomization: None,
         }
     }
@@ -127,7 +127,7 @@ impl Default for SceneConfig {
 
 impl SceneConfig {
     /// The dynamics of the episode that `seed` starts.
-    pub fn dynamics_for(&self, seed: u64) -> crate::dynamics::Dynamics {
+    pub fn dynamics_for(&self, seed: u64) -> crate::physics::dynamics::Dynamics {
         self.randomization.map_or(self.dynamics, |r| r.draw(seed))
     }
 
@@ -140,5 +140,40 @@ impl SceneConfig {
     pub fn fixed(objects: Vec<(ObjectKind, [f32; 3])>) -> Self {
         let (kinds, pos) = objects.into_iter().unzip();
         Self { objects: kinds, placement: Placement::Fixed(pos), ..Self::default() }
+    }
+}
+
+/// Rapier solver iterations of the main job's world (training runs
+/// [`crate::physics::model::SOLVER_ITERATIONS`], 4, for throughput). At 4 the
+/// joint limits give way: the shipped approach drove the front-right hip up
+/// to 0.54 rad past its limit (94 ticks over 0.3 rad in 96 in-process
+/// episodes, `handover_episodes --int8 --episodes 96 --over-limit
+/// --solver-iterations 4`), which the controller rightly takes for a broken sensor and
+/// damps, so the robot falls (24 episodes through the controller: 15 such
+/// faults, 19 falls, 70 loaded). At 8 the limits hold (0 ticks over 0.3
+/// rad in 48 episodes) and the same 24 episodes load 105 with 10 falls
+/// (`sim/examples/handover_episodes.rs --controller --solver-iterations
+/// 4|8`).
+pub const MAIN_JOB_SOLVER_ITERATIONS: usize = 8;
+
+/// The paper's multi-object evaluation scene: `n` cubes within 5 m of the
+/// base, 100 s per episode, an object counts as collected once it stayed in
+/// the tray 0.5 s (then the next-nearest becomes the target). A robot tilted
+/// over 30 degrees for 1 s has fallen ([`EpisodeConfig::down_limit`]): it can
+/// rest on a thigh there and collect nothing more. The physics runs
+/// [`MAIN_JOB_SOLVER_ITERATIONS`] solver iterations.
+pub fn collect_scene(n: usize) -> SceneConfig {
+    SceneConfig {
+        solver_iterations: MAIN_JOB_SOLVER_ITERATIONS,
+        objects: vec![ObjectKind::Cube; n],
+        placement: Placement::AroundBase { radius: 5.0, min: 0.5 },
+        episode: EpisodeConfig {
+            load_time_limit: 100.0,
+            retain: 0.5,
+            timeout: 100.0,
+            terminate_on_fall: true,
+            down_limit: 1.0,
+        },
+        ..SceneConfig::default()
     }
 }

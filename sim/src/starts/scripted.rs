@@ -5,9 +5,9 @@
 use rapier3d::prelude::*;
 use scoop_toss::robot::{ACTION_SCALE, DEFAULT_POSE, Leg, NUM_JOINTS, Q_MAX, Q_MIN, scoop, tray};
 
-use crate::config::SceneConfig;
-use crate::objects::ObjectKind;
-use crate::world::World;
+use crate::physics::config::SceneConfig;
+use crate::physics::objects::ObjectKind;
+use crate::physics::world::World;
 
 /// The action that commands joint targets `q` (inverse of the contract's
 /// action mapping, before clamping).
@@ -456,8 +456,8 @@ pub const DEMO_STRIDE: usize = 2;
 
 /// The demonstration's states ([`DEMO_STATES`] of them), computed once per
 /// process: the starts of `SceneConfig::ground_scoop_fraction`.
-pub fn ground_scoop_starts() -> &'static [crate::world::Snapshot] {
-    static STARTS: std::sync::OnceLock<Vec<crate::world::Snapshot>> = std::sync::OnceLock::new();
+pub fn ground_scoop_starts() -> &'static [crate::physics::world::Snapshot] {
+    static STARTS: std::sync::OnceLock<Vec<crate::physics::world::Snapshot>> = std::sync::OnceLock::new();
     STARTS.get_or_init(|| {
         let mut w = world_with_cube_in_front(0.05);
         let mut out = Vec::with_capacity(DEMO_STATES);

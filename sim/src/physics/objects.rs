@@ -36,8 +36,8 @@ impl ObjectKind {
 
     /// Friction and restitution. Stated per object because the materials
     /// differ: wooden cube, plastic bucket, ceramic mug, foam, tin.
-    pub const fn material(self) -> crate::model::Material {
-        use crate::model::Material;
+    pub const fn material(self) -> crate::physics::model::Material {
+        use crate::physics::model::Material;
         match self {
             ObjectKind::Cube => Material { friction: 0.5, restitution: 0.1 },
             ObjectKind::Bucket => Material { friction: 0.4, restitution: 0.1 },

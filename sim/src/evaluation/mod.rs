@@ -1,0 +1,169 @@
+//! `scoop-sim eval <task>`: the evaluations, one module per task
+//! ([`approach`]: success by sector, gait, robustness; [`scoop_toss`]: the
+//! paper's Tables 1 and 2; [`meta`]: Table 4 and its ablations), every
+//! policy run through the runtime's kernels (f32 and int8 side by side).
+//! This module holds the command line and the dispatch.
+
+use ::scoop_toss::model::Model;
+
+use crate::physics::dynamics::Dynamics;
+
+pub mod approach;
+pub mod meta;
+pub mod scoop_toss;
+
+/// `scoop-sim eval <task>`.
+#[derive(Clone, Debug, clap::Args)]
+pub struct EvalCli {
+    /// The task.
+    #[arg(value_enum)]
+    pub task: crate::training::train::TaskName,
+    /// The f32 model (default `models/<task>.f32.safetensors`).
+    #[arg(long)]
+    pub model: Option<std::path::PathBuf>,
+    /// The int8 model (default: the f32 path with `f32` -> `int8`).
+    #[arg(long)]
+    pub int8: Option<std::path::PathBuf>,
+    /// Targets (approach) or episodes (meta).
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Target radius, m (approach).
+    #[arg(long, default_value_t = 5.0)]
+    pub radius: f32,
+    /// Cubes per episode (meta, Table 4; paper: 10).
+    #[arg(long, default_value_t = 10)]
+    pub objects: usize,
+    /// Another meta-policy to evaluate beside the trained one (meta,
+    /// Table 4 ablations), `NAME=PATH` to its f32 file; repeatable.
+    #[arg(long)]
+    pub ablation: Vec<String>,
+    /// Trials per angular sector (scoop_toss, Table 1; paper: 100).
+    #[arg(long, default_value_t = 100)]
+    pub per_sector: usize,
+    /// Trials per object type (scoop_toss, Table 2; paper: 100; 0 skips).
+    #[arg(long, default_value_t = 100)]
+    pub per_object: usize,
+    /// Seed of the targets (fixed: every evaluation sees the same ones).
+    #[arg(long, default_value_t = 20_240_601)]
+    pub seed: u64,
+    /// Rayon threads.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Where the tables and plots go. The shipped card (`models/README.md`
+    /// and its eval tables) changes only when this is `models`, so another
+    /// seed or model never rewrites it by accident.
+    #[arg(long, default_value = "runs/eval")]
+    pub out: std::path::PathBuf,
+    /// Checkpoint directory (its run.json and CSV feed the model card;
+    /// default `models/checkpoints/<task>`).
+    #[arg(long)]
+    pub dir: Option<std::path::PathBuf>,
+    /// The world to evaluate in (approach; default nominal). A changed
+    /// world prints its tables and writes nothing.
+    #[command(flatten)]
+    pub dynamics: DynamicsArgs,
+    /// Approach: the robustness table (nominal, foot friction 0.6 and 1.2,
+    /// trunk mass x0.8 and x1.2, 20 ms latency, sensor noise), f32 and
+    /// int8, printed and written to `<out>/approach_robustness.md`.
+    #[arg(long)]
+    pub robustness: bool,
+}
+
+/// A changed world from the command line (`scoop-sim eval approach
+/// --friction 0.6`).
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct DynamicsArgs {
+    /// Effective foot-ground friction coefficient (nominal 1.0).
+    #[arg(long)]
+    pub friction: Option<f32>,
+    /// Factor on the trunk's mass and inertia.
+    #[arg(long, default_value_t = 1.0)]
+    pub mass_scale: f32,
+    /// Extra mass at the trunk's centre of mass, kg.
+    #[arg(long, default_value_t = 0.0)]
+    pub payload_kg: f32,
+    /// Factor on every joint torque.
+    #[arg(long, default_value_t = 1.0)]
+    pub motor_strength: f32,
+    /// Factor on the proportional gains.
+    #[arg(long, default_value_t = 1.0)]
+    pub kp_scale: f32,
+    /// Factor on the derivative gains.
+    #[arg(long, default_value_t = 1.0)]
+    pub kd_scale: f32,
+    /// Action latency, ms (rounded to the 5 ms physics step, at most 20).
+    #[arg(long, default_value_t = 0.0)]
+    pub latency_ms: f32,
+    /// Sensor noise level (1: `dynamics::NOISE_SCALES`).
+    #[arg(long, default_value_t = 0.0)]
+    pub obs_noise: f32,
+    /// Kicks to the trunk: largest velocity change (m/s) and interval (s).
+    #[arg(long, value_names = ["SPEED", "INTERVAL"], num_args = 2)]
+    pub push: Option<Vec<f32>>,
+}
+
+impl DynamicsArgs {
+    /// The world these arguments describe; an error for a value out of range.
+    pub fn dynamics(&self) -> Result<Dynamics, String> {
+        let positive = |name: &str, v: f32| {
+            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("--{name} must be a positive number, got {v}")) }
+        };
+        if let Some(f) = self.friction {
+            positive("friction", f)?;
+        }
+        if !(0.0..=20.0).contains(&self.latency_ms) {
+            return Err(format!("--latency-ms must be within 0-20 ms (one policy period), got {}", self.latency_ms));
+        }
+        if !(self.obs_noise.is_finite()
+            && self.obs_noise >= 0.0
+            && self.payload_kg.is_finite()
+            && self.payload_kg >= 0.0)
+        {
+            return Err("--obs-noise and --payload-kg must be finite and not negative".into());
+        }
+        Ok(Dynamics {
+            foot_friction: self.friction,
+            mass_scale: positive("mass-scale", self.mass_scale)?,
+            payload_kg: self.payload_kg,
+            motor_strength: positive("motor-strength", self.motor_strength)?,
+            kp_scale: positive("kp-scale", self.kp_scale)?,
+            kd_scale: positive("kd-scale", self.kd_scale)?,
+            latency_substeps: Dynamics::substeps_for_ms(self.latency_ms),
+            obs_noise: self.obs_noise,
+            push: match self.push.as_deref() {
+                Some([speed, interval]) => Some(crate::physics::dynamics::Push {
+                    max_speed: positive("push speed", *speed)?,
+                    interval_s: positive("push interval", *interval)?,
+                }),
+                _ => None,
+            },
+        })
+    }
+}
+
+impl EvalCli {
+    /// The f32 model's path.
+    pub fn model_path(&self) -> std::path::PathBuf {
+        self.model.clone().unwrap_or_else(|| format!("models/{}.f32.safetensors", self.task.name()).into())
+    }
+
+    /// The f32 and int8 models.
+    pub fn models(&self) -> Result<(Model, Model), String> {
+        let f = self.model_path();
+        let q = self.int8.clone().unwrap_or_else(|| f.to_string_lossy().replace("f32", "int8").into());
+        let load = |p: &std::path::Path| Model::load(p).map_err(|e| format!("{}: {e}", p.display()));
+        Ok((load(&f)?, load(&q)?))
+    }
+}
+
+/// Runs `scoop-sim eval`: the task's evaluation, its tables printed and
+/// written under `--out`.
+pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
+    crate::training::train::init_threads(cli.threads);
+    let (mf, mq) = cli.models()?;
+    match cli.task {
+        crate::training::train::TaskName::ScoopToss => scoop_toss::run_eval(cli, &mf, &mq),
+        crate::training::train::TaskName::Meta => meta::run_eval(cli, &mf, &mq),
+        crate::training::train::TaskName::Approach => approach::run_eval(cli, &mf, &mq),
+    }
+}
