@@ -133,7 +133,7 @@ unsafe fn sum_avx512(b: &[f32]) -> f32 {
 /// An untrained model in the file form `precision` loads (bf16 packs an
 /// f32 file).
 fn model(role: Role, precision: Precision, seed: u64) -> Model {
-    let net = DenseMlp::random(&[49, 256, 128, 64, role.out_dim()], seed);
+    let net = DenseMlp::random(&role.dims(), seed);
     let weights = match precision {
         Precision::Int8 => Weights::Int8(QuantizedMlp::quantize(&net)),
         Precision::F32 | Precision::Bf16 => Weights::F32(net),
@@ -177,7 +177,7 @@ fn main() {
         if scoop_toss::mlp::bf16::has_avx512_bf16() { "avx512-bf16" } else { "portable" }
     );
 
-    let expert_f32 = MlpF32::new(&DenseMlp::random(&[49, 256, 128, 64, 12], 1));
+    let expert_f32 = MlpF32::new(&DenseMlp::random(&Role::Approach.dims(), 1));
     let f32_bytes = expert_f32.weight_bytes();
     let int8_bytes = network(Role::Approach, Precision::Int8, 1).weight_bytes();
     let bf16_bytes = network(Role::Approach, Precision::Bf16, 1).weight_bytes();
@@ -185,7 +185,7 @@ fn main() {
     let bw = read_bandwidth(f32_bytes);
     let bw8 = read_bandwidth(int8_bytes.next_multiple_of(256));
     let bw16 = read_bandwidth(bf16_bytes.next_multiple_of(512));
-    let macs = DenseMlp::random(&[49, 256, 128, 64, 12], 1).macs();
+    let macs = DenseMlp::random(&Role::Approach.dims(), 1).macs();
     let flop_ns = 2.0 * macs as f64 / gflops;
     println!(
         "Limits measured now: FMA peak {gflops:.0} GFLOP/s -> FLOP bound {flop_ns:.0} ns per expert ({macs} MACs); \
@@ -247,7 +247,7 @@ fn main() {
     {
         // The shipped scoop_toss's int8 form: its third layer's input in
         // two digits as well (`QuantizedLayer::two_digit_input`).
-        let mut q = QuantizedMlp::quantize(&DenseMlp::random(&[49, 256, 128, 64, 12], 2));
+        let mut q = QuantizedMlp::quantize(&DenseMlp::random(&Role::Approach.dims(), 2));
         q.layers[2].two_digit_input = true;
         let m = Model { meta: ModelMeta::contract(Role::ScoopToss, "bench: random init"), weights: Weights::Int8(q) };
         let mut net = PolicyNetwork::with_precision(&m, Role::ScoopToss, Precision::Int8).expect("contract model");
@@ -263,7 +263,7 @@ fn main() {
         });
     }
     for alt in Isa::supported().into_iter().filter(|&i| i != isa && i != Isa::Avx512Vnni) {
-        let net = MlpF32::with_isa(&DenseMlp::random(&[49, 256, 128, 64, 12], 1), alt).unwrap();
+        let net = MlpF32::with_isa(&DenseMlp::random(&Role::Approach.dims(), 1), alt).unwrap();
         let (mut s, mut out, x) = (net.scratch(), [0.0f32; 12], [0.3f32; 49]);
         let warm = time(WARM / 4, &mut s, |_| (), |s| net.forward(black_box(&x), s, &mut out));
         rows.push(Row { case: format!("approach f32 on {alt}"), warm, cold: None, bound_ns: f32_bytes as f64 / bw });
@@ -300,8 +300,8 @@ fn main() {
 
 #[cfg(feature = "peers")]
 fn peer_rows(obs: &Observation) -> Vec<Row> {
-    let meta = DenseMlp::random(&[49, 256, 128, 64, 2], 1);
-    let expert = DenseMlp::random(&[49, 256, 128, 64, 12], 2);
+    let meta = DenseMlp::random(&Role::Meta.dims(), 1);
+    let expert = DenseMlp::random(&Role::Approach.dims(), 2);
     let mut input = [0.0f32; 49];
     ModelMeta::contract(Role::Approach, "").obs.apply(obs, &mut input);
     let mut rows = Vec::new();

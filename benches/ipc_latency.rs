@@ -30,7 +30,7 @@ const TICKS: u64 = 20_000;
 const WARMUP: u64 = 300; // the stand-up (100 ticks) and then some
 
 fn model(role: Role, int8: bool) -> Model {
-    let net = DenseMlp::random(&[49, 256, 128, 64, role.out_dim()], role as u64 + 1);
+    let net = DenseMlp::random(&role.dims(), role as u64 + 1);
     let weights = if int8 { Weights::Int8(QuantizedMlp::quantize(&net)) } else { Weights::F32(net) };
     Model { meta: ModelMeta::contract(role, "bench: random init"), weights }
 }

@@ -16,6 +16,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use scoop_toss::mlp::DenseMlp;
+use scoop_toss::model::Role;
 
 use peers::{CandleMlp, TractMlp};
 
@@ -69,7 +70,7 @@ fn main() {
         std::env::var("RAYON_NUM_THREADS").unwrap_or_default()
     );
 
-    for dims in [&[49, 256, 128, 64, 12][..], &[49, 256, 128, 64, 2]] {
+    for dims in [&Role::Approach.dims()[..], &Role::Meta.dims()] {
         let net = DenseMlp::random(dims, 1);
         let tract = TractMlp::new(&net).expect("tract model");
         let candle = CandleMlp::new(&net).expect("candle model");

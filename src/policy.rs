@@ -8,11 +8,11 @@
 
 use std::path::Path;
 
-use crate::mlp::Scratch;
 use crate::mlp::bf16::MlpBf16;
 use crate::mlp::cpu::Isa;
 use crate::mlp::f32_kernel::MlpF32;
 use crate::mlp::int8::MlpInt8;
+use crate::mlp::{MlpKernel, Scratch};
 use crate::model::{Model, ModelError, Role, Weights};
 use crate::observation::{OBS_DIM, Observation, ObservationScales};
 use crate::robot::NUM_JOINTS;
@@ -59,6 +59,18 @@ enum Kernel {
     Bf16(MlpBf16),
 }
 
+/// Runs `$body` with `$k` bound to whichever kernel `$kernel` holds, through
+/// [`MlpKernel`]: the one place the three number formats are told apart.
+macro_rules! with_kernel {
+    ($kernel:expr, $k:ident => $body:expr) => {
+        match $kernel {
+            Kernel::F32($k) => $body,
+            Kernel::Int8($k) => $body,
+            Kernel::Bf16($k) => $body,
+        }
+    };
+}
+
 /// One network with its observation scaling and buffers.
 #[derive(Clone, Debug)]
 pub struct PolicyNetwork {
@@ -89,11 +101,7 @@ impl PolicyNetwork {
 
     /// The network around a packed `kernel` of `model` (checked already).
     fn assemble(model: &Model, role: Role, kernel: Kernel) -> Self {
-        let scratch = match &kernel {
-            Kernel::F32(k) => k.scratch(),
-            Kernel::Int8(k) => k.scratch(),
-            Kernel::Bf16(k) => k.scratch(),
-        };
+        let scratch = with_kernel!(&kernel, k => MlpKernel::scratch(k));
         Self { kernel, scales: model.meta.obs.clone(), input: [0.0; OBS_DIM], scratch, role }
     }
 
@@ -123,40 +131,29 @@ impl PolicyNetwork {
 
     /// `"f32"` or `"int8"`, and the ISA of the kernels.
     pub fn describe(&self) -> (&'static str, Isa) {
-        match &self.kernel {
-            Kernel::F32(k) => ("f32", k.isa()),
-            Kernel::Int8(k) => ("int8", k.isa()),
-            Kernel::Bf16(k) => ("bf16", k.isa()),
-        }
+        let name = match &self.kernel {
+            Kernel::F32(_) => "f32",
+            Kernel::Int8(_) => "int8",
+            Kernel::Bf16(_) => "bf16",
+        };
+        (name, with_kernel!(&self.kernel, k => MlpKernel::isa(k)))
     }
 
     /// Evicts the weights from the CPU caches (benchmarks: the cold case).
     pub fn flush_from_cache(&self) {
-        match &self.kernel {
-            Kernel::F32(k) => k.flush_from_cache(),
-            Kernel::Int8(k) => k.flush_from_cache(),
-            Kernel::Bf16(k) => k.flush_from_cache(),
-        }
+        with_kernel!(&self.kernel, k => MlpKernel::flush_from_cache(k))
     }
 
     /// Bytes of packed weights one forward reads.
     pub fn weight_bytes(&self) -> usize {
-        match &self.kernel {
-            Kernel::F32(k) => k.weight_bytes(),
-            Kernel::Int8(k) => k.weight_bytes(),
-            Kernel::Bf16(k) => k.weight_bytes(),
-        }
+        with_kernel!(&self.kernel, k => MlpKernel::weight_bytes(k))
     }
 
     /// Scales and clips `obs` as the model was trained, then runs the
     /// network into `out` (its output width). Allocates nothing.
     pub fn run(&mut self, obs: &Observation, out: &mut [f32]) {
         self.scales.apply(obs, &mut self.input);
-        match &self.kernel {
-            Kernel::F32(k) => k.forward(&self.input, &mut self.scratch, out),
-            Kernel::Int8(k) => k.forward(&self.input, &mut self.scratch, out),
-            Kernel::Bf16(k) => k.forward(&self.input, &mut self.scratch, out),
-        }
+        with_kernel!(&self.kernel, k => MlpKernel::forward(k, &self.input, &mut self.scratch, out))
     }
 }
 

@@ -188,7 +188,7 @@ fn main() {
         t.elapsed().as_secs_f32()
     );
     let o = scoop_ppo::regression::FitOptions { epochs: a.epochs, ..Default::default() };
-    let (actor, curve) = clone_actor(&data, &[256, 128, 64], &o, 5);
+    let (actor, curve) = clone_actor(&data, &scoop_toss::model::HIDDEN, &o, 5);
     let show: Vec<String> = curve.iter().step_by((a.epochs / 8).max(1)).map(|c| format!("{c:.4}")).collect();
     println!(
         "fit: mse by epoch {} ... {:.4}, {:.1} s",

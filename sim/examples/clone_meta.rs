@@ -119,7 +119,7 @@ fn main() {
     let mut policy = hq.clone();
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
-    let mut mlp = scoop_ppo::mlp::Mlp::new(&[OBS_DIM, 256, 128, 64, 2], &mut rng);
+    let mut mlp = scoop_ppo::mlp::Mlp::new(&Role::Meta.dims(), &mut rng);
     let out = std::path::Path::new(&a.out);
     std::fs::create_dir_all(out).expect("output directory");
     for round in 0..=a.rounds {

@@ -9,7 +9,7 @@ use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::{Expert, HierarchicalPolicy, Selection};
 
 fn model(role: Role) -> Model {
-    let net = DenseMlp::random(&[49, 256, 128, 64, role.out_dim()], role as u64 + 11);
+    let net = DenseMlp::random(&role.dims(), role as u64 + 11);
     Model { meta: ModelMeta::contract(role, "test: untrained"), weights: Weights::F32(net) }
 }
 

@@ -18,7 +18,7 @@ fn models(dir: &Path) -> Vec<Model> {
     [Role::Meta, Role::Approach, Role::ScoopToss]
         .into_iter()
         .map(|role| {
-            let net = DenseMlp::random(&[49, 256, 128, 64, role.out_dim()], role as u64 + 7);
+            let net = DenseMlp::random(&role.dims(), role as u64 + 7);
             let m = Model { meta: ModelMeta::contract(role, "test: untrained"), weights: Weights::F32(net) };
             m.save(dir.join(Precision::F32.file_name(role))).unwrap();
             m

@@ -7,7 +7,6 @@ use clap::{Parser, Subcommand, ValueEnum};
 use scoop_toss::mlp::DenseMlp;
 use scoop_toss::model::quantize::{output_error, quantize_model, quantize_model_with, synthetic_observations};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights, rsl_rl};
-use scoop_toss::observation::OBS_DIM;
 
 /// Inspect, quantize and import Scoop-and-Toss policy model files
 /// (self-describing safetensors: weights, scales, joint order, hash).
@@ -140,7 +139,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::Init { output, role, seed } => {
             let role: Role = role.into();
-            let net = DenseMlp::random(&[OBS_DIM, 256, 128, 64, role.out_dim()], seed);
+            let net = DenseMlp::random(&role.dims(), seed);
             let meta = ModelMeta::contract(role, format!("untrained: random initialization, seed {seed}"));
             let m = Model { meta, weights: Weights::F32(net) };
             m.save(&output)?;

@@ -23,6 +23,48 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
+/// What every packed network offers, whatever its number format (f32,
+/// int8, bf16): the policy runs any of them through this one interface,
+/// statically dispatched (no virtual call on the tick).
+pub trait MlpKernel {
+    /// The instruction set the kernels run on.
+    fn isa(&self) -> cpu::Isa;
+    /// Bytes of packed weights one forward reads.
+    fn weight_bytes(&self) -> usize;
+    /// Evicts the weights from the CPU caches (benchmarks: the cold case).
+    fn flush_from_cache(&self);
+    /// Buffers sized for one forward.
+    fn scratch(&self) -> Scratch;
+    /// One forward of `input` into `out`; allocates nothing.
+    fn forward(&self, input: &[f32], scratch: &mut Scratch, out: &mut [f32]);
+}
+
+/// Implements [`MlpKernel`] by the kernel types' own methods of the same
+/// names (which callers may also use without the trait in scope).
+macro_rules! impl_mlp_kernel {
+    ($($t:ty),*) => {$(
+        impl MlpKernel for $t {
+            fn isa(&self) -> cpu::Isa {
+                <$t>::isa(self)
+            }
+            fn weight_bytes(&self) -> usize {
+                <$t>::weight_bytes(self)
+            }
+            fn flush_from_cache(&self) {
+                <$t>::flush_from_cache(self)
+            }
+            fn scratch(&self) -> Scratch {
+                <$t>::scratch(self)
+            }
+            #[inline(always)]
+            fn forward(&self, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
+                <$t>::forward(self, input, scratch, out)
+            }
+        }
+    )*};
+}
+impl_mlp_kernel!(f32_kernel::MlpF32, int8::MlpInt8, bf16::MlpBf16);
+
 /// Hidden-layer activation. The paper uses ELU (alpha 1) everywhere.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

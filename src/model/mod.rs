@@ -58,7 +58,17 @@ pub enum Role {
     Meta,
 }
 
+/// The hidden layers of every network (paper: 256, 128, 64, ELU): the
+/// shape the kernels are tuned for, the trainers build and the bench runs.
+pub const HIDDEN: [usize; 3] = [256, 128, 64];
+
 impl Role {
+    /// The layer widths of this role's network: the observation, [`HIDDEN`],
+    /// the output.
+    pub fn dims(self) -> [usize; 5] {
+        [crate::observation::OBS_DIM, HIDDEN[0], HIDDEN[1], HIDDEN[2], self.out_dim()]
+    }
+
     /// Output width the role requires.
     pub fn out_dim(self) -> usize {
         match self {

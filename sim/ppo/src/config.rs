@@ -86,8 +86,8 @@ impl Default for PpoConfig {
         Self {
             seed: 1,
             num_steps_per_env: 24,
-            actor_hidden: vec![256, 128, 64],
-            critic_hidden: vec![256, 128, 64],
+            actor_hidden: scoop_toss::model::HIDDEN.to_vec(),
+            critic_hidden: scoop_toss::model::HIDDEN.to_vec(),
             init_noise_std: 1.0,
             gamma: 0.99,
             lam: 0.95,
