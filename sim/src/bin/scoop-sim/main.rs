@@ -1,0 +1,87 @@
+//! `scoop-sim`: command-line entry to the simulator. One file per
+//! subcommand (its arguments and its run); this file only dispatches.
+//!
+//! - `stand`, `bench`, `sweep`: the physics' own numbers (standing, speed,
+//!   solver settings).
+//! - `render`: an episode as an animated GIF; `urdf`: the URDF.
+//! - `collect` (the main job), `serve`, `controller`: the simulator paired
+//!   with the controller over iceoryx2; `mcap`: a flight recording as MCAP.
+//! - `train`, `export`, `eval`: the PPO runs, model export and evaluation
+//!   ([`scoop_sim::training::train`], [`scoop_sim::evaluation`]).
+
+mod args;
+mod bench;
+mod collect;
+mod controller;
+mod mcap;
+mod render;
+mod serve;
+mod stand;
+mod sweep;
+mod urdf;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(about = "Scoop-and-Toss simulator")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Stand at the default pose and report height, tilt, drift.
+    Stand(stand::Args),
+    /// Physics / policy steps per second.
+    Bench(bench::Args),
+    /// Record a scripted scoop-and-toss swing and write an animated GIF.
+    Render(render::Args),
+    /// Solver iterations x link armature sweep: stand and toss numbers.
+    Sweep,
+    /// The main job: a controller process paired with the simulator over
+    /// iceoryx2, collecting cubes scattered within 5 m (the paper's
+    /// multi-object experiment: 100 s per episode).
+    Collect(collect::Args),
+    /// The simulator as the robot side of the iceoryx2 link (pair it with
+    /// `scoop-controller run`).
+    Serve(serve::Args),
+    /// Run the controller loop (the same code as `scoop-controller run`,
+    /// lockstep, event wake-up); `collect` starts it as its own process.
+    Controller(controller::Args),
+    /// Convert a flight recording (`collect --record`, `scoop-controller run
+    /// --record`) into an MCAP file for Foxglove or any MCAP reader.
+    Mcap(mcap::Args),
+    /// Write the URDF generated from the model.
+    Urdf(urdf::Args),
+    /// Train an expert with PPO (resumable; Ctrl-C checkpoints and exits).
+    Train(Box<scoop_sim::training::train::TrainCli>),
+    /// Export a task's latest checkpoint into models/ (f32, int8, card).
+    Export(scoop_sim::training::train::ExportCli),
+    /// Evaluate an expert (f32 and int8 through the runtime's kernels).
+    Eval(scoop_sim::evaluation::EvalCli),
+}
+
+fn exit_on_error(what: &str, r: Result<(), String>) {
+    if let Err(e) = r {
+        eprintln!("scoop-sim {what}: {e}");
+        std::process::exit(1);
+    }
+}
+
+fn main() {
+    match Cli::parse().cmd {
+        Cmd::Stand(a) => stand::run(a),
+        Cmd::Bench(a) => bench::run(a),
+        Cmd::Render(a) => render::run(a),
+        Cmd::Sweep => sweep::run(),
+        Cmd::Collect(a) => collect::run(a),
+        Cmd::Serve(a) => serve::run(a),
+        Cmd::Controller(a) => controller::run(a),
+        Cmd::Mcap(a) => mcap::run(a),
+        Cmd::Urdf(a) => urdf::run(a),
+        Cmd::Train(a) => exit_on_error("train", scoop_sim::training::train::run_train(&a)),
+        Cmd::Export(a) => exit_on_error("export", scoop_sim::training::train::run_export(&a)),
+        Cmd::Eval(a) => exit_on_error("eval", scoop_sim::evaluation::run_eval(&a)),
+    }
+}
