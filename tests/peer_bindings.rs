@@ -184,7 +184,7 @@ fn python_module() -> String {
     use scoop_toss::controller::{Fault, Mode, STALE_TICKS};
     use scoop_toss::ipc::settings;
     use scoop_toss::messages::{ServiceNames, status};
-    use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, JOINT_NAMES, Q_MAX, Q_MIN};
+    use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, JOINT_NAMES, KD, KP, Q_MAX, Q_MIN, TORQUE_LIMIT};
 
     let floats = |v: &[f32]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut py = String::from(
@@ -208,7 +208,11 @@ fn python_module() -> String {
     let names: Vec<String> = JOINT_NAMES.iter().map(|n| format!("\"{n}\"")).collect();
     py.push_str(&format!("JOINT_NAMES = ({},)\n", names.join(", ")));
     py.push_str(&format!("DEFAULT_POSE = ({},)\n\"\"\"rad, in JOINT_NAMES order.\"\"\"\n", floats(&DEFAULT_POSE)));
-    py.push_str(&format!("Q_MIN = ({},)\nQ_MAX = ({},)\n\n", floats(&Q_MIN), floats(&Q_MAX)));
+    py.push_str(&format!("Q_MIN = ({},)\nQ_MAX = ({},)\n", floats(&Q_MIN), floats(&Q_MAX)));
+    py.push_str(&format!(
+        "TORQUE_LIMIT = ({},)\n\"\"\"N m, in JOINT_NAMES order.\"\"\"\nKP = {KP:?}\nKD = {KD:?}\n\"\"\"The PD gains of the joint targets.\"\"\"\n\n",
+        floats(&TORQUE_LIMIT)
+    ));
 
     let n = ServiceNames::new("");
     let svc = |s: &str| s.trim_start_matches('/').to_string();

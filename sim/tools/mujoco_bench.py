@@ -2,22 +2,25 @@
 rapier3d simulator builds) to compare physics steps/s.
 
     python3 -m venv /tmp/mj && /tmp/mj/bin/pip install mujoco
-    /tmp/mj/bin/python sim/tools/mujoco_bench.py
+    PYTHONPATH=clients/python /tmp/mj/bin/python sim/tools/mujoco_bench.py
 
-Position actuators kp 20 / kv 0.5 with the contract's torque limits,
-elliptic cones with impratio 100 (plain defaults let the feet slide out,
-MEASURED.md), a 4 cm 96 g cube on the floor in front of the scoop.
+Position actuators with the contract's gains and torque limits (joint
+order, default pose, gains and limits from the generated
+`scoop_toss_peer.messages`, the same constants the controller uses),
+elliptic cones with impratio 100 (with MuJoCo's default pyramidal cones the
+feet slide out from under the standing robot), a 4 cm 96 g cube on the
+floor in front of the scoop.
 """
 import sys
 import time
 
 import mujoco
 import numpy as np
+from scoop_toss_peer import messages as contract
 
-JOINTS = ["FL_hip", "FL_thigh", "FL_calf", "FR_hip", "FR_thigh", "FR_calf",
-          "RL_hip", "RL_thigh", "RL_calf", "RR_hip", "RR_thigh", "RR_calf"]
-DEFAULT = np.array([0.1, 0.8, -1.5, -0.1, 0.8, -1.5, 0.1, 1.0, -1.5, -0.1, 1.0, -1.5])
-LIMIT = [23.7, 23.7, 35.55] * 4
+JOINTS = contract.JOINT_NAMES
+DEFAULT = np.array(contract.DEFAULT_POSE)
+LIMIT = contract.TORQUE_LIMIT
 
 
 def build(path):
@@ -34,7 +37,7 @@ def build(path):
     cube.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.02, 0.02, 0.02], mass=0.096)
     for j, name in enumerate(JOINTS):
         a = spec.add_actuator(name=name, target=name + "_joint", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        a.set_to_position(kp=20.0, kv=0.5)
+        a.set_to_position(kp=contract.KP, kv=contract.KD)
         a.forcelimited = True
         a.forcerange = [-LIMIT[j], LIMIT[j]]
     model = spec.compile()
