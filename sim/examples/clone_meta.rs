@@ -154,7 +154,7 @@ fn main() {
             a.experts
         );
         let scales = scoop_sim::tasks::training_scales();
-        scoop_sim::training::train::export_models(Role::Meta, &mlp.to_dense(), &scales, &prov, out)
+        scoop_sim::training::card::export_models(Role::Meta, &mlp.to_dense(), &scales, &prov, out)
             .expect("write the meta");
         let m = Model::load(out.join(Precision::Int8.file_name(Role::Meta))).expect("written");
         policy = with_meta(&hq, &m, Precision::Int8);

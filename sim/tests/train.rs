@@ -6,8 +6,11 @@ use scoop_sim::tasks::Task as _;
 use scoop_sim::tasks::approach::{Approach, ApproachOptions};
 use scoop_sim::tasks::meta::Meta;
 use scoop_sim::tasks::scoop_toss::ScoopToss;
+use scoop_sim::training::card::export_models;
+use scoop_sim::training::log::read_csv;
 use scoop_sim::training::rl::TaskEnv;
-use scoop_sim::training::train::{Drive, RunPaths, RunSettings, export_models, read_csv, train};
+use scoop_sim::training::settings::{RunPaths, RunSettings};
+use scoop_sim::training::train::{Drive, train};
 use scoop_toss::model::{Model, Role};
 use scoop_toss::observation::{OBS_DIM, Observation, ObservationScales};
 use scoop_toss::policy::PolicyNetwork;
@@ -189,7 +192,7 @@ fn drive(iterations: u64, resume: bool) -> Drive {
 /// The CSV without its timing columns.
 fn csv_learning(path: &std::path::Path) -> Vec<Vec<String>> {
     let timing = ["wall_s", "steps_per_s", "collect_s", "update_s"];
-    let names: Vec<&str> = scoop_sim::training::train::CSV_HEADER.split(',').collect();
+    let names: Vec<&str> = scoop_sim::training::log::CSV_HEADER.split(',').collect();
     read_csv(path)
         .into_iter()
         .map(|r| r.into_iter().zip(&names).filter(|(_, n)| !timing.contains(n)).map(|(v, _)| v).collect())
@@ -261,7 +264,7 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     assert!(std::fs::read_to_string(models.join("README.md")).unwrap().contains("## meta ("));
     // run.json keeps the experts it started over; an export names them even
     // after the expert files change.
-    let recorded = scoop_sim::training::train::load_settings(&pm).unwrap().experts_provenance.unwrap();
+    let recorded = scoop_sim::training::settings::load_settings(&pm).unwrap().experts_provenance.unwrap();
     let approach_hash = Model::load(models.join("approach.int8.safetensors")).unwrap().content_hash().unwrap();
     assert!(recorded.contains(&approach_hash), "{recorded}");
     // One more approach iteration: new expert files.
@@ -273,7 +276,7 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     assert!(prov.contains(&recorded), "{prov}");
     // Resumed over the changed files, the run says so and records them.
     train::<Meta>(&meta_settings, &pm, &drive(2, true)).unwrap();
-    let saved = scoop_sim::training::train::load_settings(&pm).unwrap();
+    let saved = scoop_sim::training::settings::load_settings(&pm).unwrap();
     assert!(saved.changes.last().unwrap().starts_with("iteration 1: experts now"), "{:?}", saved.changes);
     assert_ne!(saved.experts_provenance.unwrap(), recorded);
     // STI: approach fine-tuning from the scoop_toss expert's states. The
@@ -362,7 +365,7 @@ fn a_resumed_run_can_lower_the_entropy_bonus_and_records_it() {
     let d = Drive { set_entropy_coef: Some(0.001), ..drive(2, true) };
     let t = train::<Approach>(&tiny(), &p, &d).unwrap();
     assert_eq!(t.config().entropy_coef, 0.001);
-    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::settings::load_settings(&p).unwrap();
     assert_eq!(saved.entropy_coef, 0.001);
     assert_eq!(saved.changes, vec!["iteration 1: entropy coef 0.01 -> 0.001".to_string()]);
     let m = Model::load(p.models.join("approach.f32.safetensors")).unwrap();
@@ -383,7 +386,7 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     train::<Approach>(&s, &p, &drive(1, false)).unwrap();
     let t = train::<Approach>(&s, &p, &Drive { set_fall_penalty: Some(-150.0), ..drive(2, true) }).unwrap();
     assert_eq!(t.env().task().options.fall_penalty, -150.0);
-    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::settings::load_settings(&p).unwrap();
     assert_eq!(saved.fall_penalty, -150.0);
     assert_eq!(saved.changes, vec!["iteration 1: fall penalty -50 -> -150".to_string()]);
     // A later plain resume keeps it (through run.json).
@@ -392,7 +395,7 @@ fn a_resumed_run_can_change_its_fall_penalty() {
     // A change outside the settings is recorded as said.
     let d = Drive { record_change: Some("scoop mounted lower".into()), ..drive(3, true) };
     train::<Approach>(&s, &p, &d).unwrap();
-    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::settings::load_settings(&p).unwrap();
     assert_eq!(saved.changes.last().unwrap(), "iteration 3: scoop mounted lower");
 }
 
@@ -406,7 +409,7 @@ fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
     let t = train::<ScoopToss>(&s, &p, &d).unwrap();
     assert_eq!(t.env().task().level, 3);
     assert_eq!(t.env().task().options.curriculum.min_episodes, 500);
-    let saved = scoop_sim::training::train::load_settings(&p).unwrap();
+    let saved = scoop_sim::training::settings::load_settings(&p).unwrap();
     assert_eq!(saved.curriculum_episodes, Some(500));
     assert_eq!(saved.changes.len(), 2, "{:?}", saved.changes);
     // The next resume keeps both (the level through the checkpoint, the
@@ -414,7 +417,7 @@ fn a_resumed_scoop_toss_run_can_change_its_curriculum() {
     let t = train::<ScoopToss>(&s, &p, &drive(3, true)).unwrap();
     assert_eq!((t.env().task().level, t.env().task().options.curriculum.min_episodes), (3, 500));
     // Export reads the same task from the checkpoint without building worlds.
-    let saved_settings = scoop_sim::training::train::load_settings(&p).unwrap();
+    let saved_settings = scoop_sim::training::settings::load_settings(&p).unwrap();
     let (run, task) = scoop_sim::training::train::read_checkpoint::<ScoopToss>(&saved_settings, &p).unwrap();
     assert_eq!((run.state.iteration, task.level, task.options.curriculum.min_episodes), (3, 3, 500));
     assert_eq!(&run.state, t.state());

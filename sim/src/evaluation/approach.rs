@@ -13,7 +13,7 @@ use crate::physics::dynamics::Dynamics;
 use crate::physics::vec_env::VecEnv;
 use crate::physics::world::DoneReason;
 use crate::tasks::approach::{Approach, ApproachOptions, TIME_LIMIT};
-use crate::training::train::trained_for;
+use crate::training::card::trained_for;
 
 /// One evaluation episode.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -400,11 +400,11 @@ pub fn run_eval(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
     );
     std::fs::write(cli.out.join("approach_eval.md"), md).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq)).map_err(|e| e.to_string())?;
-    let paths = crate::training::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
-    if let Ok(settings) = crate::training::train::load_settings(&paths) {
+    let paths = crate::training::settings::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
+    if let Ok(settings) = crate::training::settings::load_settings(&paths) {
         let task = Approach::new(settings.approach_options());
-        let summary = crate::training::train::summarize(&paths.csv());
-        crate::training::train::write_card::<Approach>(&cli.out, &settings, &task, &summary)
+        let summary = crate::training::log::summarize(&paths.csv());
+        crate::training::card::write_card::<Approach>(&cli.out, &settings, &task, &summary)
             .map_err(|e| e.to_string())?;
     }
     Ok(())

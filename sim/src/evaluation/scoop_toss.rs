@@ -275,7 +275,7 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Res
         cli.per_object,
         cli.seed,
         mf.content_hash().unwrap_or_default(),
-        crate::training::train::trained_for(&mf.meta.provenance),
+        crate::training::card::trained_for(&mf.meta.provenance),
     );
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("scoop_toss_eval.md"), md).map_err(|e| e.to_string())?;
@@ -291,16 +291,16 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Res
         1.0,
     );
     std::fs::write(cli.out.join("scoop_toss_eval_sectors.svg"), svg).map_err(|e| e.to_string())?;
-    let paths = crate::training::train::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
-    if let Ok(settings) = crate::training::train::load_settings(&paths) {
-        use crate::training::train::PolicyTask as _;
+    let paths = crate::training::settings::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
+    if let Ok(settings) = crate::training::settings::load_settings(&paths) {
+        use crate::training::policy_task::PolicyTask as _;
         // The card shows the curriculum level reached: read it from the
         // checkpoint's task when there is one.
         let task = crate::training::train::read_checkpoint::<crate::tasks::scoop_toss::ScoopToss>(&settings, &paths)
             .map(|(_, task)| task)
             .unwrap_or_else(|_| crate::tasks::scoop_toss::ScoopToss::from_settings(&settings));
-        let summary = crate::training::train::summarize(&paths.csv());
-        crate::training::train::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
+        let summary = crate::training::log::summarize(&paths.csv());
+        crate::training::card::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
     }
     Ok(())
 }
