@@ -13,7 +13,7 @@ use crate::physics::dynamics::Dynamics;
 use crate::physics::vec_env::VecEnv;
 use crate::physics::world::DoneReason;
 use crate::tasks::approach::{Approach, ApproachOptions, TIME_LIMIT};
-use crate::training::card::trained_for;
+use crate::training::log::trained_for;
 
 /// One evaluation episode.
 #[derive(Clone, Copy, Debug, PartialEq)]

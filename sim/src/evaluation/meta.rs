@@ -172,7 +172,7 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &
         cli.seed,
         cli.objects,
         meta_f32.content_hash().unwrap_or_default(),
-        crate::training::card::trained_for(&meta_f32.meta.provenance),
+        crate::training::log::trained_for(&meta_f32.meta.provenance),
     );
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("meta_eval.md"), md).map_err(|e| e.to_string())

@@ -17,7 +17,7 @@ pub mod scoop_toss;
 pub struct EvalCli {
     /// The task.
     #[arg(value_enum)]
-    pub task: crate::training::settings::TaskName,
+    pub task: crate::training::policy_task::TaskName,
     /// The f32 model (default `models/<task>.f32.safetensors`).
     #[arg(long)]
     pub model: Option<std::path::PathBuf>,
@@ -162,8 +162,8 @@ pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
     crate::training::train::init_threads(cli.threads);
     let (mf, mq) = cli.models()?;
     match cli.task {
-        crate::training::settings::TaskName::ScoopToss => scoop_toss::run_eval(cli, &mf, &mq),
-        crate::training::settings::TaskName::Meta => meta::run_eval(cli, &mf, &mq),
-        crate::training::settings::TaskName::Approach => approach::run_eval(cli, &mf, &mq),
+        crate::training::policy_task::TaskName::ScoopToss => scoop_toss::run_eval(cli, &mf, &mq),
+        crate::training::policy_task::TaskName::Meta => meta::run_eval(cli, &mf, &mq),
+        crate::training::policy_task::TaskName::Approach => approach::run_eval(cli, &mf, &mq),
     }
 }

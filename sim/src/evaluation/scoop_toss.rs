@@ -275,7 +275,7 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Res
         cli.per_object,
         cli.seed,
         mf.content_hash().unwrap_or_default(),
-        crate::training::card::trained_for(&mf.meta.provenance),
+        crate::training::log::trained_for(&mf.meta.provenance),
     );
     std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
     std::fs::write(cli.out.join("scoop_toss_eval.md"), md).map_err(|e| e.to_string())?;

@@ -190,11 +190,3 @@ Provenance string in the files: `{prov}`
     // write added one more.
     std::fs::write(path, format!("{}\n", new.trim_end()))
 }
-
-/// The "N iterations, M env steps" part of a provenance string.
-pub fn trained_for(provenance: &str) -> String {
-    provenance
-        .split(';')
-        .find(|p| p.contains("iterations,") && p.contains("env steps"))
-        .map_or_else(|| "unknown".into(), |p| p.trim().to_string())
-}

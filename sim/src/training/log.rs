@@ -193,3 +193,11 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
     );
     std::fs::write(models.join(format!("{name}_reward.svg")), svg)
 }
+
+/// The "N iterations, M env steps" part of a provenance string.
+pub fn trained_for(provenance: &str) -> String {
+    provenance
+        .split(';')
+        .find(|p| p.contains("iterations,") && p.contains("env steps"))
+        .map_or_else(|| "unknown".into(), |p| p.trim().to_string())
+}

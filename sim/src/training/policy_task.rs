@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use scoop_ppo::PpoConfig;
 use scoop_toss::model::{Model, Role};
 
-use super::{card::*, settings::*};
+use super::log::trained_for;
+use super::settings::*;
 use crate::tasks::Task;
 use crate::tasks::approach::{Approach, ApproachOptions};
 use crate::tasks::meta::Meta;
@@ -383,5 +384,45 @@ Options in force (the paper's value in brackets):
             si = o.solver_iterations,
             ws = settings.warm_start.as_ref().map_or("none".into(), |p| p.display().to_string()),
         )
+    }
+}
+
+/// The training environment of task `T` under `settings` (its STI buffer,
+/// start desynchronisation and domain randomisation).
+pub fn task_env<T: PolicyTask>(settings: &RunSettings) -> Result<TaskEnv<T>, String> {
+    let mut env = T::make_env(settings)?;
+    env.set_desync_starts(settings.desync_starts);
+    match settings.randomization()? {
+        Some(r) => Ok(env.with_randomization(r)),
+        None => Ok(env),
+    }
+}
+
+/// Tasks with a trainer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum TaskName {
+    /// pi_approach.
+    Approach,
+    /// pi_scoop_toss.
+    #[value(name = "scoop_toss")]
+    ScoopToss,
+    /// pi_meta (needs the two experts' models).
+    Meta,
+}
+
+impl TaskName {
+    /// The name used in paths.
+    pub fn name(self) -> &'static str {
+        match self {
+            TaskName::Approach => Approach::NAME,
+            TaskName::ScoopToss => ScoopToss::NAME,
+            TaskName::Meta => Meta::NAME,
+        }
+    }
+
+    /// `dir`, or the task's default checkpoint directory
+    /// `models/checkpoints/<task>`.
+    pub fn dir_or_default(self, dir: &Option<PathBuf>) -> PathBuf {
+        dir.clone().unwrap_or_else(|| PathBuf::from("models/checkpoints").join(self.name()))
     }
 }

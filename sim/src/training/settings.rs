@@ -6,11 +6,9 @@ use std::path::PathBuf;
 use scoop_ppo::PpoConfig;
 use serde::{Deserialize, Serialize};
 
-use super::policy_task::*;
-use crate::tasks::approach::{Approach, ApproachOptions, Arrival, RadiusCurriculum};
-use crate::tasks::meta::{Meta, MetaOptions};
-use crate::tasks::scoop_toss::{Ablation, Curriculum, ScoopToss, ScoopTossOptions};
-use crate::training::rl::TaskEnv;
+use crate::tasks::approach::{ApproachOptions, Arrival, RadiusCurriculum};
+use crate::tasks::meta::MetaOptions;
+use crate::tasks::scoop_toss::{Ablation, Curriculum, ScoopTossOptions};
 
 /// The run's settings: everything that defines it, saved as `run.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, clap::Args)]
@@ -438,16 +436,6 @@ impl RunSettings {
         }
     }
 
-    /// The environment of task `T`.
-    pub fn env<T: PolicyTask>(&self) -> Result<TaskEnv<T>, String> {
-        let mut env = T::make_env(self)?;
-        env.set_desync_starts(self.desync_starts);
-        match self.randomization()? {
-            Some(r) => Ok(env.with_randomization(r)),
-            None => Ok(env),
-        }
-    }
-
     /// The domain randomisation these settings ask for (`None`: none, the
     /// paper's), `--domain-randomization` as the base that the single
     /// ranges override.
@@ -545,33 +533,4 @@ pub fn load_settings(paths: &RunPaths) -> Result<RunSettings, String> {
     let p = paths.settings();
     let s = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
     serde_json::from_str(&s).map_err(|e| format!("{}: {e}", p.display()))
-}
-
-/// Tasks with a trainer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum TaskName {
-    /// pi_approach.
-    Approach,
-    /// pi_scoop_toss.
-    #[value(name = "scoop_toss")]
-    ScoopToss,
-    /// pi_meta (needs the two experts' models).
-    Meta,
-}
-
-impl TaskName {
-    /// The name used in paths.
-    pub fn name(self) -> &'static str {
-        match self {
-            TaskName::Approach => Approach::NAME,
-            TaskName::ScoopToss => ScoopToss::NAME,
-            TaskName::Meta => Meta::NAME,
-        }
-    }
-
-    /// `dir`, or the task's default checkpoint directory
-    /// `models/checkpoints/<task>`.
-    pub fn dir_or_default(self, dir: &Option<PathBuf>) -> PathBuf {
-        dir.clone().unwrap_or_else(|| PathBuf::from("models/checkpoints").join(self.name()))
-    }
 }

@@ -130,7 +130,7 @@ pub fn open_trainer<T: PolicyTask>(
     std::fs::create_dir_all(&paths.dir).map_err(|e| format!("{}: {e}", paths.dir.display()))?;
     if resume {
         let saved = load_settings(paths)?;
-        let mut t = Trainer::load(paths.checkpoint(), saved.env::<T>()?).map_err(|e| e.to_string())?;
+        let mut t = Trainer::load(paths.checkpoint(), task_env::<T>(&saved)?).map_err(|e| e.to_string())?;
         t.freeze_actor_until(saved.critic_warmup.unwrap_or(0));
         apply_imitation(&mut t, &saved)?;
         t.set_num_threads(update_threads);
@@ -151,7 +151,7 @@ pub fn open_trainer<T: PolicyTask>(
             }
             settings.sti_takeover = Some(copy);
         }
-        let mut t = Trainer::new(settings.env::<T>()?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
+        let mut t = Trainer::new(task_env::<T>(&settings)?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
         t.freeze_actor_until(settings.critic_warmup.unwrap_or(0));
         apply_imitation(&mut t, &settings)?;
         if let Some(p) = &settings.warm_start {
