@@ -35,7 +35,7 @@ pub const MAX_OBJECTS: usize = 16;
 /// [f32;4] @16 (w,x,y,z base->world), gyro [f32;3] @32 (rad/s, base frame),
 /// accel [f32;3] @44 (specific force, m/s^2, base frame), q [f32;12] @56,
 /// dq [f32;12] @104, tau_est [f32;12] @152, status u32 @200, _pad u32 @204`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("scoop_toss::RobotStateMsg/v1")]
 #[repr(C)]
 pub struct RobotStateMsg {
@@ -121,7 +121,7 @@ impl RobotStateMsg {
 /// One perceived object.
 ///
 /// Layout (16 bytes): `position [f32;3] @0 (m, base frame), collected u32 @12`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("scoop_toss::ObjectEntry/v1")]
 #[repr(C)]
 pub struct ObjectEntry {
@@ -136,7 +136,7 @@ pub struct ObjectEntry {
 /// Layout (280 bytes): `sequence u64 @0, timestamp_ns u64 @8, count u32 @16,
 /// _pad u32 @20, objects [ObjectEntry; 16] @24`; entries past `count` are
 /// ignored.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("scoop_toss::ObjectsMsg/v1")]
 #[repr(C)]
 pub struct ObjectsMsg {
@@ -185,7 +185,7 @@ impl ObjectsMsg {
 /// [f32;12] @16, kp [f32;12] @64, kd [f32;12] @112, expert u8 @160 (0
 /// approach, 1 scoop_toss, 255 none), mode u8 @161 ([`crate::controller::Mode`]
 /// code), _pad [u8;6] @162, fault_flags u32 @168, _pad2 u32 @172`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("scoop_toss::JointCmdMsg/v1")]
 #[repr(C)]
 pub struct JointCmdMsg {
@@ -233,7 +233,7 @@ impl JointCmdMsg {
 /// Layout (32 bytes): `sequence u64 @0, mode_request u32 @8 ([`crate::controller::ModeRequest`]
 /// code), scoop_button u32 @12, stick [f32;2] @16 (x forward, y left, each
 /// in -1..1, base frame), _pad [u32;2] @24`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("scoop_toss::TeleopMsg/v1")]
 #[repr(C)]
 pub struct TeleopMsg {
@@ -261,7 +261,7 @@ impl TeleopMsg {
 /// @40, expert_switches u64 @48, faults [u64; 6] @56 (by [`crate::controller::Fault`]
 /// bit index), mode u8 @104, expert u8 @105, io_status u8 @106, _pad u8
 /// @107, records_dropped u32 @108`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("scoop_toss::TelemetryMsg/v1")]
 #[repr(C)]
 pub struct TelemetryMsg {

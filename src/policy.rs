@@ -172,6 +172,7 @@ pub struct HierarchicalPolicy {
 
 /// Precision of a set of model files.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Precision {
     /// `*.f32.safetensors`.
     F32,

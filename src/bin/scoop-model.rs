@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use scoop_toss::mlp::DenseMlp;
 use scoop_toss::model::quantize::{output_error, quantize_model, quantize_model_with, synthetic_observations};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights, rsl_rl};
@@ -15,23 +15,6 @@ use scoop_toss::model::{Model, ModelMeta, Role, Weights, rsl_rl};
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum RoleArg {
-    Approach,
-    ScoopToss,
-    Meta,
-}
-
-impl From<RoleArg> for Role {
-    fn from(r: RoleArg) -> Role {
-        match r {
-            RoleArg::Approach => Role::Approach,
-            RoleArg::ScoopToss => Role::ScoopToss,
-            RoleArg::Meta => Role::Meta,
-        }
-    }
 }
 
 #[derive(Subcommand)]
@@ -69,7 +52,7 @@ enum Command {
         output: PathBuf,
         /// The slot the network fills.
         #[arg(long, value_enum)]
-        role: RoleArg,
+        role: Role,
         /// Free text recorded in the file: where and how it was trained.
         #[arg(long, default_value = "imported from an rsl_rl state dict")]
         provenance: String,
@@ -81,7 +64,7 @@ enum Command {
         output: PathBuf,
         /// The slot the network fills.
         #[arg(long, value_enum)]
-        role: RoleArg,
+        role: Role,
         /// Initialization seed.
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -132,13 +115,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             );
         }
         Command::ImportRslRl { input, output, role, provenance } => {
-            let m = rsl_rl::import_actor_file(&input, role.into(), &provenance)
+            let m = rsl_rl::import_actor_file(&input, role, &provenance)
                 .map_err(|e| format!("{}: {e}", input.display()))?;
             m.save(&output)?;
             println!("wrote {} ({:?}, {})", output.display(), m.weights.dims(), m.content_hash()?);
         }
         Command::Init { output, role, seed } => {
-            let role: Role = role.into();
             let net = DenseMlp::random(&role.dims(), seed);
             let meta = ModelMeta::contract(role, format!("untrained: random initialization, seed {seed}"));
             let m = Model { meta, weights: Weights::F32(net) };

@@ -118,6 +118,7 @@ pub struct ControllerConfig {
 
 /// Who picks the expert in auto mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Selector {
     /// The meta-policy network (the paper).
     #[default]

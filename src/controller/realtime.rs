@@ -26,6 +26,7 @@ use iceoryx2::port::update_connections::UpdateConnections;
 
 /// How the loop is clocked.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Sync {
     /// Tick on every new state (simulator pairing): the command answers it.
     Lockstep,
@@ -35,6 +36,7 @@ pub enum Sync {
 
 /// How the lockstep loop waits for a state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Wake {
     /// Spin on the subscriber: lowest latency, burns a core.
     BusyPoll,

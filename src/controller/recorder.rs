@@ -82,33 +82,17 @@ impl Header {
     }
 }
 
-/// Message types stored as raw bytes.
-///
-/// # Safety
-/// Implementors are `#[repr(C)]` structs of integers and floats only, with
-/// no implicit padding, so every byte pattern is a valid value.
-pub unsafe trait Plain: Copy {}
-// SAFETY: all four are repr(C) integer/float structs with explicit padding
-// fields (their layouts are asserted in `messages::tests`).
-unsafe impl Plain for RobotStateMsg {}
-// SAFETY: as above.
-unsafe impl Plain for ObjectsMsg {}
-// SAFETY: as above.
-unsafe impl Plain for TeleopMsg {}
-// SAFETY: as above.
-unsafe impl Plain for JointCmdMsg {}
-
-/// The bytes of a message.
-pub fn bytes_of<T: Plain>(v: &T) -> &[u8] {
-    // SAFETY: `Plain` types have no padding, so all bytes are initialized.
-    unsafe { core::slice::from_raw_parts((v as *const T).cast::<u8>(), core::mem::size_of::<T>()) }
+/// The bytes of a message (its `#[repr(C)]` layout, no padding: the
+/// message types derive [`bytemuck::Pod`], which checks that at compile
+/// time).
+pub fn bytes_of<T: bytemuck::Pod>(v: &T) -> &[u8] {
+    bytemuck::bytes_of(v)
 }
 
-/// A message from its bytes (`b` must hold at least `size_of::<T>()`).
-fn from_bytes<T: Plain>(b: &[u8]) -> T {
-    assert!(b.len() >= core::mem::size_of::<T>());
-    // SAFETY: length checked; every byte pattern is a valid `Plain` value.
-    unsafe { core::ptr::read_unaligned(b.as_ptr().cast::<T>()) }
+/// A message from its bytes (`b` must hold at least `size_of::<T>()`;
+/// any alignment).
+fn from_bytes<T: bytemuck::Pod>(b: &[u8]) -> T {
+    bytemuck::pod_read_unaligned(&b[..core::mem::size_of::<T>()])
 }
 
 /// One recorded tick.

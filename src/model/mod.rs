@@ -48,6 +48,7 @@ pub const MAX_WIDTH: usize = 4096;
 
 /// What a network does in the hierarchy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// pi_approach: walks the scoop to the target.

@@ -25,14 +25,6 @@ struct Cli {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum PrecisionArg {
-    F32,
-    Int8,
-    /// The f32 files, weights rounded to bf16 at load.
-    Bf16,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
 enum ModeArg {
     /// The meta-policy picks approach or scoop_toss every tick.
     Auto,
@@ -47,30 +39,14 @@ enum ModeArg {
     ScoopToss,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum SyncArg {
-    /// Tick on every new state and answer it (simulator pairing).
-    Lockstep,
-    /// Tick on absolute 50 Hz deadlines with the newest state (robot).
-    FreeRun,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum WakeArg {
-    /// Spin on the state subscriber (lowest latency; uses a whole core).
-    BusyPoll,
-    /// Sleep on the state_ready event.
-    Event,
-}
-
 #[derive(clap::Args)]
 struct ModelArgs {
     /// Directory with meta/approach/scoop_toss.{f32,int8}.safetensors.
     #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
     models: PathBuf,
     /// Which files to load.
-    #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
-    precision: PrecisionArg,
+    #[arg(long, value_enum, default_value_t = Precision::Int8)]
+    precision: Precision,
     /// What runs once the robot stands.
     #[arg(long, value_enum, default_value_t = ModeArg::Auto)]
     mode: ModeArg,
@@ -81,16 +57,8 @@ struct ModelArgs {
     /// Who picks the expert in auto mode: the meta-policy network (the
     /// paper), or the hand-over selector (approach until the object lies at
     /// the ready point and the robot stands still, then scoop_toss).
-    #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
-    selector: SelectorArg,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum SelectorArg {
-    /// The meta-policy network.
-    Meta,
-    /// The hand-over selector (`src/handover.rs`).
-    Handover,
+    #[arg(long, value_enum, default_value_t = Selector::Meta)]
+    selector: Selector,
 }
 
 #[derive(Subcommand)]
@@ -104,11 +72,11 @@ enum Command {
         #[arg(long, default_value = "scoop")]
         prefix: String,
         /// Loop clocking.
-        #[arg(long, value_enum, default_value_t = SyncArg::Lockstep)]
-        sync: SyncArg,
+        #[arg(long, value_enum, default_value_t = Sync::Lockstep)]
+        sync: Sync,
         /// How lockstep waits for a state.
-        #[arg(long, value_enum, default_value_t = WakeArg::Event)]
-        wake: WakeArg,
+        #[arg(long, value_enum, default_value_t = Wake::Event)]
+        wake: Wake,
         /// Record every tick's inputs and outputs to this file.
         #[arg(long)]
         record: Option<PathBuf>,
@@ -184,11 +152,7 @@ fn main() -> ExitCode {
 }
 
 fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Error>> {
-    let precision = match args.precision {
-        PrecisionArg::F32 => Precision::F32,
-        PrecisionArg::Int8 => Precision::Int8,
-        PrecisionArg::Bf16 => Precision::Bf16,
-    };
+    let precision = args.precision;
     let mode = match args.mode {
         ModeArg::Auto => RunMode::Auto,
         ModeArg::Teleop => RunMode::Teleop,
@@ -196,10 +160,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         ModeArg::Approach => RunMode::Forced(Expert::Approach),
         ModeArg::ScoopToss => RunMode::Forced(Expert::ScoopToss),
     };
-    let selector = match args.selector {
-        SelectorArg::Meta => Selector::Meta,
-        SelectorArg::Handover => Selector::Handover,
-    };
+    let selector = args.selector;
     let config = ControllerConfig { mode, auto_start: !args.no_auto_start, selector };
     let (controller, models, lines) = scoop_toss::controller::load(&args.models, precision, config)?;
     for l in lines {
@@ -241,14 +202,8 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             let cfg = LoopConfig {
                 names: ServiceNames::new(&prefix),
                 node_name: "scoop-controller".into(),
-                sync: match sync {
-                    SyncArg::Lockstep => Sync::Lockstep,
-                    SyncArg::FreeRun => Sync::FreeRun,
-                },
-                wake: match wake {
-                    WakeArg::BusyPoll => Wake::BusyPoll,
-                    WakeArg::Event => Wake::Event,
-                },
+                sync,
+                wake,
                 record: record.map(|p| (p, header)),
                 max_ticks,
                 telemetry_every: 10,

@@ -1,44 +1,4 @@
-//! What several subcommands share: the selector and precision arguments
-//! and the episode lines.
-
-/// Expert selector on the command line.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum SelectorArg {
-    /// The meta-policy network.
-    Meta,
-    /// The hand-over selector.
-    Handover,
-}
-
-impl From<SelectorArg> for scoop_toss::controller::Selector {
-    fn from(s: SelectorArg) -> Self {
-        match s {
-            SelectorArg::Meta => scoop_toss::controller::Selector::Meta,
-            SelectorArg::Handover => scoop_toss::controller::Selector::Handover,
-        }
-    }
-}
-
-/// Model precision on the command line.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-pub enum PrecisionArg {
-    /// The f32 files.
-    F32,
-    /// The int8 files.
-    Int8,
-    /// The f32 files, weights rounded to bf16 at load.
-    Bf16,
-}
-
-impl From<PrecisionArg> for scoop_toss::policy::Precision {
-    fn from(p: PrecisionArg) -> Self {
-        match p {
-            PrecisionArg::F32 => scoop_toss::policy::Precision::F32,
-            PrecisionArg::Int8 => scoop_toss::policy::Precision::Int8,
-            PrecisionArg::Bf16 => scoop_toss::policy::Precision::Bf16,
-        }
-    }
-}
+//! What several subcommands share: the episode lines.
 
 /// One line per loaded object, as it happens.
 pub fn print_load(episode: u32, n: u32, t: f32) {

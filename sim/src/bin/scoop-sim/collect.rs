@@ -1,6 +1,9 @@
 //! `scoop-sim collect`.
 
-use super::args::{PrecisionArg, SelectorArg, print_episode, print_load};
+use scoop_toss::controller::Selector;
+use scoop_toss::policy::Precision;
+
+use super::args::{print_episode, print_load};
 
 /// The main job: a controller process paired with the simulator over
 /// iceoryx2, collecting cubes scattered within 5 m (the paper's
@@ -11,8 +14,8 @@ pub struct Args {
     #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
     pub models: String,
     /// Model precision the controller runs.
-    #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
-    pub precision: PrecisionArg,
+    #[arg(long, value_enum, default_value_t = Precision::Int8)]
+    pub precision: Precision,
     /// Cubes per episode.
     #[arg(long, default_value_t = 10)]
     pub objects: usize,
@@ -27,8 +30,8 @@ pub struct Args {
     pub prefix: Option<String>,
     /// Who picks the expert: the meta-policy network (the paper) or the
     /// hand-over selector (`src/handover.rs`).
-    #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
-    pub selector: SelectorArg,
+    #[arg(long, value_enum, default_value_t = Selector::Meta)]
+    pub selector: Selector,
     /// Write the first episode as an animated GIF (side and top view,
     /// real time) to this file.
     #[arg(long)]
@@ -43,17 +46,17 @@ pub struct Args {
 pub fn run(a: Args) {
     let Args { models, precision, objects, episodes, seed, prefix, selector, gif, record } = a;
     let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
-    let precision_name = scoop_toss::policy::Precision::from(precision).name();
+    let precision_name = precision.name();
     // Refuse early, with the reason, if the models are not there.
     let cfg = scoop_toss::controller::ControllerConfig::default();
-    if let Err(e) = scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {
+    if let Err(e) = scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg) {
         eprintln!("scoop-sim collect: {e}");
         std::process::exit(1);
     }
     let exe = std::env::current_exe().expect("own executable path");
     let mut controller = std::process::Command::new(exe)
         .args(["controller", "--models", &models, "--precision", precision_name, "--prefix", &prefix])
-        .args(["--selector", scoop_toss::controller::Selector::from(selector).name()])
+        .args(["--selector", selector.name()])
         .args(record.iter().flat_map(|r| [std::ffi::OsStr::new("--record"), r.as_os_str()]))
         .spawn()
         .expect("start the controller process");

@@ -1,6 +1,7 @@
 //! `scoop-sim controller`.
 
-use super::args::{PrecisionArg, SelectorArg};
+use scoop_toss::controller::Selector;
+use scoop_toss::policy::Precision;
 
 /// Run the controller loop (the same code as `scoop-controller run`,
 /// lockstep, event wake-up); `collect` starts it as its own process.
@@ -10,15 +11,15 @@ pub struct Args {
     #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
     pub models: String,
     /// Model precision.
-    #[arg(long, value_enum, default_value_t = PrecisionArg::Int8)]
-    pub precision: PrecisionArg,
+    #[arg(long, value_enum, default_value_t = Precision::Int8)]
+    pub precision: Precision,
     /// Service name prefix.
     #[arg(long, default_value = "scoop")]
     pub prefix: String,
     /// Who picks the expert: the meta-policy network (the paper) or the
     /// hand-over selector (`src/handover.rs`).
-    #[arg(long, value_enum, default_value_t = SelectorArg::Meta)]
-    pub selector: SelectorArg,
+    #[arg(long, value_enum, default_value_t = Selector::Meta)]
+    pub selector: Selector,
     /// Flight recording file.
     #[arg(long)]
     pub record: Option<std::path::PathBuf>,
@@ -28,24 +29,24 @@ pub struct Args {
 pub fn run(a: Args) {
     let Args { models, precision, prefix, selector, record } = a;
     use scoop_toss::controller::realtime::{LoopConfig, Sync, Wake};
-    let cfg = scoop_toss::controller::ControllerConfig { selector: selector.into(), ..Default::default() };
-    let (mut controller, hashes, _) =
-        match scoop_toss::controller::load(std::path::Path::new(&models), precision.into(), cfg) {
-            Ok(c) => c,
-            Err(e) => {
-                eprintln!("scoop-sim controller: {e}");
-                std::process::exit(1);
-            }
-        };
+    let cfg = scoop_toss::controller::ControllerConfig { selector, ..Default::default() };
+    let (mut controller, hashes, _) = match scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg)
+    {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("scoop-sim controller: {e}");
+            std::process::exit(1);
+        }
+    };
     let lc = LoopConfig {
         names: scoop_toss::messages::ServiceNames::new(&prefix),
         node_name: "scoop-sim-controller".into(),
         sync: Sync::Lockstep,
         wake: Wake::Event,
         record: record.map(|p| {
-            let p_name = scoop_toss::policy::Precision::from(precision).name();
+            let p_name = precision.name();
             // As `scoop-controller run` names it (its replay reads it back).
-            let mode = match scoop_toss::controller::Selector::from(selector) {
+            let mode = match selector {
                 scoop_toss::controller::Selector::Handover => "Auto/handover",
                 _ => "Auto",
             };
