@@ -403,13 +403,19 @@ fn time_to_damping(prefix: &str) -> Result<Duration, String> {
     objects.objects[0] = ObjectEntry { position: [1.0, 0.3, -0.28], collected: 0 };
     let mut cmd = JointCmdMsg::ZERO;
     let mut last = std::time::Instant::now();
-    // 3 s of states: the stand-up (2 s) and some auto ticks.
-    for seq in 1..=150u64 {
+    // States every 20 ms until the controller runs auto: the stand-up (2 s,
+    // 100 answered states) and some auto ticks. A controller starved of CPU
+    // by the tests beside it answers fewer of them, so the count is not
+    // fixed (at most 20 s).
+    for seq in 1..=1000u64 {
         publish(&ports.objects, objects).unwrap();
         ports.publish_state(RobotStateMsg::from_state(seq, 0, &RobotState::standing(), 0)).unwrap();
         last = std::time::Instant::now();
         std::thread::sleep(Duration::from_millis(20));
         while receive_newest(&ports.joint_cmd, &mut cmd).unwrap() {}
+        if seq >= 150 && cmd.mode == 3 {
+            break;
+        }
     }
     if cmd.mode != 3 {
         return Err(format!("mode {} before the link went silent, not auto", cmd.mode));
