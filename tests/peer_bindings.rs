@@ -243,11 +243,7 @@ fn python_module() -> String {
     }
     py.push_str("}\n\"\"\"`mode` codes of robot/joint_cmd and telemetry.\"\"\"\n\nMODE_REQUESTS = {\n");
     for code in 1..=7u32 {
-        let name = match ModeRequest::from_code(code).expect("request codes 1-7") {
-            ModeRequest::Passive => "passive",
-            ModeRequest::Sit => "sit-down",
-            ModeRequest::Run(r) => Mode::Run(r).name(),
-        };
+        let name = ModeRequest::from_code(code).expect("request codes 1-7").name();
         py.push_str(&format!("    \"{name}\": {code},\n"));
     }
     py.push_str("}\n\"\"\"robot/teleop `mode_request` codes (0: no request).\"\"\"\n\nFAULTS = {\n");

@@ -61,11 +61,7 @@ fn mode_request_fault_and_status_codes() {
         has(&doc, &format!("| {} | {} |", m.code(), m.name()));
     }
     for code in 1..=7u32 {
-        let name = match ModeRequest::from_code(code).expect("documented codes decode") {
-            ModeRequest::Passive => "passive",
-            ModeRequest::Sit => "sit-down",
-            ModeRequest::Run(r) => Mode::Run(r).name(),
-        };
+        let name = ModeRequest::from_code(code).expect("documented codes decode").name();
         has(&doc, &format!("| {code} | {name} |"));
     }
     assert_eq!(ModeRequest::from_code(8), None, "no undocumented request code");

@@ -137,6 +137,16 @@ impl ModeRequest {
             _ => return None,
         })
     }
+
+    /// The mode the request leads to, by its name ([`Mode::name`]: the
+    /// names the README's request table uses).
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeRequest::Passive => Mode::Passive.name(),
+            ModeRequest::Sit => Mode::SitDown { tick: 0 }.name(),
+            ModeRequest::Run(r) => Mode::Run(r).name(),
+        }
+    }
 }
 
 /// What the state machine reacts to each tick.
