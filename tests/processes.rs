@@ -1,5 +1,7 @@
 //! The controller binary against real peer processes over iceoryx2.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
@@ -8,17 +10,10 @@ use scoop_toss::controller::Fault;
 use scoop_toss::controller::recorder;
 use scoop_toss::robot::{NUM_JOINTS, Q_MAX, Q_MIN};
 
+use common::models;
+
 const CONTROLLER: &str = env!("CARGO_BIN_EXE_scoop-controller");
 const STANDIN: &str = env!("CARGO_BIN_EXE_scoop-standin");
-const MODEL: &str = env!("CARGO_BIN_EXE_scoop-model");
-
-fn models(dir: &Path) {
-    for role in ["meta", "approach", "scoop-toss"] {
-        let f = dir.join(format!("{}.f32.safetensors", role.replace('-', "_")));
-        let ok = Command::new(MODEL).arg("init").arg(&f).args(["--role", role, "--seed", "3"]).output().unwrap();
-        assert!(ok.status.success());
-    }
-}
 
 fn prefix(name: &str) -> String {
     format!("scooptest/{}-{name}", std::process::id())

@@ -8,12 +8,13 @@
 //! test says so and passes, unless `SCOOP_REQUIRE_PYTHON_PEER` is set (CI
 //! sets it), where it fails.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const CONTROLLER: &str = env!("CARGO_BIN_EXE_scoop-controller");
-const MODEL: &str = env!("CARGO_BIN_EXE_scoop-model");
 const CLIENT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/clients/python");
 
 /// A Python that imports iceoryx2, if there is one.
@@ -37,11 +38,7 @@ fn the_python_robot_side_pairs_with_the_controller() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for role in ["meta", "approach", "scoop-toss"] {
-        let f = dir.path().join(format!("{}.f32.safetensors", role.replace('-', "_")));
-        let ok = Command::new(MODEL).arg("init").arg(&f).args(["--role", role, "--seed", "3"]).output().unwrap();
-        assert!(ok.status.success());
-    }
+    common::models(dir.path());
     let prefix = format!("scooptest/{}-python", std::process::id());
     let mut controller = Command::new(CONTROLLER)
         .args(["run", "--precision", "f32", "--print-every", "0", "--prefix", &prefix, "--models"])
