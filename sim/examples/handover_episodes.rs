@@ -105,7 +105,7 @@ struct Args {
 /// One episode: its events, objects loaded, hand-overs, hand-backs (the
 /// switches from scoop_toss to approach), steps, and the fall (the expert
 /// that ran, steps since the last switch).
-type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>, Split, Vec<(f32, f32, bool)>);
+type Story = (String, u32, u32, u32, u32, Option<(Expert, u64)>, Split, Vec<(f32, bool)>);
 
 /// Approach's ticks by the target's distance from the ready point (over
 /// 0.3 m, 0.15-0.3, 0.045-0.15, closer), scoop_toss's ticks, and the ticks
@@ -286,11 +286,11 @@ fn main() {
             let (mut story, mut handovers, mut handbacks, mut loads_at_start) = (String::new(), 0u32, 0u32, 0u32);
             let mut split = Split::default();
             // The fall's context: the ready-point distance at the last tick
-            // and the largest tilt (deg) over the last second's ticks.
+            // and the trunk's tilt (deg) over the last second's ticks.
             let (mut last_d, mut tilts) = (0f32, std::collections::VecDeque::with_capacity(51));
-            // Each hand-back's tilt (deg) and angular speed (rad/s), and
-            // whether a fall came within 3 s of it.
-            let mut backs: Vec<(f32, f32, bool)> = Vec::new();
+            // Each hand-back's tilt (deg), and whether a fall came within 3 s
+            // of it.
+            let mut backs: Vec<(f32, bool)> = Vec::new();
             // During a scoop_toss turn: whether the target sat in the scoop
             // at some tick, and the highest it rose (m above its rest).
             let (mut scooped, mut peak, mut turn_target) = (false, 0f32, None);
@@ -299,7 +299,7 @@ fn main() {
                 let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                 last_d = d;
                 let g = &info.observation.0[scoop_toss::observation::GRAVITY];
-                tilts.push_back((-g[2]).clamp(-1.0, 1.0).acos().to_degrees());
+                tilts.push_back(scoop_sim::physics::metrics::tilt([g[0], g[1], g[2]]).to_degrees());
                 if tilts.len() > 50 {
                     tilts.pop_front();
                 }
@@ -347,9 +347,7 @@ fn main() {
                         );
                     } else {
                         handbacks += 1;
-                        let w = &info.observation.0[scoop_toss::observation::ANGULAR_VELOCITY];
-                        let tilt = tilts.back().copied().unwrap_or(0.0);
-                        backs.push((tilt, (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt(), false));
+                        backs.push((tilts.back().copied().unwrap_or(0.0), false));
                         let got = info.metrics.loaded_objects > loads_at_start;
                         let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
                         let how = if got {
@@ -415,7 +413,7 @@ fn main() {
             if let (Some((Expert::Approach, s)), Some(b)) = (fell, backs.last_mut())
                 && s <= 150
             {
-                b.2 = true;
+                b.1 = true;
             }
             if let Some((e, s)) = fell {
                 let who = if e == Expert::Approach && last_d > scoop_toss::handover::WALK_DISTANCE { "walk" } else { "close" };
@@ -458,7 +456,7 @@ fn main() {
     // Falls within 3 s of a hand-back by the hand-back's tilt.
     let bands = [0.0f32, 5.0, 10.0, 15.0, 20.0, 30.0, 180.0];
     let mut by = vec![(0u32, 0u32); bands.len() - 1];
-    for (tilt, _, fell) in stories.iter().flat_map(|s| s.7.iter()) {
+    for (tilt, fell) in stories.iter().flat_map(|s| s.7.iter()) {
         let i = bands.windows(2).position(|b| *tilt >= b[0] && *tilt < b[1]).unwrap_or(0);
         by[i].0 += 1;
         by[i].1 += u32::from(*fell);

@@ -28,6 +28,12 @@ pub const FALL_TILT: f32 = 60.0 * core::f32::consts::PI / 180.0;
 /// under [`FALL_TILT`] and above [`FALL_HEIGHT`].
 pub const DOWN_TILT: f32 = 30.0 * core::f32::consts::PI / 180.0;
 
+/// The trunk's tilt from vertical, rad, from the gravity direction in the
+/// base frame.
+pub fn tilt(projected_gravity: [f32; 3]) -> f32 {
+    (-projected_gravity[2]).clamp(-1.0, 1.0).acos()
+}
+
 /// Whether the trunk is tilted more than [`DOWN_TILT`].
 pub fn tilted(projected_gravity: [f32; 3]) -> bool {
     -projected_gravity[2] < DOWN_TILT.cos()

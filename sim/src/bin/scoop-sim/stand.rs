@@ -52,7 +52,7 @@ pub fn run(a: Args) {
         if k >= 50 {
             zmin = zmin.min(p.z);
             zmax = zmax.max(p.z);
-            tilt_max = tilt_max.max((-g[2]).clamp(-1.0, 1.0).acos().to_degrees());
+            tilt_max = tilt_max.max(scoop_sim::physics::metrics::tilt(g).to_degrees());
             for j in [0, 3, 6, 9] {
                 hip_dq = hip_dq.max(info.state.dq[j].abs());
             }
