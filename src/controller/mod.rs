@@ -116,6 +116,19 @@ pub struct ControllerConfig {
     pub selector: Selector,
 }
 
+impl ControllerConfig {
+    /// The mode as a flight recording's header names it (`replay` checks
+    /// it): the run mode, with `/handover` where the hand-over selector
+    /// picks the experts in auto mode (the selector matters nowhere else,
+    /// so recordings with the meta-policy keep the plain name).
+    pub fn recording_mode_name(&self) -> String {
+        match (self.mode, self.selector) {
+            (RunMode::Auto, Selector::Handover) => format!("{:?}/handover", self.mode),
+            _ => format!("{:?}", self.mode),
+        }
+    }
+}
+
 /// Who picks the expert in auto mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
@@ -495,4 +508,17 @@ pub fn check_state(s: &RobotStateMsg) -> u32 {
         f |= Fault::Stale.bit();
     }
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn recordings_name_the_selector_only_in_auto_mode() {
+        let handover = ControllerConfig { selector: Selector::Handover, ..ControllerConfig::default() };
+        assert_eq!(ControllerConfig::default().recording_mode_name(), "Auto");
+        assert_eq!(handover.recording_mode_name(), "Auto/handover");
+        assert_eq!(ControllerConfig { mode: RunMode::Hold, ..handover }.recording_mode_name(), "Hold");
+    }
 }

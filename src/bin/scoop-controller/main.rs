@@ -166,13 +166,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
     for l in lines {
         eprintln!("{l}");
     }
-    // The selector only matters in auto mode; recordings made with the
-    // meta-policy keep the plain mode name.
-    let mode_name = match (mode, selector) {
-        (RunMode::Auto, Selector::Handover) => format!("{mode:?}/handover"),
-        _ => format!("{mode:?}"),
-    };
-    let header = Header::new(mode_name, config.auto_start, models, precision.name());
+    let header = Header::new(config.recording_mode_name(), config.auto_start, models, precision.name());
     Ok((controller, header))
 }
 

@@ -1,21 +1,14 @@
 //! `scoop-sim collect`.
 
-use scoop_toss::controller::Selector;
-use scoop_toss::policy::Precision;
-
-use super::args::{print_episode, print_load};
+use super::args::{ControllerArgs, print_episode, print_load};
 
 /// The main job: a controller process paired with the simulator over
 /// iceoryx2, collecting cubes scattered within 5 m (the paper's
 /// multi-object experiment: 100 s per episode).
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Directory with meta/approach/scoop_toss.{f32,int8}.safetensors.
-    #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
-    pub models: String,
-    /// Model precision the controller runs.
-    #[arg(long, value_enum, default_value_t = Precision::Int8)]
-    pub precision: Precision,
+    #[command(flatten)]
+    pub controller: ControllerArgs,
     /// Cubes per episode.
     #[arg(long, default_value_t = 10)]
     pub objects: usize,
@@ -28,10 +21,6 @@ pub struct Args {
     /// Service name prefix (default: unique per run).
     #[arg(long)]
     pub prefix: Option<String>,
-    /// Who picks the expert: the meta-policy network (the paper) or the
-    /// hand-over selector (`src/handover.rs`).
-    #[arg(long, value_enum, default_value_t = Selector::Meta)]
-    pub selector: Selector,
     /// Write the first episode as an animated GIF (side and top view,
     /// real time) to this file.
     #[arg(long)]
@@ -44,7 +33,15 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(a: Args) {
-    let Args { models, precision, objects, episodes, seed, prefix, selector, gif, record } = a;
+    let Args {
+        controller: ControllerArgs { models, precision, selector },
+        objects,
+        episodes,
+        seed,
+        prefix,
+        gif,
+        record,
+    } = a;
     let prefix = prefix.unwrap_or_else(|| format!("scoop-collect/{}", std::process::id()));
     let precision_name = precision.name();
     // Refuse early, with the reason, if the models are not there.

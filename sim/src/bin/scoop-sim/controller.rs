@@ -1,25 +1,18 @@
 //! `scoop-sim controller`.
 
-use scoop_toss::controller::Selector;
-use scoop_toss::policy::Precision;
+use scoop_toss::controller::recorder::Header;
+
+use super::args::ControllerArgs;
 
 /// Run the controller loop (the same code as `scoop-controller run`,
 /// lockstep, event wake-up); `collect` starts it as its own process.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Directory with the model files.
-    #[arg(long, default_value = scoop_toss::SHIPPED_MODELS)]
-    pub models: String,
-    /// Model precision.
-    #[arg(long, value_enum, default_value_t = Precision::Int8)]
-    pub precision: Precision,
+    #[command(flatten)]
+    pub controller: ControllerArgs,
     /// Service name prefix.
     #[arg(long, default_value = "scoop")]
     pub prefix: String,
-    /// Who picks the expert: the meta-policy network (the paper) or the
-    /// hand-over selector (`src/handover.rs`).
-    #[arg(long, value_enum, default_value_t = Selector::Meta)]
-    pub selector: Selector,
     /// Flight recording file.
     #[arg(long)]
     pub record: Option<std::path::PathBuf>,
@@ -27,7 +20,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(a: Args) {
-    let Args { models, precision, prefix, selector, record } = a;
+    let Args { controller: ControllerArgs { models, precision, selector }, prefix, record } = a;
     use scoop_toss::controller::realtime::{LoopConfig, Sync, Wake};
     let cfg = scoop_toss::controller::ControllerConfig { selector, ..Default::default() };
     let (mut controller, hashes, _) = match scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg)
@@ -44,13 +37,8 @@ pub fn run(a: Args) {
         sync: Sync::Lockstep,
         wake: Wake::Event,
         record: record.map(|p| {
-            let p_name = precision.name();
-            // As `scoop-controller run` names it (its replay reads it back).
-            let mode = match selector {
-                scoop_toss::controller::Selector::Handover => "Auto/handover",
-                _ => "Auto",
-            };
-            (p, scoop_toss::controller::recorder::Header::new(mode, cfg.auto_start, hashes, p_name))
+            let header = Header::new(cfg.recording_mode_name(), cfg.auto_start, hashes, precision.name());
+            (p, header)
         }),
         max_ticks: None,
         telemetry_every: 10,
