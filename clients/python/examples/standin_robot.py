@@ -18,6 +18,10 @@ import iceoryx2 as iox2
 
 from scoop_toss_peer import RobotSide, messages as m
 
+# The codes by the names the contract gives them.
+DAMPING = next(code for code, name in m.MODES.items() if name == "damping")
+STALE = 1 << next(bit for bit, name in m.FAULTS.items() if name == "stale state")
+
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -47,7 +51,7 @@ def main():
             quiet = time.monotonic()
             while time.monotonic() - quiet < 0.2:
                 c = robot.newest_command()
-                if c is not None and c.mode == 8 and c.fault_flags & 1 and damped_after_ms is None:
+                if c is not None and c.mode == DAMPING and c.fault_flags & STALE and damped_after_ms is None:
                     damped_after_ms = 1000.0 * (time.monotonic() - last_state)
                 time.sleep(0.001)
         robot.publish_objects([(1.2, 0.1, -0.28)])
