@@ -430,7 +430,7 @@ fn ground_scoop_starts_begin_mid_motion_with_full_time() {
     assert_eq!(starts.len(), scripted::DEMO_STATES);
     let scene = SceneConfig { ground_scoop_fraction: 1.0, ..SceneConfig::default() };
     let plain = World::new(SceneConfig::default(), 5);
-    let mut w = World::new(scene.clone(), 5);
+    let mut w = World::with_starts(scene.clone(), scripted::demonstration_starts(), 5);
     let mut moved = 0;
     for seed in 0..12 {
         let info = w.reset(seed);
@@ -448,13 +448,14 @@ fn ground_scoop_starts_begin_mid_motion_with_full_time() {
     assert!(moved >= 11, "{moved}");
     // Backplay: only the states from the first one asked for.
     let late = SceneConfig { demo_first_state: 20, ..scene.clone() };
-    let mut w = World::new(late, 1);
+    let mut w = World::with_starts(late, scripted::demonstration_starts(), 1);
     for seed in 0..12 {
         w.reset(seed);
         assert!(matches!(w.start_kind(), scoop_sim::StartKind::Demo(k) if k >= 20), "{:?}", w.start_kind());
     }
     // Off: the placement's stream is untouched.
-    let mut a = World::new(SceneConfig { ground_scoop_fraction: 0.0, ..scene }, 9);
+    let mut a =
+        World::with_starts(SceneConfig { ground_scoop_fraction: 0.0, ..scene }, scripted::demonstration_starts(), 9);
     let mut b = World::new(SceneConfig::default(), 9);
     assert_eq!(a.reset(3).target, b.reset(3).target);
     assert_eq!(a.object_position(0), b.object_position(0));
@@ -463,7 +464,7 @@ fn ground_scoop_starts_begin_mid_motion_with_full_time() {
 #[test]
 fn settled_ground_starts_place_the_cube_around_the_demonstrations_first_state() {
     let demo = {
-        let mut w = World::new(SceneConfig::default(), 0);
+        let mut w = World::with_starts(SceneConfig::default(), scripted::demonstration_starts(), 0);
         w.start_from_demo(0);
         (w.object_position(0), w.trunk_pose().translation.z)
     };
@@ -472,7 +473,7 @@ fn settled_ground_starts_place_the_cube_around_the_demonstrations_first_state() 
         placement: Placement::ScoopFront { radius: 0.02 },
         ..SceneConfig::default()
     };
-    let mut w = World::new(scene.clone(), 1);
+    let mut w = World::with_starts(scene.clone(), scripted::demonstration_starts(), 1);
     let mut spread = 0.0f32;
     for seed in 0..16 {
         let info = w.reset(seed);
@@ -488,6 +489,15 @@ fn settled_ground_starts_place_the_cube_around_the_demonstrations_first_state() 
     let mut plain = World::new(SceneConfig { settled_start: false, ..scene }, 1);
     plain.reset(0);
     assert!(plain.trunk_pose().translation.z > demo.1 + 0.01);
+}
+
+/// Start states are data a world is given: a world asked to start along
+/// the demonstration but given none says so instead of quietly starting
+/// from the placement.
+#[test]
+#[should_panic(expected = "SceneConfig::ground_scoop_fraction needs the demonstration's states")]
+fn a_demonstration_start_without_the_demonstration_is_refused() {
+    World::new(SceneConfig { ground_scoop_fraction: 1.0, ..SceneConfig::default() }, 5);
 }
 
 /// A robot resting tilted between 30 and 60 degrees (on a thigh, say)

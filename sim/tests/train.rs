@@ -294,16 +294,15 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     assert_eq!(buf.states.len(), 16);
     assert!(buf.source.starts_with("scoop_toss "), "{}", buf.source);
     assert!(pf.dir.join("sti_source.f32.safetensors").exists());
-    let cfg = scoop_sim::SceneConfig {
-        sti: Some(std::sync::Arc::new(buf.clone())),
-        ..Approach::new(ApproachOptions::default()).scene()
-    };
+    let cfg = Approach::new(ApproachOptions::default()).scene();
+    let starts = scoop_sim::physics::world::StartStates::sti(std::sync::Arc::new(buf.clone()));
     for seed in [3, 77] {
-        let w = scoop_sim::World::new(cfg.clone(), seed);
+        let w = scoop_sim::World::with_starts(cfg.clone(), starts.clone(), seed);
         let Some(scoop_sim::starts::sti::StiStart::Robot(want)) = buf.pick(seed) else { panic!("a robot state") };
         assert_eq!(w.robot_snapshot().bodies, want.bodies, "the world starts in the buffer's state");
         let mut again = scoop_sim::World::new(scoop_sim::SceneConfig::default(), 0);
         again.set_config(cfg.clone());
+        again.set_starts(starts.clone());
         again.reset(seed);
         assert_eq!(again.robot_snapshot().bodies, want.bodies, "reset applies it too");
     }

@@ -69,9 +69,9 @@ pub struct SceneConfig {
     /// instead of where `placement` says: an option of the scoop_toss task
     /// (paper: 0), so the toss can be learned before the scoop is.
     pub in_scoop_fraction: f32,
-    /// Fraction of resets that start from a state of the scripted ground
-    /// scoop ([`crate::starts::scripted::ground_scoop_starts`]: robot and cube
-    /// mid-motion) instead of the placement: an option of the scoop_toss
+    /// Fraction of resets that start from a state of the demonstration the
+    /// world is given ([`crate::physics::world::StartStates`]: robot and
+    /// cube mid-motion) instead of the placement: an option of the scoop_toss
     /// task (paper: 0), a reverse curriculum toward the ground scoop.
     pub ground_scoop_fraction: f32,
     /// Start scoop-front placements from the settled robot (the
@@ -89,10 +89,6 @@ pub struct SceneConfig {
     /// (within 30 deg of straight back, same radius law): an option of the
     /// approach task (paper: 0) for the turn-around its falls come from.
     pub rear_fraction: f32,
-    /// STI (paper, appendix D): every reset starts the robot in a state
-    /// drawn from this buffer (objects placed anew around it); `None`: the
-    /// default pose.
-    pub sti: Option<std::sync::Arc<crate::starts::sti::StiBuffer>>,
     /// Changes from the nominal world every episode runs under (an
     /// evaluation's `--friction` and the like; default nominal).
     pub dynamics: crate::physics::dynamics::Dynamics,
@@ -118,7 +114,6 @@ impl Default for SceneConfig {
             settled_start: false,
             demo_first_state: 0,
             rear_fraction: 0.0,
-            sti: None,
             dynamics: crate::physics::dynamics::Dynamics::NOMINAL,
             randomization: None,
         }

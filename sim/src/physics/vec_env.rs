@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use scoop_toss::robot::NUM_JOINTS;
 
 use crate::physics::config::SceneConfig;
-use crate::physics::world::{RobotSnapshot, Snapshot, StepInfo, World};
+use crate::physics::world::{RobotSnapshot, Snapshot, StartStates, StepInfo, World};
 
 /// Derives the seed of episode `episode` of world `world` (SplitMix64 of the
 /// combination: neighbouring worlds get unrelated streams).
@@ -38,8 +38,24 @@ pub struct VecEnv {
 impl VecEnv {
     /// `n` worlds of `config`, reset with seeds derived from `seed`.
     pub fn new(config: SceneConfig, n: usize, seed: u64) -> Self {
-        let worlds = (0..n).into_par_iter().map(|i| World::new(config.clone(), episode_seed(seed, i, 0))).collect();
+        Self::with_starts(config, StartStates::default(), n, seed)
+    }
+
+    /// `n` worlds of `config` drawing their starts from `starts`, reset with
+    /// seeds derived from `seed`.
+    pub fn with_starts(config: SceneConfig, starts: StartStates, n: usize, seed: u64) -> Self {
+        let worlds = (0..n)
+            .into_par_iter()
+            .map(|i| World::with_starts(config.clone(), starts.clone(), episode_seed(seed, i, 0)))
+            .collect();
         Self { seed, worlds, episodes: vec![0; n], auto_reset: true }
+    }
+
+    /// Gives every world `starts` (from each one's next reset on).
+    pub fn set_starts(&mut self, starts: &StartStates) {
+        for w in &mut self.worlds {
+            w.set_starts(starts.clone());
+        }
     }
 
     /// Number of worlds.

@@ -129,7 +129,11 @@ pub fn record_motion(
     let runs: Vec<(Vec<f32>, Vec<f32>, bool, bool)> = (0..rollouts)
         .into_par_iter()
         .map(|r| {
-            let mut w = World::new(cfg.clone(), seed.wrapping_add(r as u64));
+            let mut w = World::with_starts(
+                cfg.clone(),
+                crate::starts::scripted::demonstration_starts(),
+                seed.wrapping_add(r as u64),
+            );
             if !fixed.is_empty() {
                 w.restore(&fixed[r % fixed.len()]);
                 w.start_fresh_episode();
@@ -249,7 +253,7 @@ pub fn outcomes_by_start(
                 .map_init(
                     || net.clone(),
                     |net, t| {
-                        let mut w = World::new(cfg.clone(), t);
+                        let mut w = World::with_starts(cfg.clone(), crate::starts::scripted::demonstration_starts(), t);
                         if k < n {
                             w.start_from_demo(k);
                         }

@@ -456,9 +456,9 @@ pub const DEMO_STRIDE: usize = 2;
 
 /// The demonstration's states ([`DEMO_STATES`] of them), computed once per
 /// process: the starts of `SceneConfig::ground_scoop_fraction`.
-pub fn ground_scoop_starts() -> &'static [crate::physics::world::Snapshot] {
-    static STARTS: std::sync::OnceLock<Vec<crate::physics::world::Snapshot>> = std::sync::OnceLock::new();
-    STARTS.get_or_init(|| {
+pub fn ground_scoop_starts() -> std::sync::Arc<[crate::physics::world::Snapshot]> {
+    static STARTS: std::sync::OnceLock<std::sync::Arc<[crate::physics::world::Snapshot]>> = std::sync::OnceLock::new();
+    let starts = STARTS.get_or_init(|| {
         let mut w = world_with_cube_in_front(0.05);
         let mut out = Vec::with_capacity(DEMO_STATES);
         for k in 0..DEMO_STATES * DEMO_STRIDE {
@@ -467,8 +467,15 @@ pub fn ground_scoop_starts() -> &'static [crate::physics::world::Snapshot] {
             }
             w.step(&action_for_targets(&demo_targets(k)));
         }
-        out
-    })
+        out.into()
+    });
+    starts.clone()
+}
+
+/// Start states holding the demonstration's states: what a world whose
+/// configuration asks for `settled_start` or `ground_scoop_fraction` needs.
+pub fn demonstration_starts() -> crate::physics::world::StartStates {
+    crate::physics::world::StartStates::demonstration(ground_scoop_starts())
 }
 
 #[cfg(test)]

@@ -21,111 +21,10 @@ use scoop_toss::robot::NUM_JOINTS;
 
 use crate::physics::config::SceneConfig;
 use crate::physics::vec_env::VecEnv;
-use crate::physics::world::{RobotSnapshot, Snapshot};
+pub use crate::physics::world::starts::{StiBuffer, StiStart, Takeover};
 
 /// States per buffer (paper: 10 000).
 pub const STI_STATES: usize = 10_000;
-
-/// States of one expert's rollouts: the robot's alone (the paper's), or
-/// whole worlds with the target kept ([`collect_arrivals`]).
-#[derive(Clone)]
-pub struct StiBuffer {
-    /// The robot states (empty for a buffer of whole worlds).
-    pub states: Vec<RobotSnapshot>,
-    /// Whole worlds, robot and target (empty for a buffer of robot states).
-    pub worlds: Vec<Snapshot>,
-    /// Robot states where approach takes over in the main job, each with
-    /// its target's place ([`collect_takeovers`]).
-    pub takeovers: Vec<Takeover>,
-    /// Which expert produced them, its model's content hash and the rule
-    /// that kept them: two buffers from the same source are the same, as
-    /// collection is deterministic.
-    pub source: String,
-}
-
-impl std::fmt::Debug for StiBuffer {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "StiBuffer({} robot states, {} worlds, {} take-overs, {})",
-            self.states.len(),
-            self.worlds.len(),
-            self.takeovers.len(),
-            self.source
-        )
-    }
-}
-
-impl PartialEq for StiBuffer {
-    /// Same source and the same robot states (worlds are compared by their
-    /// count and source: a snapshot of the physics has no equality).
-    fn eq(&self, o: &Self) -> bool {
-        self.source == o.source
-            && self.states == o.states
-            && self.worlds.len() == o.worlds.len()
-            && self.takeovers == o.takeovers
-    }
-}
-
-/// What an STI buffer starts an episode from.
-#[derive(Clone, Copy)]
-pub enum StiStart<'a> {
-    /// A robot state; the objects are placed anew.
-    Robot(&'a RobotSnapshot),
-    /// A whole world, the target where the other expert left it.
-    World(&'a Snapshot),
-    /// A robot state, the target moved to where it lay at the take-over.
-    Takeover(&'a Takeover),
-}
-
-/// A state where approach takes over in the main job (its start, or a
-/// hand-back from scoop_toss): the robot, the world position of the
-/// object it is to walk to next, and the cubes riding in its tray (their
-/// weight on the trunk is what a walk after a load carries).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Takeover {
-    /// The robot's state.
-    pub robot: RobotSnapshot,
-    /// Where the next target lay, world frame, m.
-    pub target: [f32; 3],
-    /// The collected cubes inside the tray, world frame.
-    pub tray: Vec<crate::physics::world::BodyState>,
-}
-
-impl StiBuffer {
-    /// States in the buffer.
-    pub fn len(&self) -> usize {
-        self.states.len() + self.worlds.len() + self.takeovers.len()
-    }
-
-    /// The most cubes any take-over carries in its tray (a scene starting
-    /// from this buffer needs that many objects beside the target).
-    pub fn tray_capacity(&self) -> usize {
-        self.takeovers.iter().map(|t| t.tray.len()).max().unwrap_or(0)
-    }
-
-    /// Whether the buffer holds no state.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The state an episode seed selects (`None` when empty).
-    pub fn pick(&self, seed: u64) -> Option<StiStart<'_>> {
-        if self.is_empty() {
-            return None;
-        }
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x5354_495f_5049_434b);
-        let k = rng.random_range(0..self.len());
-        let (s, w) = (self.states.len(), self.worlds.len());
-        Some(if k < s {
-            StiStart::Robot(&self.states[k])
-        } else if k < s + w {
-            StiStart::World(&self.worlds[k - s])
-        } else {
-            StiStart::Takeover(&self.takeovers[k - s - w])
-        })
-    }
-}
 
 /// Rolls `model` (role `role`) out in `scene` on `worlds` parallel worlds
 /// (episodes restart when they end) and keeps the robot's state at random
@@ -373,7 +272,7 @@ pub const ARRIVAL_TIME_LIMIT: f32 = 20.0;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::world::{StartKind, World};
+    use crate::physics::world::{StartKind, StartStates, World};
 
     /// A buffer of whole worlds: a start restores the robot *and* the
     /// target where they were, as a fresh episode.
@@ -386,9 +285,9 @@ mod tests {
         let buf =
             StiBuffer { states: Vec::new(), worlds: vec![w.snapshot()], takeovers: Vec::new(), source: "test".into() };
         assert!(matches!(buf.pick(9), Some(StiStart::World(_))));
-        let cfg = SceneConfig { sti: Some(std::sync::Arc::new(buf)), ..SceneConfig::default() };
+        let starts = StartStates::sti(std::sync::Arc::new(buf));
         for seed in [1, 2] {
-            let mut s = World::new(cfg.clone(), seed);
+            let mut s = World::with_starts(SceneConfig::default(), starts.clone(), seed);
             assert_eq!(s.object_position(0), cube, "the target is where the buffer's world had it");
             assert_eq!(s.trunk_pose().translation, trunk.translation);
             assert_eq!(s.start_kind(), StartKind::Sti);
@@ -450,19 +349,15 @@ mod tests {
         let empty = Takeover { tray: Vec::new(), ..loaded.clone() };
         let buf = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: vec![loaded], source: "t".into() };
         assert_eq!(buf.tray_capacity(), 1);
-        let cfg = SceneConfig {
-            objects: vec![crate::physics::objects::ObjectKind::Cube; 2],
-            sti: Some(std::sync::Arc::new(buf)),
-            ..SceneConfig::default()
-        };
-        let s = World::new(cfg.clone(), 8);
+        let cfg = SceneConfig { objects: vec![crate::physics::objects::ObjectKind::Cube; 2], ..SceneConfig::default() };
+        let s = World::with_starts(cfg.clone(), StartStates::sti(std::sync::Arc::new(buf)), 8);
         assert_eq!(s.target(), Some(0));
         assert_eq!(s.object_position(0), [1.5, 0.5, 0.0255]);
         assert_eq!(s.object_state(1).pose, in_tray.pose);
         assert!(s.object_collected(1) && !s.object_collected(0));
         assert!(crate::physics::metrics::in_tray(s.object_in_base(1)));
         let parked = StiBuffer { states: Vec::new(), worlds: Vec::new(), takeovers: vec![empty], source: "e".into() };
-        let s = World::new(SceneConfig { sti: Some(std::sync::Arc::new(parked)), ..cfg }, 8);
+        let s = World::with_starts(cfg, StartStates::sti(std::sync::Arc::new(parked)), 8);
         assert!(s.object_position(1)[0] > 40.0 && s.object_collected(1), "parked out of the way");
         assert_eq!(s.target(), Some(0));
     }
@@ -485,9 +380,9 @@ mod tests {
             takeovers: vec![Takeover { robot: robot.clone(), target, tray: Vec::new() }],
             source: "t".into(),
         };
-        let cfg = SceneConfig { sti: Some(std::sync::Arc::new(buf)), ..SceneConfig::default() };
+        let starts = StartStates::sti(std::sync::Arc::new(buf));
         for seed in [5, 6] {
-            let s = World::new(cfg.clone(), seed);
+            let s = World::with_starts(SceneConfig::default(), starts.clone(), seed);
             assert_eq!(s.start_kind(), StartKind::Sti);
             assert_eq!(s.object_position(0), target);
             assert_eq!(s.robot_snapshot(), robot, "the robot is in the recorded state");

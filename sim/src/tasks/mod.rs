@@ -58,6 +58,12 @@ pub trait Task: Sync {
     fn name(&self) -> &'static str;
     /// The scene every world runs (depends on the curriculum state).
     fn scene(&self) -> SceneConfig;
+    /// The start states the scene's start options draw from (default:
+    /// none; the STI buffer of a fine-tuning run is added by its
+    /// environment).
+    fn start_states(&self) -> crate::physics::world::StartStates {
+        crate::physics::world::StartStates::default()
+    }
     /// Reward and success of one step.
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome;
     /// Which of the ended episodes count as successes for the curriculum

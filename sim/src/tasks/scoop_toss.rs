@@ -370,6 +370,15 @@ impl Task for ScoopToss {
         self.scene_with(self.radius(), self.load_time_limit(), self.options.in_scoop_fraction)
     }
 
+    fn start_states(&self) -> crate::physics::world::StartStates {
+        let o = &self.options;
+        if o.settled_start || o.ground_scoop_fraction > 0.0 {
+            crate::starts::scripted::demonstration_starts()
+        } else {
+            crate::physics::world::StartStates::default()
+        }
+    }
+
     fn evaluate(&self, ctx: &StepContext<'_>) -> Outcome {
         let (w, x) = (&self.options.weights, Self::inputs(ctx));
         let terms = self.options.ablation.apply(reward_terms(w, &x), w, &x);

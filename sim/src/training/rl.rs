@@ -117,7 +117,7 @@ const STATE_MAGIC: &[u8; 8] = b"TASKENV1";
 impl<T: Task> TaskEnv<T> {
     /// `num_envs` worlds of `task`'s scene, seeds derived from `seed`.
     pub fn new(task: T, num_envs: usize, seed: u64) -> Self {
-        let mut vec = VecEnv::new(task.scene(), num_envs, seed);
+        let mut vec = VecEnv::with_starts(task.scene(), task.start_states(), num_envs, seed);
         vec.auto_reset = false;
         Self {
             task,
@@ -203,6 +203,7 @@ impl<T: Task> TaskEnv<T> {
         self.sti = Some(std::sync::Arc::new(buffer));
         let scene = self.scene();
         self.vec.set_config(&scene);
+        self.vec.set_starts(&self.starts());
         self
     }
 
@@ -220,14 +221,15 @@ impl<T: Task> TaskEnv<T> {
         self.sti.as_deref()
     }
 
-    /// The task's current scene with the STI buffer and the domain
-    /// randomisation attached.
+    /// The task's start states with the STI buffer attached.
+    fn starts(&self) -> crate::physics::world::StartStates {
+        crate::physics::world::StartStates { sti: self.sti.clone(), ..self.task.start_states() }
+    }
+
+    /// The task's current scene with the domain randomisation attached (and
+    /// room for the cubes that take-over starts carry in their tray).
     fn scene(&self) -> crate::physics::config::SceneConfig {
-        let mut s = crate::physics::config::SceneConfig {
-            sti: self.sti.clone(),
-            randomization: self.randomization,
-            ..self.task.scene()
-        };
+        let mut s = crate::physics::config::SceneConfig { randomization: self.randomization, ..self.task.scene() };
         // Take-over starts bring the cubes in their tray along.
         let carried = self.sti.as_ref().map_or(0, |b| b.tray_capacity());
         s.objects.extend(std::iter::repeat_n(crate::physics::objects::ObjectKind::Cube, carried));
@@ -245,6 +247,7 @@ impl<T: Task> TaskEnv<T> {
         f(&mut self.task);
         let scene = self.scene();
         self.vec.set_config(&scene);
+        self.vec.set_starts(&self.starts());
     }
 
     /// The worlds.

@@ -14,6 +14,9 @@ use crate::physics::build::{self, BuildSpec, Handles, Physics, joint_axis};
 use crate::physics::config::{Placement, SceneConfig};
 use crate::physics::metrics::{self, EpisodeMetrics};
 
+pub mod starts;
+pub use starts::StartStates;
+
 /// Standard gravity, m/s^2, along world -z.
 pub const GRAVITY: f32 = 9.81;
 
@@ -147,6 +150,12 @@ struct Core {
 #[derive(Clone)]
 pub struct Snapshot(Core);
 
+impl std::fmt::Debug for Snapshot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Snapshot")
+    }
+}
+
 /// Pose and velocity of one body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyState {
@@ -194,6 +203,7 @@ pub struct RobotSnapshot {
 /// One simulated world.
 pub struct World {
     config: SceneConfig,
+    starts: StartStates,
     params: IntegrationParameters,
     pipeline: PhysicsPipeline,
     core: Core,
@@ -226,70 +236,28 @@ fn wrap_pi(a: f32) -> f32 {
 }
 
 impl World {
-    /// A world for `config`, reset with `seed`.
+    /// A world for `config`, reset with `seed`, given no start states.
     pub fn new(config: SceneConfig, seed: u64) -> Self {
+        Self::with_starts(config, StartStates::default(), seed)
+    }
+
+    /// A world for `config` whose episodes may start from `starts` (as the
+    /// configuration's start options say), reset with `seed`.
+    pub fn with_starts(config: SceneConfig, starts: StartStates, seed: u64) -> Self {
         let (core, params) = Self::fresh(&config, seed);
-        let mut w = Self { config, params, pipeline: PhysicsPipeline::new(), core };
+        let mut w = Self { config, starts, params, pipeline: PhysicsPipeline::new(), core };
         w.apply_starts(seed);
         w
     }
 
-    /// The configuration's start options, after the world was built from
-    /// scratch: an STI state, then (possibly) a ground-scoop state.
-    fn apply_starts(&mut self, seed: u64) {
-        self.apply_sti(seed);
-        self.apply_settled_start(seed);
-        self.apply_ground_scoop_start(seed);
+    /// Replaces the start states (takes effect at the next reset).
+    pub fn set_starts(&mut self, starts: StartStates) {
+        self.starts = starts;
     }
 
-    /// With the configuration's `settled_start` and a scoop-front
-    /// placement: the demonstration's first state (the settled robot), the
-    /// cube moved to a uniform point of the placement's disc around its
-    /// place there (5 cm in front of the settled scoop tip), at a uniform
-    /// yaw.
-    fn apply_settled_start(&mut self, seed: u64) {
-        let Placement::ScoopFront { radius } = self.config.placement else { return };
-        if !self.config.settled_start || self.core.episode.start != StartKind::Ground {
-            return;
-        }
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x3c6e_f372_fe94_f82b);
-        self.restore(&crate::starts::scripted::ground_scoop_starts()[0]);
-        // A ground start; the cube keeps its height, so the metrics (toss
-        // height) are right before it moves.
-        self.start_fresh_episode();
-        let p = self.object_position(0);
-        let (u, a): (f32, f32) = (rng.random_range(0.0..1.0), rng.random_range(0.0..core::f32::consts::TAU));
-        let r = radius * u.sqrt();
-        self.set_object(0, [p[0] + r * a.cos(), p[1] + r * a.sin(), p[2]], [0.0; 3]);
-        self.set_object_yaw(0, rng.random_range(0.0..core::f32::consts::FRAC_PI_2));
-    }
-
-    /// With the configuration's `ground_scoop_fraction`, starts the episode
-    /// from a state of the scripted ground scoop instead (drawn from `seed`
-    /// on a stream of its own, so the placement's draws are unchanged).
-    fn apply_ground_scoop_start(&mut self, seed: u64) {
-        let f = self.config.ground_scoop_fraction;
-        if f <= 0.0 {
-            return;
-        }
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x6a09_e667_f3bc_c908);
-        if rng.random_range(0.0..1.0f32) >= f {
-            return;
-        }
-        let n = crate::starts::scripted::DEMO_STATES;
-        // Backplay: only the states from `demo_first_state` on.
-        let k = rng.random_range(self.config.demo_first_state.min(n - 1)..n);
-        self.start_from_demo(k);
-    }
-
-    /// Starts a fresh episode from state `k` (clamped to the last) of the
-    /// scripted ground-scoop demonstration: full time, no metrics yet.
-    pub fn start_from_demo(&mut self, k: usize) {
-        let starts = crate::starts::scripted::ground_scoop_starts();
-        let k = k.min(starts.len() - 1);
-        self.restore(&starts[k]);
-        self.start_fresh_episode();
-        self.core.episode.start = StartKind::Demo(k as u8);
+    /// The start states the world draws from.
+    pub fn starts(&self) -> &StartStates {
+        &self.starts
     }
 
     /// Makes the current state the start of a fresh episode: full time, no
@@ -327,22 +295,6 @@ impl World {
         self.pipeline = PhysicsPipeline::new();
         self.apply_starts(seed);
         self.info(false)
-    }
-
-    /// Puts the robot (or, for a buffer of whole worlds, the robot and the
-    /// target) into the STI buffer's state that `seed` selects.
-    fn apply_sti(&mut self, seed: u64) {
-        let Some(buf) = self.config.sti.clone() else { return };
-        match buf.pick(seed) {
-            Some(crate::starts::sti::StiStart::Robot(robot)) => self.place_robot(robot),
-            Some(crate::starts::sti::StiStart::World(world)) => {
-                self.restore(world);
-                self.start_fresh_episode();
-            }
-            Some(crate::starts::sti::StiStart::Takeover(t)) => self.place_takeover(t),
-            None => return,
-        }
-        self.core.episode.start = StartKind::Sti;
     }
 
     fn fresh(config: &SceneConfig, seed: u64) -> (Core, IntegrationParameters) {
@@ -772,56 +724,6 @@ impl World {
         let mut info = self.info(false);
         info.done = None;
         info
-    }
-
-    /// A take-over start: the robot in its state, object 0 (the target)
-    /// where the take-over's target lay, the next objects as the cubes in
-    /// its tray, and any further ones parked in a corner of the ground;
-    /// all but the target count as collected.
-    fn place_takeover(&mut self, t: &crate::starts::sti::Takeover) {
-        self.place_robot(&t.robot);
-        let n = self.core.handles.objects.len();
-        if n == 0 {
-            return;
-        }
-        self.set_object(0, t.target, [0.0; 3]);
-        for i in 1..n {
-            let h = self.core.handles.objects[i].body;
-            let b = &mut self.core.physics.bodies[h];
-            let parked = || {
-                BodyState::at_rest(Pose::from_translation(Vec3::new(45.0, -45.0 + 0.3 * i as f32, b.translation().z)))
-            };
-            t.tray.get(i - 1).copied().unwrap_or_else(parked).apply(b);
-            self.core.episode.collected[i] = true;
-        }
-        self.core.episode.metrics.toss_height = t.target[2];
-    }
-
-    /// Moves the robot of a freshly reset world into `robot`'s state,
-    /// carrying the objects along with the trunk's planar displacement.
-    fn place_robot(&mut self, robot: &RobotSnapshot) {
-        let c = &mut self.core;
-        let old_trunk = *c.trunk();
-        for (h, s) in core::iter::once(c.handles.trunk).chain(c.handles.child).zip(&robot.bodies) {
-            s.apply(&mut c.physics.bodies[h]);
-        }
-        // Objects were placed around the default-pose robot at the origin:
-        // carry them along with the trunk's planar displacement and yaw.
-        let new_trunk = *c.trunk();
-        let d = Rotation::from_rotation_z(heading(new_trunk.rotation) - heading(old_trunk.rotation));
-        for o in &c.handles.objects {
-            let b = &mut c.physics.bodies[o.body];
-            let p = b.translation();
-            let rel = p - old_trunk.translation;
-            let mut np = new_trunk.translation + d * Vec3::new(rel.x, rel.y, 0.0);
-            np.z = p.z;
-            b.set_position(Pose::from_parts(np, d * b.rotation()), true);
-        }
-        c.episode.targets = robot.targets;
-        c.episode.applied = robot.targets;
-        c.episode.action = robot.action;
-        c.episode.base_vel_prev = c.base_velocity();
-        c.episode.metrics.toss_height = c.target().map(|i| c.object_pos(i)[2]).unwrap_or(0.0);
     }
 }
 
