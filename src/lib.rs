@@ -13,6 +13,8 @@
 //!   AVX2 / portable, chosen at run time).
 //! - [`model`]: self-describing safetensors model files, rsl_rl import.
 //! - [`policy`]: the hierarchy: meta-policy picks approach or scoop_toss.
+//! - [`quantize`]: int8 model files from f32 ones, and the output error it
+//!   costs, measured through the policy's kernels.
 //! - [`messages`]: the iceoryx2 payloads between robot side and controller.
 //! - [`ipc`]: the iceoryx2 ports of both sides.
 //! - [`controller`]: the deterministic tick, its safety state machine,
@@ -33,6 +35,7 @@ pub mod observation;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod policy;
+pub mod quantize;
 pub mod robot;
 
 /// The model directory the main job and the controller load by default

@@ -351,6 +351,35 @@ fn no_source_file_is_part_of_an_import_circle() {
     assert!(text.is_empty(), "import circles:\n{text}");
 }
 
+/// The graph with every file folded into its top-level module (`physics`,
+/// `tasks`, `controller`, …): a circle here is an upward import between
+/// the crate's layers even where no two files import each other. Paths to
+/// the crate root are left out: the root only re-exports and declares.
+fn layers(graph: &BTreeMap<String, BTreeSet<String>>) -> BTreeMap<String, BTreeSet<String>> {
+    let top = |m: &str| m.split("::").next().unwrap_or("").to_string();
+    let mut out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+    for (from, tos) in graph {
+        let entry = out.entry(top(from)).or_default();
+        for to in tos {
+            if top(to) != top(from) && !to.is_empty() {
+                entry.insert(top(to));
+            }
+        }
+    }
+    out.remove("");
+    out
+}
+
+#[test]
+fn no_layer_imports_one_above_it() {
+    let mut text = String::new();
+    for (name, dir) in crate_roots() {
+        let graph = layers(&edges(&load(&dir)));
+        text.push_str(&report(name, &graph, &circles(&graph)));
+    }
+    assert!(text.is_empty(), "circles between top-level modules:\n{text}");
+}
+
 #[test]
 fn the_checker_finds_a_circle_and_resolves_reexports() {
     let files = [
@@ -370,6 +399,8 @@ fn the_checker_finds_a_circle_and_resolves_reexports() {
     src.files.insert("a::inner".into(), code_only("pub struct Thing;\nuse super::super::b::other;\n"));
     let graph = edges(&src);
     assert_eq!(circles(&graph), vec![vec!["a::inner".to_string(), "b".to_string()]]);
+    // Folded into layers, a::inner -> b and b -> a is a circle of a and b.
+    assert_eq!(circles(&layers(&graph)), vec![vec!["a".to_string(), "b".to_string()]]);
     // A comment is not a dependency.
     src.files.insert("a::inner".into(), code_only("pub struct Thing; // see crate::b::other\n"));
     assert!(circles(&edges(&src)).is_empty());

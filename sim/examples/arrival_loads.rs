@@ -22,8 +22,8 @@ use rand::SeedableRng;
 use rand_distr::Distribution;
 use rayon::prelude::*;
 use scoop_sim::physics::world::heading;
-use scoop_sim::starts::scripted::{Motion, action_for_targets, object_from_scoop_tip};
 use scoop_sim::tasks::approach::{Arrival, arrival_error, pose_error};
+use scoop_sim::tasks::scripted::{Motion, action_for_targets, object_from_scoop_tip};
 use scoop_sim::{Placement, SceneConfig, World};
 use scoop_toss::model::Role;
 use scoop_toss::policy::PolicyNetwork;
@@ -193,7 +193,7 @@ fn main() {
                     info = w.step(&act);
                     loaded |= info.loaded;
                     fell |= info.fallen;
-                    scooped |= scoop_sim::starts::scripted::object_in_scoop(&w, 0);
+                    scooped |= scoop_sim::tasks::scripted::object_in_scoop(&w, 0);
                     if info.object_tray_distance < closest.0 {
                         let c = scoop_toss::robot::tray::FLOOR_CENTER;
                         let b = info.target_in_base;

@@ -20,7 +20,7 @@
 
 use clap::Parser;
 use scoop_sim::starts::imitation::{RecordStart, clone_actor, record_motion};
-use scoop_sim::starts::scripted::{DEMO_STATES, Motion};
+use scoop_sim::tasks::scripted::{DEMO_STATES, Motion};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 

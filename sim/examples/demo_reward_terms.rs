@@ -6,8 +6,8 @@
 //!
 //! `cargo run -p scoop-sim --release --example demo_reward_terms -- [retain_s]`
 
-use scoop_sim::starts::scripted::{Motion, action_for_targets, world_with_cube_in_front};
 use scoop_sim::tasks::scoop_toss::{RewardInputs, ScoopTossWeights, reward_terms};
+use scoop_sim::tasks::scripted::{Motion, action_for_targets, world_with_cube_in_front};
 use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS};
 
 fn main() {

@@ -16,7 +16,7 @@
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use scoop_sim::starts::scripted::{
+use scoop_sim::tasks::scripted::{
     DEMO_STEPS, GROUND_SCOOP, SCOOP_STEPS, TossParams, action_for_targets, keyframe_targets, world_with_cube_in_front,
 };
 
@@ -29,7 +29,7 @@ fn main() {
     for k in 0..k0 {
         w.step(&action_for_targets(&keyframe_targets(&GROUND_SCOOP, k)));
     }
-    println!("start after {k0} steps: cube in the scoop {}", scoop_sim::starts::scripted::object_in_scoop(&w, 0));
+    println!("start after {k0} steps: cube in the scoop {}", scoop_sim::tasks::scripted::object_in_scoop(&w, 0));
     let snap = w.snapshot();
     let one = |p: &TossParams, seed: u64| -> bool {
         let mut w = w_from(&snap);
@@ -65,7 +65,7 @@ fn main() {
         (best, loaded_steps > 40)
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
-    let seed = if noise > 0.0 { scoop_sim::starts::scripted::DEMO_TOSS } else { TossParams::LOAD_TOSS };
+    let seed = if noise > 0.0 { scoop_sim::tasks::scripted::DEMO_TOSS } else { TossParams::LOAD_TOSS };
     let mut best: (f32, TossParams) = (f32::MIN, seed);
     let (s0, ok0) = score(&best.1);
     println!(

@@ -31,7 +31,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
-use scoop_sim::starts::scripted::{
+use scoop_sim::tasks::scripted::{
     KEY, NK, NP, action_for_targets, keyframe_targets as targets, object_in_scoop as in_scoop,
     object_in_scoop_coords as in_scoop_coords, settle, world_with_cube_in_front,
 };
@@ -287,7 +287,7 @@ fn geometry_report() {
         );
     }
     // The in-scoop criterion on the two reference cases.
-    let ins = scoop_sim::starts::scripted::world_with_object_in_scoop(ObjectKind::Cube);
+    let ins = scoop_sim::tasks::scripted::world_with_object_in_scoop(ObjectKind::Cube);
     let ov = plate_overlap(&calf_pose(&ins), ins.physics().bodies[ins.handles().objects[0].body].position());
     let front = world_with_cube_in_front(0.05);
     println!(

@@ -391,7 +391,7 @@ fn main() {
                 if step.expert == Expert::ScoopToss
                     && let Some(i) = turn_target
                 {
-                    scooped |= scoop_sim::starts::scripted::object_in_scoop(&w, i);
+                    scooped |= scoop_sim::tasks::scripted::object_in_scoop(&w, i);
                     peak = peak.max(w.object_position(i)[2] - scoop_sim::ObjectKind::Cube.rest_height());
                 }
                 // The controller faults a joint read this far past its limit.

@@ -31,7 +31,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use scoop_sim::starts::scripted::{
+use scoop_sim::tasks::scripted::{
     DEMO_STEPS, Motion, NK, NP, SCOOP_STEPS, TossParams, action_for_targets, gauss, object_in_scoop, world_with_cube_at,
 };
 use scoop_sim::{Snapshot, World};

@@ -17,7 +17,7 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
 use scoop_sim::World;
-use scoop_sim::starts::scripted::{DEMO_STEPS, Motion, NK, NP, action_for_targets, gauss, world_with_cube_at};
+use scoop_sim::tasks::scripted::{DEMO_STEPS, Motion, NK, NP, action_for_targets, gauss, world_with_cube_at};
 
 /// Outcome of one motion on one cube placement: loaded, or how close.
 fn run(m: &Motion, ahead: f32, lateral: f32, yaw: f32) -> (bool, f32) {
@@ -31,7 +31,7 @@ fn run(m: &Motion, ahead: f32, lateral: f32, yaw: f32) -> (bool, f32) {
         if info.loaded {
             return (true, 10.0);
         }
-        let in_scoop = scoop_sim::starts::scripted::object_in_scoop(&w, 0) as u8 as f32;
+        let in_scoop = scoop_sim::tasks::scripted::object_in_scoop(&w, 0) as u8 as f32;
         best = best.max(in_scoop + info.object_height * 4.0 - info.object_tray_distance);
     }
     (false, best)

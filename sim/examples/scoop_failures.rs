@@ -9,7 +9,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use scoop_sim::starts::scripted::{
+use scoop_sim::tasks::scripted::{
     DEMO_STEPS, Motion, SCOOP_STEPS, action_for_targets, object_in_scoop, world_with_cube_at,
 };
 

@@ -7,7 +7,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use scoop_sim::ObjectKind;
-use scoop_sim::starts::scripted::{action_for_targets, world_with_object_in_scoop};
+use scoop_sim::tasks::scripted::{action_for_targets, world_with_object_in_scoop};
 use scoop_toss::robot::{DEFAULT_POSE, Leg};
 
 fn main() {

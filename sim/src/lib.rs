@@ -13,10 +13,11 @@
 //!   changes from the nominal world and domain randomisation;
 //!   [`physics::metrics`]: the paper's approach/scoop/toss/load criteria,
 //!   falls; [`physics::urdf`]: the URDF generated from the same numbers.
-//! - [`starts`]: where episodes start: the scripted scoop and toss motions,
-//!   STI buffers (the other expert's states), demonstrations.
 //! - [`tasks`]: the paper's tasks, each owning its reward, curriculum and
-//!   terminations (the approach reward in [`tasks::approach`]).
+//!   terminations (the approach reward in [`tasks::approach`]), and the
+//!   scoop_toss task's scripted scoop and toss motions ([`tasks::scripted`]).
+//! - [`starts`]: start states made from policies' rollouts: STI buffers
+//!   (the other expert's states), demonstrations to imitate.
 //! - [`training`]: the tasks as `scoop_ppo` environments
 //!   ([`training::rl`]) and the PPO runs, checkpoints, export and model
 //!   card ([`training::train`]).

@@ -10,7 +10,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use scoop_sim::physics::metrics;
-use scoop_sim::starts::scripted::{self, action_for_targets, settle};
+use scoop_sim::tasks::scripted::{self, action_for_targets, settle};
 use scoop_sim::{ObjectKind, Placement, SceneConfig, StepInfo, VecEnv, World};
 use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, NUM_JOINTS, Q_MAX, Q_MIN, tray};
 

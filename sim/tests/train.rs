@@ -450,7 +450,7 @@ fn scoop_toss_demonstration_options_reach_the_task_the_log_and_a_resume() {
     assert_eq!((o.curriculum.time_limit_start, o.retain, o.load_limit_terminal), (2.0, 1.0, true));
     let b = o.backplay.expect("backplay on");
     assert_eq!((b.threshold, b.min_episodes, b.step), (0.5, 4, 3));
-    assert!(task.demo_first <= scoop_sim::starts::scripted::DEMO_STATES - 3);
+    assert!(task.demo_first <= scoop_sim::tasks::scripted::DEMO_STATES - 3);
     // The log has the start-kind columns, filled.
     let csv = std::fs::read_to_string(ps.csv()).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();

@@ -5,8 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use scoop_toss::mlp::DenseMlp;
-use scoop_toss::model::quantize::{output_error, quantize_model, quantize_model_with, synthetic_observations};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights, rsl_rl};
+use scoop_toss::quantize::{output_error, quantize_model, quantize_model_with, synthetic_observations};
 
 /// Inspect, quantize and import Scoop-and-Toss policy model files
 /// (self-describing safetensors: weights, scales, joint order, hash).

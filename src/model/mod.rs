@@ -23,7 +23,6 @@
 //! that names the problem; it never panics and never builds a network from
 //! weights it could not verify.
 
-pub mod quantize;
 pub mod rsl_rl;
 
 use std::collections::{BTreeMap, HashMap};

@@ -143,8 +143,8 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &
     for spec in &cli.ablation {
         let (name, path) = spec.split_once('=').ok_or_else(|| format!("--ablation {spec}: expected NAME=PATH"))?;
         let m = Model::load(path).map_err(|e| format!("{path}: {e}"))?;
-        let obs = scoop_toss::model::quantize::synthetic_observations(2000, 0);
-        let q = scoop_toss::model::quantize::quantize_model(&m, &obs).map_err(|e| e.to_string())?;
+        let obs = scoop_toss::quantize::synthetic_observations(2000, 0);
+        let q = scoop_toss::quantize::quantize_model(&m, &obs).map_err(|e| e.to_string())?;
         let (mut a, mut b) = (hf.clone(), hq.clone());
         a.set_meta(&m, Precision::F32).map_err(|e| e.to_string())?;
         b.set_meta(&q, Precision::Int8).map_err(|e| e.to_string())?;

@@ -1,4 +1,4 @@
-//! Learning from the scripted demonstration ([`crate::starts::scripted::demo_targets`]:
+//! Learning from the scripted demonstration ([`crate::tasks::scripted::demo_targets`]:
 //! the ground scoop and the toss): recording (observation, action) pairs with
 //! noise injected into the executed actions (DART, Laskey et al. 2017: the
 //! recorded states then include the drift a learned policy will meet, each
@@ -14,7 +14,7 @@ use scoop_toss::robot::{ACTION_CLIP, NUM_JOINTS};
 
 use crate::physics::config::SceneConfig;
 use crate::physics::world::World;
-use crate::starts::scripted::{DEMO_STEPS, action_for_targets};
+use crate::tasks::scripted::{DEMO_STEPS, action_for_targets};
 
 /// Recorded pairs: network inputs (scaled as in training) and the
 /// demonstration's actions.
@@ -49,7 +49,7 @@ impl DemoData {
 /// Gaussian noise of `noise_std` (action units) added to the executed action
 /// (rollout 0 is noise-free).
 pub fn record(noise_std: f32, rollouts: usize, hold: usize, seed: u64) -> DemoData {
-    record_motion(&crate::starts::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed, false)
+    record_motion(&crate::tasks::scripted::Motion::DEMO, RecordStart::Demo, noise_std, rollouts, hold, seed, false)
 }
 
 /// Where a recorded rollout starts.
@@ -59,7 +59,7 @@ pub enum RecordStart<'a> {
     /// scoop tip).
     Demo,
     /// The settled robot with the cube at (ahead, lateral, yaw) of the scoop
-    /// tip ([`crate::starts::scripted::world_with_cube_at`]).
+    /// tip ([`crate::tasks::scripted::world_with_cube_at`]).
     Cube(f32, f32, f32),
     /// A settled ground start as training draws it (`SceneConfig::settled_start`):
     /// the cube in the disc of this radius (m) around the demonstration's
@@ -89,7 +89,7 @@ impl core::fmt::Debug for RecordStart<'_> {
 }
 
 /// Policy steps a dropped robot holds the default pose before the motion:
-/// the robot of [`crate::starts::scripted::world_with_cube_at`] (the demonstration's
+/// the robot of [`crate::tasks::scripted::world_with_cube_at`] (the demonstration's
 /// start) is the dropped one after as many (its cube is placed after 25 of
 /// them; the robot still sways then).
 pub const DROP_SETTLE_STEPS: usize = 50;
@@ -99,7 +99,7 @@ pub const DROP_SETTLE_STEPS: usize = 50;
 /// stay): the open-loop labels are then only those that led to a load from
 /// where the noise had taken the robot.
 pub fn record_motion(
-    motion: &crate::starts::scripted::Motion,
+    motion: &crate::tasks::scripted::Motion,
     start: RecordStart<'_>,
     noise_std: f32,
     rollouts: usize,
@@ -112,14 +112,10 @@ pub fn record_motion(
     // rollout draws anew; then the steps to hold the default pose first.
     let one = |s: crate::physics::world::Snapshot| vec![s];
     let (fixed, cfg, delay) = match start {
-        RecordStart::Demo => {
-            (one(crate::starts::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0)
+        RecordStart::Demo => (one(crate::tasks::scripted::ground_scoop_starts()[0].clone()), SceneConfig::default(), 0),
+        RecordStart::Cube(ahead, lateral, yaw) => {
+            (one(crate::tasks::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()), SceneConfig::default(), 0)
         }
-        RecordStart::Cube(ahead, lateral, yaw) => (
-            one(crate::starts::scripted::world_with_cube_at(ahead, lateral, yaw).snapshot()),
-            SceneConfig::default(),
-            0,
-        ),
         RecordStart::Settled(r) => (Vec::new(), settled_config(r), 0),
         RecordStart::Dropped(r) => {
             (Vec::new(), SceneConfig { settled_start: false, ..settled_config(r) }, DROP_SETTLE_STEPS)
@@ -131,7 +127,7 @@ pub fn record_motion(
         .map(|r| {
             let mut w = World::with_starts(
                 cfg.clone(),
-                crate::starts::scripted::demonstration_starts(),
+                crate::tasks::scripted::demonstration_starts(),
                 seed.wrapping_add(r as u64),
             );
             if !fixed.is_empty() {
@@ -244,7 +240,7 @@ pub fn outcomes_by_start(
 ) -> Vec<StartOutcome> {
     let mut cfg = SceneConfig { settled_start, ..settled_config(ground_radius) };
     cfg.episode.load_time_limit = limit;
-    let n = crate::starts::scripted::DEMO_STATES;
+    let n = crate::tasks::scripted::DEMO_STATES;
     (0..=n)
         .map(|k| {
             let trials = if k < n { trials } else { ground_trials };
@@ -253,7 +249,7 @@ pub fn outcomes_by_start(
                 .map_init(
                     || net.clone(),
                     |net, t| {
-                        let mut w = World::with_starts(cfg.clone(), crate::starts::scripted::demonstration_starts(), t);
+                        let mut w = World::with_starts(cfg.clone(), crate::tasks::scripted::demonstration_starts(), t);
                         if k < n {
                             w.start_from_demo(k);
                         }
@@ -367,7 +363,7 @@ pub fn loads_from_states(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::starts::scripted::demo_targets;
+    use crate::tasks::scripted::demo_targets;
 
     #[test]
     fn noise_free_recording_is_the_demonstration_and_loads() {
@@ -380,7 +376,7 @@ mod tests {
 
     #[test]
     fn settled_recordings_draw_a_new_cube_each_rollout() {
-        let d = record_motion(&crate::starts::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3, false);
+        let d = record_motion(&crate::tasks::scripted::Motion::DEMO, RecordStart::Settled(0.02), 0.0, 2, 0, 3, false);
         assert_eq!(d.len(), 2 * DEMO_STEPS);
         assert_eq!(d.falls, 0);
         // Same robot, same first action, another cube: the first

@@ -278,8 +278,8 @@ mod tests {
     /// target where they were, as a fresh episode.
     #[test]
     fn world_starts_keep_the_target_where_it_was() {
-        let mut w = crate::starts::scripted::world_with_cube_at(0.07, 0.01, 0.3);
-        crate::starts::scripted::settle(&mut w, 5);
+        let mut w = crate::tasks::scripted::world_with_cube_at(0.07, 0.01, 0.3);
+        crate::tasks::scripted::settle(&mut w, 5);
         let cube = w.object_position(0);
         let trunk = w.trunk_pose();
         let buf =

@@ -797,9 +797,9 @@ mod arrival_tests {
     #[test]
     fn the_ready_point_is_where_the_demonstration_starts() {
         let mut w = crate::physics::world::World::new(SceneConfig::default(), 0);
-        w.restore(&crate::starts::scripted::ground_scoop_starts()[0]);
+        w.restore(&crate::tasks::scripted::ground_scoop_starts()[0]);
         let (e, v) = arrival_error(&w, 0);
-        let (ahead, left) = crate::starts::scripted::object_from_scoop_tip(&w, 0);
+        let (ahead, left) = crate::tasks::scripted::object_from_scoop_tip(&w, 0);
         // The placement's tip is the default pose's on a level trunk; the
         // settled robot's sits 4 cm further ahead (measured 0.040, 0.004).
         assert!(e[0].hypot(e[1]) < 0.05, "{e:?}");
@@ -858,7 +858,7 @@ mod arrival_tests {
         let want = 2.0 + 0.5 * 100.0 * (0.6 - 0.36);
         assert!((g.of(&high) - want).abs() < 1e-3, "{} vs {want}", g.of(&high));
         let mut standing = crate::physics::world::World::new(SceneConfig::default(), 1);
-        crate::starts::scripted::settle(&mut standing, 25);
+        crate::tasks::scripted::settle(&mut standing, 25);
         assert_eq!(g.of(&standing), 0.0, "standing on four feet below the limit");
         assert_eq!(GaitPenalty::default().of(&high), 0.0, "off by default");
         let level = GaitPenalty { tilt: 10.0, ..GaitPenalty::default() };

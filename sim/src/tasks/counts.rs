@@ -46,7 +46,7 @@ pub struct ByStart {
     /// The cube in the scoop.
     pub in_scoop: StartTally,
     /// State k of the demonstration.
-    pub demo: [StartTally; crate::starts::scripted::DEMO_STATES],
+    pub demo: [StartTally; crate::tasks::scripted::DEMO_STATES],
     /// An STI state (e.g. where approach arrived).
     pub sti: StartTally,
 }
@@ -57,7 +57,7 @@ impl ByStart {
         match kind {
             StartKind::Ground => &mut self.ground,
             StartKind::InScoop => &mut self.in_scoop,
-            StartKind::Demo(k) => &mut self.demo[(k as usize).min(crate::starts::scripted::DEMO_STATES - 1)],
+            StartKind::Demo(k) => &mut self.demo[(k as usize).min(crate::tasks::scripted::DEMO_STATES - 1)],
             StartKind::Sti => &mut self.sti,
         }
     }

@@ -1,7 +1,9 @@
 //! Training tasks: what a world's step is worth (reward), when an episode
 //! succeeds, and which scene it runs in. Each task's reward lives in ONE
 //! file ([`approach`], [`scoop_toss`]); [`crate::training::rl::TaskEnv`] turns a task plus the
-//! vectorized simulator into a `scoop_ppo::VecEnv`.
+//! vectorized simulator into a `scoop_ppo::VecEnv`. [`scripted`] holds the
+//! scripted scoop and toss motions, whose states scoop_toss episodes may
+//! start from.
 
 use ::scoop_toss::robot::NUM_JOINTS;
 
@@ -12,6 +14,7 @@ pub mod approach;
 pub mod counts;
 pub mod meta;
 pub mod scoop_toss;
+pub mod scripted;
 
 /// Everything a task may look at after one policy step of one world.
 pub struct StepContext<'a> {

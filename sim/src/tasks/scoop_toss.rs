@@ -292,7 +292,7 @@ impl ScoopToss {
     /// The task with `options`, at curriculum level 0 (with backplay, only
     /// the last `step` demonstration states drawn).
     pub fn new(options: ScoopTossOptions) -> Self {
-        let n = crate::starts::scripted::DEMO_STATES;
+        let n = crate::tasks::scripted::DEMO_STATES;
         let demo_first = options.backplay.map_or(0, |b| n.saturating_sub(b.step.max(1)));
         Self { options, level: 0, pooled: (0, 0), demo_first, backplay_pooled: (0, 0) }
     }
@@ -373,7 +373,7 @@ impl Task for ScoopToss {
     fn start_states(&self) -> crate::physics::world::StartStates {
         let o = &self.options;
         if o.settled_start || o.ground_scoop_fraction > 0.0 {
-            crate::starts::scripted::demonstration_starts()
+            crate::tasks::scripted::demonstration_starts()
         } else {
             crate::physics::world::StartStates::default()
         }
@@ -473,7 +473,7 @@ impl Task for ScoopToss {
         self.level = (state[0] as u32).min(self.options.curriculum.max_level());
         self.pooled = (state[1] as u64, state[2] as u64);
         if state.len() == 6 {
-            self.demo_first = (state[3] as usize).min(crate::starts::scripted::DEMO_STATES - 1);
+            self.demo_first = (state[3] as usize).min(crate::tasks::scripted::DEMO_STATES - 1);
             self.backplay_pooled = (state[4] as u64, state[5] as u64);
         }
         Ok(())
@@ -637,7 +637,7 @@ mod tests {
 
     #[test]
     fn backplay_moves_back_when_the_newest_states_load() {
-        let n = crate::starts::scripted::DEMO_STATES;
+        let n = crate::tasks::scripted::DEMO_STATES;
         let o = ScoopTossOptions {
             ground_scoop_fraction: 0.8,
             backplay: Some(Backplay { threshold: 0.5, min_episodes: 100, step: 2 }),

@@ -4,8 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use scoop_ppo::PpoConfig;
-use scoop_toss::model::quantize::quantize_model;
 use scoop_toss::model::{Model, ModelMeta, Role};
+use scoop_toss::quantize::quantize_model;
 
 use super::{log::*, policy_task::*, settings::*};
 use crate::tasks::Task;
@@ -80,7 +80,7 @@ pub fn export_models(
     let f = models.join(format!("{name}.f32.safetensors"));
     let q = models.join(format!("{name}.int8.safetensors"));
     model.save(&f).map_err(|e| e.to_string())?;
-    let calibration = scoop_toss::model::quantize::synthetic_observations(2000, 0);
+    let calibration = scoop_toss::quantize::synthetic_observations(2000, 0);
     quantize_model(&model, &calibration).and_then(|m| m.save(&q)).map_err(|e| e.to_string())?;
     Ok((f, q))
 }

@@ -167,7 +167,7 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
     };
     let reach: Vec<(f64, f64)> = series("demo_first_state")
         .into_iter()
-        .map(|(x, k)| (x, 1.0 - k / crate::starts::scripted::DEMO_STATES as f64))
+        .map(|(x, k)| (x, 1.0 - k / crate::tasks::scripted::DEMO_STATES as f64))
         .collect();
     let ground = series("load_rate_ground");
     if !reach.is_empty() || !ground.is_empty() {

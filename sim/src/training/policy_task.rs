@@ -368,7 +368,7 @@ Options in force (the paper's value in brackets):
                 b.step, b.threshold, b.min_episodes
             )),
             first = self.demo_first,
-            nstates = crate::starts::scripted::DEMO_STATES,
+            nstates = crate::tasks::scripted::DEMO_STATES,
             cw = settings.critic_warmup.unwrap_or(0),
             dss = if settings.desync_starts { "yes" } else { "no" },
             lrm = settings.lr_min.unwrap_or(PpoConfig::default().lr_min),

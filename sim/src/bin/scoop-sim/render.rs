@@ -1,7 +1,7 @@
 //! `scoop-sim render`.
 
 use scoop_sim::render::{Recorder, RenderOptions};
-use scoop_sim::starts::scripted;
+use scoop_sim::tasks::scripted;
 use scoop_sim::{ObjectKind, SceneConfig, World};
 use scoop_toss::robot::NUM_JOINTS;
 

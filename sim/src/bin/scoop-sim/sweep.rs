@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use scoop_sim::starts::scripted;
+use scoop_sim::tasks::scripted;
 use scoop_sim::{ObjectKind, SceneConfig, World};
 use scoop_toss::robot::{DECIMATION, NUM_JOINTS};
 

@@ -45,7 +45,7 @@ pub enum StartKind {
     /// (`SceneConfig::in_scoop_fraction`).
     InScoop,
     /// State `k` of the scripted ground-scoop demonstration
-    /// ([`crate::starts::scripted::ground_scoop_starts`]).
+    /// ([`crate::tasks::scripted::ground_scoop_starts`]).
     Demo(u8),
     /// A robot state from an STI buffer (the other expert's rollouts, e.g.
     /// where approach arrived), objects placed anew.

@@ -22,7 +22,7 @@ pub struct StartStates {
     /// States along a demonstration of the ground scoop (state `k` starts
     /// a [`StartKind::Demo`] episode): what `SceneConfig::settled_start`
     /// and `SceneConfig::ground_scoop_fraction` draw from
-    /// ([`crate::starts::scripted::ground_scoop_starts`] makes them).
+    /// ([`crate::tasks::scripted::ground_scoop_starts`] makes them).
     pub demonstration: Option<Arc<[Snapshot]>>,
     /// The other expert's states (STI): when present, every episode starts
     /// from one of them.

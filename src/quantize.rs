@@ -4,8 +4,8 @@
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 
-use super::{Model, ModelError, Weights};
 use crate::mlp::int8::QuantizedMlp;
+use crate::model::{Model, ModelError, Weights};
 use crate::observation::{Observation, RobotState, build_observation};
 use crate::policy::PolicyNetwork;
 use crate::robot::{DEFAULT_POSE, NUM_JOINTS};
