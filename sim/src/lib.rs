@@ -28,6 +28,7 @@
 
 #![warn(missing_docs)]
 
+pub mod error;
 pub mod evaluation;
 pub mod mcap_export;
 pub mod physics;
@@ -38,6 +39,7 @@ pub mod starts;
 pub mod tasks;
 pub mod training;
 
+pub use error::{Error, Result};
 pub use physics::config::{EpisodeConfig, Placement, SceneConfig};
 pub use physics::objects::ObjectKind;
 pub use physics::vec_env::VecEnv;
@@ -49,9 +51,9 @@ pub fn load_network(
     path: impl AsRef<std::path::Path>,
     role: scoop_toss::model::Role,
     precision: scoop_toss::policy::Precision,
-) -> Result<scoop_toss::policy::PolicyNetwork, String> {
+) -> crate::Result<scoop_toss::policy::PolicyNetwork> {
     let path = path.as_ref();
-    let model = scoop_toss::model::Model::load(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let model = scoop_toss::model::Model::load(path).map_err(crate::Error::model(path.display()))?;
     scoop_toss::policy::PolicyNetwork::with_precision(&model, role, precision)
-        .map_err(|e| format!("{}: {e}", path.display()))
+        .map_err(crate::Error::model(path.display()))
 }

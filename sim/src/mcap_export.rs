@@ -37,29 +37,31 @@ pub struct Exported {
 }
 
 /// Converts the flight recording at `recording` into an MCAP file at `out`.
-pub fn export(recording: &Path, out: &Path) -> Result<Exported, String> {
-    let (header, records) = recorder::read(recording).map_err(|e| format!("{}: {e}", recording.display()))?;
-    let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
+pub fn export(recording: &Path, out: &Path) -> crate::Result<Exported> {
+    let (header, records) = recorder::read(recording)
+        .map_err(|source| crate::Error::Recording { path: recording.to_path_buf(), source })?;
+    let file = std::fs::File::create(out).map_err(crate::Error::io(&out))?;
     let mut w = mcap::WriteOptions::new()
         .compression(None)
         .profile("")
         .create(std::io::BufWriter::new(file))
-        .map_err(|e| e.to_string())?;
-    let header_json = serde_json::to_value(&header).map_err(|e| e.to_string())?;
+        .map_err(crate::Error::mcap(out))?;
+    let header_json = serde_json::to_value(&header).map_err(crate::Error::json(recording))?;
     let mut md: BTreeMap<String, String> = BTreeMap::new();
     if let Value::Object(m) = header_json {
         for (k, v) in m {
             md.insert(k, v.to_string());
         }
     }
-    w.write_metadata(&mcap::records::Metadata { name: "recording".into(), metadata: md }).map_err(|e| e.to_string())?;
+    w.write_metadata(&mcap::records::Metadata { name: "recording".into(), metadata: md })
+        .map_err(crate::Error::mcap(out))?;
     let joints = serde_json::to_string(&JOINT_NAMES).expect("names serialize");
     let channel_md: BTreeMap<String, String> = [("joint_order".to_string(), joints)].into();
     let mut channels = [0u16; 4];
     for (c, topic) in channels.iter_mut().zip(TOPICS) {
         let schema = serde_json::to_vec(&schema(topic)).expect("a schema serializes");
-        let s = w.add_schema(&schema_name(topic), "jsonschema", &schema).map_err(|e| e.to_string())?;
-        *c = w.add_channel(s, topic, "json", &channel_md).map_err(|e| e.to_string())?;
+        let s = w.add_schema(&schema_name(topic), "jsonschema", &schema).map_err(crate::Error::mcap(out))?;
+        *c = w.add_channel(s, topic, "json", &channel_md).map_err(crate::Error::mcap(out))?;
     }
     let mut messages = 0;
     let period_ns = (CONTROL_DT as f64 * 1e9).round() as u64;
@@ -73,11 +75,11 @@ pub fn export(recording: &Path, out: &Path) -> Result<Exported, String> {
                 log_time,
                 publish_time: r.state.timestamp_ns,
             };
-            w.write_to_known_channel(&h, &data).map_err(|e| e.to_string())?;
+            w.write_to_known_channel(&h, &data).map_err(crate::Error::mcap(out))?;
             messages += 1;
         }
     }
-    w.finish().map_err(|e| e.to_string())?;
+    w.finish().map_err(crate::Error::mcap(out))?;
     Ok(Exported { ticks: records.len(), messages })
 }
 

@@ -25,7 +25,8 @@ fn scoop_toss_trials_run_and_are_deterministic() {
     // Stages are nested in time only loosely, but a load needs the cube up.
     assert!(s.counts[3] <= s.counts[2] || s.counts[3] == 0);
     let wrong = run_trials(&model(Role::Approach), &trials).expect_err("another role's file is refused");
-    assert!(wrong.contains("approach"), "{wrong}");
+    assert!(matches!(wrong, scoop_sim::Error::Model { .. }), "{wrong:?}");
+    assert!(wrong.to_string().contains("approach"), "{wrong}");
     assert!(run_trials(&model(Role::Meta), &trials).is_err());
 }
 

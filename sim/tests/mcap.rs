@@ -60,5 +60,6 @@ fn a_recording_exports_to_mcap_and_reads_back() {
 fn a_missing_recording_is_a_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let err = scoop_sim::mcap_export::export(&dir.path().join("none.rec"), &dir.path().join("x.mcap")).unwrap_err();
-    assert!(err.contains("none.rec"), "{err}");
+    assert!(matches!(err, scoop_sim::Error::Recording { .. }), "{err:?}");
+    assert!(err.to_string().contains("none.rec"), "{err}");
 }

@@ -250,6 +250,8 @@ fn scoop_toss_trains_exports_and_keeps_the_approach_card() {
     let pm = RunPaths { dir: models.join("checkpoints/meta"), models: models.clone() };
     let missing = RunSettings { experts: Some(models.join("nowhere")), ..tiny() };
     let err = train::<Meta>(&missing, &pm, &drive(1, false)).err().unwrap();
+    assert!(matches!(err, scoop_sim::Error::Model { .. }), "{err:?}");
+    let err = err.to_string();
     assert!(err.contains("approach.int8.safetensors") && err.contains("train and export the experts"), "{err}");
     let _ = std::fs::remove_dir_all(&pm.dir);
     let meta_settings = RunSettings { experts: Some(models.clone()), ..tiny() };

@@ -110,12 +110,12 @@ pub fn evaluate(
     radius: f32,
     seed: u64,
     dynamics: Dynamics,
-) -> Result<Vec<EpisodeResult>, String> {
+) -> crate::Result<Vec<EpisodeResult>> {
     let task = Approach::new(ApproachOptions { terminate_on_fall: true, ..ApproachOptions::default() });
     let scene = crate::physics::config::SceneConfig { dynamics, ..task.scene_with_radius(radius) };
     let mut env = VecEnv::new(scene, episodes, seed);
     env.auto_reset = false;
-    let net = PolicyNetwork::new(model, Role::Approach).map_err(|e| e.to_string())?;
+    let net = PolicyNetwork::new(model, Role::Approach).map_err(crate::Error::model("the approach model"))?;
     let mut nets = vec![net; episodes];
     // Episode 0 of every world (what VecEnv::new built), with its infos.
     let infos = env.reset_all_to(&vec![0; episodes]);
@@ -356,13 +356,15 @@ pub fn sector_plot(f32r: &[EpisodeResult], int8r: &[EpisodeResult]) -> String {
 
 /// `scoop-sim eval approach`: prints the table, writes `approach_eval.md`,
 /// `approach_eval_sectors.svg` and updates the card.
-pub fn run_eval(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+pub fn run_eval(cli: &EvalCli, mf: &Model, mq: &Model) -> crate::Result<()> {
     let model_path = cli.model_path();
     let t0 = std::time::Instant::now();
     let dynamics = cli.dynamics.dynamics()?;
     if cli.robustness {
         if dynamics != Dynamics::NOMINAL {
-            return Err("--robustness runs its own worlds; leave out --friction and the other world options".into());
+            return Err(crate::Error::options(
+                "--robustness runs its own worlds; leave out --friction and the other world options",
+            ));
         }
         return run_robustness(cli, mf, mq);
     }
@@ -383,7 +385,7 @@ pub fn run_eval(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
         println!("(a changed world: nothing written)");
         return Ok(());
     }
-    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&cli.out).map_err(crate::Error::io(&cli.out))?;
     let md = format!(
         "`scoop-sim eval approach`: {} targets uniformly within {} m (seed {}), success = scoop centre within 10 cm \
          within 20 s without a fall (an episode ends at a fall), policies run through \
@@ -398,21 +400,23 @@ pub fn run_eval(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
         mf.content_hash().unwrap_or_default(),
         trained_for(&mf.meta.provenance),
     );
-    std::fs::write(cli.out.join("approach_eval.md"), md).map_err(|e| e.to_string())?;
-    std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq)).map_err(|e| e.to_string())?;
+    std::fs::write(cli.out.join("approach_eval.md"), md)
+        .map_err(crate::Error::io(&cli.out.join("approach_eval.md")))?;
+    std::fs::write(cli.out.join("approach_eval_sectors.svg"), sector_plot(&rf, &rq))
+        .map_err(crate::Error::io(&cli.out.join("approach_eval_sectors.svg")))?;
     let paths = crate::training::settings::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
     if let Ok(settings) = crate::training::settings::load_settings(&paths) {
         let task = Approach::new(settings.approach_options());
         let summary = crate::training::log::summarize(&paths.csv());
         crate::training::card::write_card::<Approach>(&cli.out, &settings, &task, &summary)
-            .map_err(|e| e.to_string())?;
+            .map_err(crate::Error::io(&cli.out))?;
     }
     Ok(())
 }
 
 /// `scoop-sim eval approach --robustness`: every world of
 /// [`robustness_worlds`], f32 and int8, on the same targets.
-fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
     let mut rows = Vec::new();
     for (name, d) in robustness_worlds() {
@@ -436,8 +440,9 @@ fn run_robustness(cli: &EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
         cli.model_path().display(),
         mf.content_hash().unwrap_or_default(),
     );
-    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
-    std::fs::write(cli.out.join("approach_robustness.md"), md).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&cli.out).map_err(crate::Error::io(&cli.out))?;
+    std::fs::write(cli.out.join("approach_robustness.md"), md)
+        .map_err(crate::Error::io(&cli.out.join("approach_robustness.md")))?;
     println!("wrote {}", cli.out.join("approach_robustness.md").display());
     Ok(())
 }

@@ -112,24 +112,23 @@ impl MetaSummary {
 }
 
 /// Runs `scoop-sim eval meta`.
-pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &Model) -> Result<(), String> {
+pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &Model) -> crate::Result<()> {
     let dir = cli.model_path().parent().map(std::path::Path::to_path_buf).unwrap_or_default();
     // The directory's experts and walk network under `meta`, as the
     // controller loads them.
-    let hierarchy = |meta: &Model, precision: Precision| -> Result<HierarchicalPolicy, String> {
+    let hierarchy = |meta: &Model, precision: Precision| -> crate::Result<HierarchicalPolicy> {
         let load = |role| {
             let p = dir.join(precision.file_name(role));
-            Model::load(&p).map_err(|e| format!("{}: {e}", p.display()))
+            Model::load(&p).map_err(crate::Error::model(p.display()))
         };
         let mut h = HierarchicalPolicy::new(meta, &load(Role::Approach)?, &load(Role::ScoopToss)?)
-            .map_err(|e| e.to_string())?;
-        let walk = precision
-            .load_walk(&dir)
-            .map_err(|e| format!("{}: {e}", dir.join(precision.walk_file_name()).display()))?;
+            .map_err(crate::Error::model("the hierarchy"))?;
+        let walk =
+            precision.load_walk(&dir).map_err(crate::Error::model(dir.join(precision.walk_file_name()).display()))?;
         h.set_walk(
             walk.map(|m| PolicyNetwork::with_precision(&m, Role::Approach, precision))
                 .transpose()
-                .map_err(|e| e.to_string())?,
+                .map_err(crate::Error::model("the walk network"))?,
         );
         Ok(h)
     };
@@ -141,13 +140,15 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &
         ("approach only".into(), hf.clone(), hq.clone(), Selection::Forced(Expert::Approach)),
     ];
     for spec in &cli.ablation {
-        let (name, path) = spec.split_once('=').ok_or_else(|| format!("--ablation {spec}: expected NAME=PATH"))?;
-        let m = Model::load(path).map_err(|e| format!("{path}: {e}"))?;
+        let (name, path) = spec
+            .split_once('=')
+            .ok_or_else(|| crate::Error::Options(format!("--ablation {spec}: expected NAME=PATH")))?;
+        let m = Model::load(path).map_err(crate::Error::model(path))?;
         let obs = scoop_toss::quantize::synthetic_observations(2000, 0);
-        let q = scoop_toss::quantize::quantize_model(&m, &obs).map_err(|e| e.to_string())?;
+        let q = scoop_toss::quantize::quantize_model(&m, &obs).map_err(crate::Error::model(path))?;
         let (mut a, mut b) = (hf.clone(), hq.clone());
-        a.set_meta(&m, Precision::F32).map_err(|e| e.to_string())?;
-        b.set_meta(&q, Precision::Int8).map_err(|e| e.to_string())?;
+        a.set_meta(&m, Precision::F32).map_err(crate::Error::model(path))?;
+        b.set_meta(&q, Precision::Int8).map_err(crate::Error::model(path))?;
         variants.push((name.to_string(), a, b, Selection::Meta));
     }
     let t0 = std::time::Instant::now();
@@ -174,8 +175,8 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &
         meta_f32.content_hash().unwrap_or_default(),
         crate::training::log::trained_for(&meta_f32.meta.provenance),
     );
-    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
-    std::fs::write(cli.out.join("meta_eval.md"), md).map_err(|e| e.to_string())
+    std::fs::create_dir_all(&cli.out).map_err(crate::Error::io(&cli.out))?;
+    std::fs::write(cli.out.join("meta_eval.md"), md).map_err(crate::Error::io(&cli.out.join("meta_eval.md")))
 }
 
 #[cfg(test)]

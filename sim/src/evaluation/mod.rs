@@ -104,22 +104,29 @@ pub struct DynamicsArgs {
 
 impl DynamicsArgs {
     /// The world these arguments describe; an error for a value out of range.
-    pub fn dynamics(&self) -> Result<Dynamics, String> {
+    pub fn dynamics(&self) -> crate::Result<Dynamics> {
         let positive = |name: &str, v: f32| {
-            if v.is_finite() && v > 0.0 { Ok(v) } else { Err(format!("--{name} must be a positive number, got {v}")) }
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(crate::Error::Options(format!("--{name} must be a positive number, got {v}")))
+            }
         };
         if let Some(f) = self.friction {
             positive("friction", f)?;
         }
         if !(0.0..=20.0).contains(&self.latency_ms) {
-            return Err(format!("--latency-ms must be within 0-20 ms (one policy period), got {}", self.latency_ms));
+            return Err(crate::Error::Options(format!(
+                "--latency-ms must be within 0-20 ms (one policy period), got {}",
+                self.latency_ms
+            )));
         }
         if !(self.obs_noise.is_finite()
             && self.obs_noise >= 0.0
             && self.payload_kg.is_finite()
             && self.payload_kg >= 0.0)
         {
-            return Err("--obs-noise and --payload-kg must be finite and not negative".into());
+            return Err(crate::Error::options("--obs-noise and --payload-kg must be finite and not negative"));
         }
         Ok(Dynamics {
             foot_friction: self.friction,
@@ -148,17 +155,17 @@ impl EvalCli {
     }
 
     /// The f32 and int8 models.
-    pub fn models(&self) -> Result<(Model, Model), String> {
+    pub fn models(&self) -> crate::Result<(Model, Model)> {
         let f = self.model_path();
         let q = self.int8.clone().unwrap_or_else(|| f.to_string_lossy().replace("f32", "int8").into());
-        let load = |p: &std::path::Path| Model::load(p).map_err(|e| format!("{}: {e}", p.display()));
+        let load = |p: &std::path::Path| Model::load(p).map_err(crate::Error::model(p.display()));
         Ok((load(&f)?, load(&q)?))
     }
 }
 
 /// Runs `scoop-sim eval`: the task's evaluation, its tables printed and
 /// written under `--out`.
-pub fn run_eval(cli: &EvalCli) -> Result<(), String> {
+pub fn run_eval(cli: &EvalCli) -> crate::Result<()> {
     crate::training::train::init_threads(cli.threads);
     let (mf, mq) = cli.models()?;
     match cli.task {

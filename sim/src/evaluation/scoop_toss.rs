@@ -135,8 +135,8 @@ pub fn run_trial(net: &mut PolicyNetwork, trial: &Trial) -> StageResult {
 }
 
 /// Runs every trial (in parallel) with `model`.
-pub fn run_trials(model: &Model, trials: &[Trial]) -> Result<Vec<StageResult>, String> {
-    let net = PolicyNetwork::new(model, Role::ScoopToss).map_err(|e| e.to_string())?;
+pub fn run_trials(model: &Model, trials: &[Trial]) -> crate::Result<Vec<StageResult>> {
+    let net = PolicyNetwork::new(model, Role::ScoopToss).map_err(crate::Error::model("the scoop_toss model"))?;
     Ok(trials.par_iter().map_init(|| net.clone(), run_trial).collect())
 }
 
@@ -223,7 +223,7 @@ fn sector_label(s: (f32, f32)) -> String {
 
 /// Runs `scoop-sim eval scoop_toss`: prints Tables 1 and 2, writes
 /// `scoop_toss_eval.md`, `scoop_toss_eval_sectors.svg` and updates the card.
-pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Result<(), String> {
+pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> crate::Result<()> {
     let t0 = std::time::Instant::now();
     let bar =
         indicatif::ProgressBar::new((SECTORS.len() * cli.per_sector + ObjectKind::ALL.len() * cli.per_object) as u64);
@@ -277,8 +277,9 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Res
         mf.content_hash().unwrap_or_default(),
         crate::training::log::trained_for(&mf.meta.provenance),
     );
-    std::fs::create_dir_all(&cli.out).map_err(|e| e.to_string())?;
-    std::fs::write(cli.out.join("scoop_toss_eval.md"), md).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&cli.out).map_err(crate::Error::io(&cli.out))?;
+    std::fs::write(cli.out.join("scoop_toss_eval.md"), md)
+        .map_err(crate::Error::io(&cli.out.join("scoop_toss_eval.md")))?;
     let cats: Vec<String> = by_sector.iter().map(|r| format!("{} deg", r.0)).collect();
     let svg = crate::plot::bar_chart(
         "scoop_toss: load success by object direction",
@@ -290,7 +291,8 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Res
         ],
         1.0,
     );
-    std::fs::write(cli.out.join("scoop_toss_eval_sectors.svg"), svg).map_err(|e| e.to_string())?;
+    std::fs::write(cli.out.join("scoop_toss_eval_sectors.svg"), svg)
+        .map_err(crate::Error::io(&cli.out.join("scoop_toss_eval_sectors.svg")))?;
     let paths = crate::training::settings::RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.out.clone() };
     if let Ok(settings) = crate::training::settings::load_settings(&paths) {
         use crate::training::policy_task::PolicyTask as _;
@@ -300,7 +302,7 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, mf: &Model, mq: &Model) -> Res
             .map(|(_, task)| task)
             .unwrap_or_else(|_| crate::tasks::scoop_toss::ScoopToss::from_settings(&settings));
         let summary = crate::training::log::summarize(&paths.csv());
-        crate::training::card::write_card(&cli.out, &settings, &task, &summary).map_err(|e| e.to_string())?;
+        crate::training::card::write_card(&cli.out, &settings, &task, &summary).map_err(crate::Error::io(&cli.out))?;
     }
     Ok(())
 }

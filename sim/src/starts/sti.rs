@@ -38,8 +38,8 @@ pub fn collect(
     worlds: usize,
     rate: f32,
     seed: u64,
-) -> Result<StiBuffer, String> {
-    let net = PolicyNetwork::new(model, role).map_err(|e| e.to_string())?;
+) -> crate::Result<StiBuffer> {
+    let net = PolicyNetwork::new(model, role).map_err(crate::Error::model(format!("STI source ({})", role.name())))?;
     let mut nets = vec![net; worlds];
     let mut env = VecEnv::new(scene, worlds, seed);
     env.auto_reset = false;
@@ -72,11 +72,11 @@ pub fn collect(
             });
         }
     }
-    Err(format!(
+    Err(crate::Error::Collection(format!(
         "STI collection from {}: only {} of {states} standing states in {max_steps} steps",
         role.name(),
         out.len()
-    ))
+    )))
 }
 
 /// Whole-world states (robot and cube) where `approach` hands over under
@@ -147,13 +147,15 @@ pub fn arrival_states_under(
 /// over under the arrival rule `(radius, speed, pose)`, for cubes within
 /// 1.5 m (Table 1's last curriculum radius): [`arrival_states`] over
 /// episode seeds from `seed` on, in rounds, until enough arrived.
-pub fn collect_arrivals(model: &Model, rule: (f32, f32, f32), states: usize, seed: u64) -> Result<StiBuffer, String> {
-    let net = PolicyNetwork::new(model, Role::Approach).map_err(|e| e.to_string())?;
+pub fn collect_arrivals(model: &Model, rule: (f32, f32, f32), states: usize, seed: u64) -> crate::Result<StiBuffer> {
+    let net = PolicyNetwork::new(model, Role::Approach).map_err(crate::Error::model("STI source (approach)"))?;
     let round = (states as u64).max(64);
     let worlds = in_rounds(seed, round, states, |next| {
         arrival_states(&net, rule, ARRIVAL_PLACEMENT_RADIUS, round, ARRIVAL_TIME_LIMIT, next)
     })
-    .map_err(|(got, tried)| format!("STI arrivals: only {got} of {states} in {tried} approach episodes"))?;
+    .map_err(|(got, tried)| {
+        crate::Error::Collection(format!("STI arrivals: only {got} of {states} in {tried} approach episodes"))
+    })?;
     Ok(StiBuffer {
         states: Vec::new(),
         worlds,
@@ -204,11 +206,11 @@ pub fn collect_takeovers(
     states: usize,
     seed: u64,
     solver_iterations: usize,
-) -> Result<StiBuffer, String> {
+) -> crate::Result<StiBuffer> {
     use rayon::prelude::*;
     use scoop_toss::policy::Expert;
-    let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| e.to_string())?;
-    let st = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| e.to_string())?;
+    let a = PolicyNetwork::new(approach, Role::Approach).map_err(crate::Error::model("--sti-takeover approach"))?;
+    let st = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(crate::Error::model("STI source (scoop_toss)"))?;
     let mut cfg = crate::physics::config::collect_scene(10);
     cfg.episode.timeout = TAKEOVER_EPISODE_S;
     cfg.solver_iterations = solver_iterations;
@@ -245,7 +247,9 @@ pub fn collect_takeovers(
         let got: Vec<Vec<Takeover>> = (next..next + round).into_par_iter().map(episode).collect();
         got.into_iter().flatten().collect()
     })
-    .map_err(|(got, tried)| format!("STI take-overs: only {got} of {states} in {tried} main-job episodes"))?;
+    .map_err(|(got, tried)| {
+        crate::Error::Collection(format!("STI take-overs: only {got} of {states} in {tried} main-job episodes"))
+    })?;
     Ok(StiBuffer {
         states: Vec::new(),
         worlds: Vec::new(),

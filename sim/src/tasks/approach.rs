@@ -566,7 +566,7 @@ impl Task for Approach {
         s
     }
 
-    fn set_curriculum_state(&mut self, state: &[f32]) -> Result<(), String> {
+    fn set_curriculum_state(&mut self, state: &[f32]) -> crate::Result<()> {
         let (head, level) = match state {
             [h @ .., l] if state.len() == 4 && l.is_finite() && *l >= 0.0 => (h, *l as u32),
             _ => (state, 0),
@@ -578,9 +578,9 @@ impl Task for Approach {
                 self.arrival_level = level;
                 Ok(())
             }
-            _ => Err(format!(
+            _ => Err(crate::Error::State(format!(
                 "approach curriculum state {state:?}: expected radius, episodes, successes (and the arrival level)"
-            )),
+            ))),
         }
     }
 

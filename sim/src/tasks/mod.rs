@@ -111,7 +111,7 @@ pub trait Task: Sync {
         Vec::new()
     }
     /// Restores [`Task::curriculum_state`].
-    fn set_curriculum_state(&mut self, _state: &[f32]) -> Result<(), String> {
+    fn set_curriculum_state(&mut self, _state: &[f32]) -> crate::Result<()> {
         Ok(())
     }
     /// One line describing the options in force (provenance, model card).

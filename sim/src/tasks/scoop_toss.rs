@@ -463,12 +463,12 @@ impl Task for ScoopToss {
 
     /// Accepts the six values of [`Task::curriculum_state`], or the first
     /// three alone (checkpoints written before backplay existed).
-    fn set_curriculum_state(&mut self, state: &[f32]) -> Result<(), String> {
+    fn set_curriculum_state(&mut self, state: &[f32]) -> crate::Result<()> {
         let ok = |v: &[f32]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
         if !(state.len() == 3 || state.len() == 6) || !ok(state) {
-            return Err(format!(
+            return Err(crate::Error::State(format!(
                 "scoop_toss curriculum state {state:?}: expected level, episodes, successes[, first demonstration state, episodes, loads]"
-            ));
+            )));
         }
         self.level = (state[0] as u32).min(self.options.curriculum.max_level());
         self.pooled = (state[1] as u64, state[2] as u64);

@@ -422,11 +422,11 @@ impl Motion {
 
     /// A motion from a JSON file of the motion searches (its `scoop` and
     /// `toss`; other fields are ignored).
-    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Self, String> {
+    pub fn read(path: impl AsRef<std::path::Path>) -> crate::Result<Self> {
         let p = path.as_ref();
-        let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-        let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-        Self::from_json(&v).map_err(|e| format!("{}: {e}", p.display()))
+        let text = std::fs::read_to_string(p).map_err(crate::Error::io(&p))?;
+        let v: serde_json::Value = serde_json::from_str(&text).map_err(crate::Error::json(p))?;
+        Self::from_json(&v).map_err(|e| crate::Error::Options(format!("{}: {e}", p.display())))
     }
 
     /// Joint targets at policy step `k`.

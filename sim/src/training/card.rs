@@ -69,19 +69,19 @@ pub fn export_models(
     scales: &scoop_toss::observation::ObservationScales,
     provenance: &str,
     models: &Path,
-) -> Result<(PathBuf, PathBuf), String> {
+) -> crate::Result<(PathBuf, PathBuf)> {
     let mut meta = ModelMeta::contract(role, provenance);
     meta.obs = scales.clone();
     let model = Model { meta, weights: scoop_toss::model::Weights::F32(actor.clone()) };
     // Before anything is written: a checkpoint of another task (a wrong
     // --dir) must not overwrite this role's good files.
-    model.check_compatible(role).map_err(|e| format!("the checkpoint's actor does not fit {}: {e}", role.name()))?;
+    model.check_compatible(role).map_err(crate::Error::model(format!("the checkpoint's actor for {}", role.name())))?;
     let name = role.name();
     let f = models.join(format!("{name}.f32.safetensors"));
     let q = models.join(format!("{name}.int8.safetensors"));
-    model.save(&f).map_err(|e| e.to_string())?;
+    model.save(&f).map_err(crate::Error::model(f.display()))?;
     let calibration = scoop_toss::quantize::synthetic_observations(2000, 0);
-    quantize_model(&model, &calibration).and_then(|m| m.save(&q)).map_err(|e| e.to_string())?;
+    quantize_model(&model, &calibration).and_then(|m| m.save(&q)).map_err(crate::Error::model(q.display()))?;
     Ok((f, q))
 }
 

@@ -31,24 +31,34 @@ pub trait PolicyTask: Task + Sized {
     }
     /// The training environment (the meta-policy's loads the experts; STI
     /// fine-tuning collects its buffer first).
-    fn make_env(settings: &RunSettings) -> Result<TaskEnv<Self>, String> {
+    fn make_env(settings: &RunSettings) -> crate::Result<TaskEnv<Self>> {
         let env = TaskEnv::new(Self::from_settings(settings), settings.num_envs, settings.seed);
         let Some(path) = &settings.sti_from else { return Ok(env) };
-        let (role, scene) = Self::sti_source().ok_or_else(|| format!("{}: no STI for this task", Self::NAME))?;
-        let model = Model::load(path).map_err(|e| format!("STI source {}: {e}", path.display()))?;
+        let (role, scene) =
+            Self::sti_source().ok_or_else(|| crate::Error::Options(format!("{}: no STI for this task", Self::NAME)))?;
+        let model = Model::load(path).map_err(crate::Error::model(format!("STI source {}", path.display())))?;
         let n = settings.sti_states.unwrap_or(crate::starts::sti::STI_STATES);
         let buffer = match (settings.sti_arrival_rule(), &settings.sti_takeover) {
-            (Some(_), Some(_)) => return Err("--sti-arrival and --sti-takeover: one at a time".into()),
+            (Some(_), Some(_)) => return Err(crate::Error::options("--sti-arrival and --sti-takeover: one at a time")),
             (Some(rule), None) if role == Role::Approach => {
                 crate::starts::sti::collect_arrivals(&model, rule, n, settings.seed)?
             }
-            (Some(_), None) => return Err(format!("{}: --sti-arrival needs approach as the STI source", Self::NAME)),
+            (Some(_), None) => {
+                return Err(crate::Error::Options(format!(
+                    "{}: --sti-arrival needs approach as the STI source",
+                    Self::NAME
+                )));
+            }
             (None, Some(a)) if role == Role::ScoopToss => {
-                let approach = Model::load(a).map_err(|e| format!("--sti-takeover {}: {e}", a.display()))?;
+                let approach =
+                    Model::load(a).map_err(crate::Error::model(format!("--sti-takeover {}", a.display())))?;
                 crate::starts::sti::collect_takeovers(&approach, &model, n, settings.seed, settings.solver_iterations)?
             }
             (None, Some(_)) => {
-                return Err(format!("{}: --sti-takeover needs scoop_toss as the STI source", Self::NAME));
+                return Err(crate::Error::Options(format!(
+                    "{}: --sti-takeover needs scoop_toss as the STI source",
+                    Self::NAME
+                )));
             }
             (None, None) => crate::starts::sti::collect(&model, role, scene, n, 128, 0.05, settings.seed)?,
         };
@@ -58,15 +68,15 @@ pub trait PolicyTask: Task + Sized {
     fn card_what(&self) -> String;
     /// Applies curriculum settings changed on resume (pool size, level);
     /// `Err` if this task has no such curriculum.
-    fn change_curriculum(&mut self, _min_episodes: Option<u64>, _level: Option<u32>) -> Result<(), String> {
-        Err(format!("{}: no curriculum to change", Self::NAME))
+    fn change_curriculum(&mut self, _min_episodes: Option<u64>, _level: Option<u32>) -> crate::Result<()> {
+        Err(crate::Error::Options(format!("{}: no curriculum to change", Self::NAME)))
     }
     /// Applies a fall penalty changed on resume.
     fn set_fall_penalty(&mut self, penalty: f32);
     /// Fills in what [`PolicyTask::make_env`] records for the provenance
     /// (the meta-policy's expert files) when the task is rebuilt from a
     /// checkpoint without its environment.
-    fn restore_provenance(&mut self, _settings: &RunSettings) -> Result<(), String> {
+    fn restore_provenance(&mut self, _settings: &RunSettings) -> crate::Result<()> {
         Ok(())
     }
     /// What [`PolicyTask::restore_provenance`] needs, recorded in run.json
@@ -76,15 +86,15 @@ pub trait PolicyTask: Task + Sized {
     }
     /// Applies a rear-target fraction changed on resume; `Err` if the task
     /// has no such option.
-    fn set_rear_fraction(&mut self, _fraction: f32) -> Result<(), String> {
-        Err(format!("{}: no rear-target option (approach only)", Self::NAME))
+    fn set_rear_fraction(&mut self, _fraction: f32) -> crate::Result<()> {
+        Err(crate::Error::Options(format!("{}: no rear-target option (approach only)", Self::NAME)))
     }
     /// The card's task and options part.
     fn card_task(&self, settings: &RunSettings) -> String;
     /// Demonstration pairs (network inputs, actions) for the auxiliary
     /// imitation loss; `Err` if the task has none.
-    fn demonstration() -> Result<(Vec<f32>, Vec<f32>), String> {
-        Err(format!("{}: no demonstration to imitate", Self::NAME))
+    fn demonstration() -> crate::Result<(Vec<f32>, Vec<f32>)> {
+        Err(crate::Error::Options(format!("{}: no demonstration to imitate", Self::NAME)))
     }
 }
 
@@ -93,7 +103,7 @@ impl PolicyTask for Approach {
         self.options.fall_penalty = penalty;
     }
 
-    fn set_rear_fraction(&mut self, fraction: f32) -> Result<(), String> {
+    fn set_rear_fraction(&mut self, fraction: f32) -> crate::Result<()> {
         self.options.rear_fraction = fraction;
         Ok(())
     }
@@ -165,14 +175,14 @@ effect column says what each is for.
 /// `models`).
 /// The experts' int8 files and, where the directory has one, its walk
 /// network (run beside approach as the controller runs it).
-pub(crate) fn meta_experts(settings: &RunSettings) -> Result<(Model, Model, Option<Model>), String> {
+pub(crate) fn meta_experts(settings: &RunSettings) -> crate::Result<(Model, Model, Option<Model>)> {
     let dir = settings.experts.clone().unwrap_or_else(|| PathBuf::from("models"));
     let int8 = scoop_toss::policy::Precision::Int8;
     let load = |role: Role| {
         let p = dir.join(int8.file_name(role));
-        Model::load(&p).map_err(|e| format!("{}: {e} (train and export the experts first)", p.display()))
+        Model::load(&p).map_err(crate::Error::model(format!("{} (train and export the experts first)", p.display())))
     };
-    let walk = int8.load_walk(&dir).map_err(|e| format!("{}: {e}", dir.join(int8.walk_file_name()).display()))?;
+    let walk = int8.load_walk(&dir).map_err(crate::Error::model(dir.join(int8.walk_file_name()).display()))?;
     Ok((load(Role::Approach)?, load(Role::ScoopToss)?, walk))
 }
 
@@ -200,7 +210,7 @@ impl PolicyTask for Meta {
         Meta::new(settings.meta_options())
     }
 
-    fn make_env(settings: &RunSettings) -> Result<TaskEnv<Self>, String> {
+    fn make_env(settings: &RunSettings) -> crate::Result<TaskEnv<Self>> {
         let (a, s, walk) = meta_experts(settings)?;
         let mut task = Self::from_settings(settings);
         task.experts = experts_provenance(&a, &s);
@@ -210,7 +220,7 @@ impl PolicyTask for Meta {
         TaskEnv::with_experts(task, settings.num_envs, settings.seed, &a, &s)?.with_walk(walk.as_ref())
     }
 
-    fn restore_provenance(&mut self, settings: &RunSettings) -> Result<(), String> {
+    fn restore_provenance(&mut self, settings: &RunSettings) -> crate::Result<()> {
         self.experts = settings
             .experts_provenance
             .clone()
@@ -276,13 +286,16 @@ impl PolicyTask for ScoopToss {
         Some((Role::Approach, Approach::new(ApproachOptions::default()).scene_with_radius(5.0)))
     }
 
-    fn change_curriculum(&mut self, min_episodes: Option<u64>, level: Option<u32>) -> Result<(), String> {
+    fn change_curriculum(&mut self, min_episodes: Option<u64>, level: Option<u32>) -> crate::Result<()> {
         if let Some(e) = min_episodes {
             self.options.curriculum.min_episodes = e;
         }
         if let Some(l) = level {
             if l > self.options.curriculum.max_level() {
-                return Err(format!("level {l} above the last, {}", self.options.curriculum.max_level()));
+                return Err(crate::Error::Options(format!(
+                    "level {l} above the last, {}",
+                    self.options.curriculum.max_level()
+                )));
             }
             self.level = l;
         }
@@ -296,7 +309,7 @@ impl PolicyTask for ScoopToss {
 
     /// The scripted demonstration, recorded with DART noise 0.3 (256
     /// rollouts, the same on every start of the run).
-    fn demonstration() -> Result<(Vec<f32>, Vec<f32>), String> {
+    fn demonstration() -> crate::Result<(Vec<f32>, Vec<f32>)> {
         let d = crate::starts::imitation::record(0.3, 256, 100, 11);
         Ok((d.obs, d.actions))
     }
@@ -389,7 +402,7 @@ Options in force (the paper's value in brackets):
 
 /// The training environment of task `T` under `settings` (its STI buffer,
 /// start desynchronisation and domain randomisation).
-pub fn task_env<T: PolicyTask>(settings: &RunSettings) -> Result<TaskEnv<T>, String> {
+pub fn task_env<T: PolicyTask>(settings: &RunSettings) -> crate::Result<TaskEnv<T>> {
     let mut env = T::make_env(settings)?;
     env.set_desync_starts(settings.desync_starts);
     match settings.randomization()? {

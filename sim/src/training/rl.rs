@@ -177,9 +177,9 @@ impl<T: Task> TaskEnv<T> {
         seed: u64,
         approach: &Model,
         scoop_toss: &Model,
-    ) -> Result<Self, String> {
-        let a = PolicyNetwork::new(approach, Role::Approach).map_err(|e| format!("approach model: {e}"))?;
-        let s = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(|e| format!("scoop_toss model: {e}"))?;
+    ) -> crate::Result<Self> {
+        let a = PolicyNetwork::new(approach, Role::Approach).map_err(crate::Error::model("approach model"))?;
+        let s = PolicyNetwork::new(scoop_toss, Role::ScoopToss).map_err(crate::Error::model("scoop_toss model"))?;
         let mut env = Self::new(task, num_envs, seed);
         env.experts = Some(Experts { nets: [a, s], walk: None, raw: vec![Observation([0.0; OBS_DIM]); num_envs] });
         Ok(env)
@@ -188,9 +188,11 @@ impl<T: Task> TaskEnv<T> {
     /// With experts: a walk network that runs in approach's turn while the
     /// target lies farther than [`scoop_toss::handover::WALK_DISTANCE`]
     /// from the ready point, as the hierarchy runs it on the robot.
-    pub fn with_walk(mut self, walk: Option<&Model>) -> Result<Self, String> {
-        let net =
-            walk.map(|m| PolicyNetwork::new(m, Role::Approach)).transpose().map_err(|e| format!("walk model: {e}"))?;
+    pub fn with_walk(mut self, walk: Option<&Model>) -> crate::Result<Self> {
+        let net = walk
+            .map(|m| PolicyNetwork::new(m, Role::Approach))
+            .transpose()
+            .map_err(crate::Error::model("walk model"))?;
         if let Some(e) = &mut self.experts {
             e.walk = net;
         }
@@ -449,12 +451,14 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
         Some(b)
     }
 
+    // The trainer's environment interface speaks strings: its errors end
+    // up in `TrainerError::Env`.
     fn load_state(&mut self, state: &[u8]) -> Result<(), String> {
-        let (counts, cur) = parse_env_state(state)?;
+        let (counts, cur) = parse_env_state(state).map_err(|e| e.to_string())?;
         if counts.len() != self.vec.len() {
             return Err(format!("state of {} worlds, the environment has {}", counts.len(), self.vec.len()));
         }
-        self.task.set_curriculum_state(&cur)?;
+        self.task.set_curriculum_state(&cur).map_err(|e| e.to_string())?;
         let scene = self.scene();
         self.vec.set_config(&scene);
         let infos = self.vec.reset_all_to(&counts);
@@ -469,11 +473,13 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
 
 /// Splits a [`TaskEnv`] state (from `save_state`) into each world's episode
 /// count and the task's curriculum state, without an environment.
-pub fn parse_env_state(state: &[u8]) -> Result<(Vec<u64>, Vec<f32>), String> {
-    let mut r = state.strip_prefix(STATE_MAGIC.as_slice()).ok_or("not a task environment state")?;
-    let mut take = |k: usize| -> Result<&[u8], String> {
+pub fn parse_env_state(state: &[u8]) -> crate::Result<(Vec<u64>, Vec<f32>)> {
+    let mut r = state
+        .strip_prefix(STATE_MAGIC.as_slice())
+        .ok_or_else(|| crate::Error::State("not a task environment state".into()))?;
+    let mut take = |k: usize| -> crate::Result<&[u8]> {
         if r.len() < k {
-            return Err("truncated task environment state".into());
+            return Err(crate::Error::State("truncated task environment state".into()));
         }
         let (a, rest) = r.split_at(k);
         r = rest;
@@ -491,7 +497,7 @@ pub fn parse_env_state(state: &[u8]) -> Result<(Vec<u64>, Vec<f32>), String> {
         cur.push(f32::from_le_bytes(take(4)?.try_into().expect("4 bytes")));
     }
     if !r.is_empty() {
-        return Err("trailing bytes in task environment state".into());
+        return Err(crate::Error::State("trailing bytes in task environment state".into()));
     }
     Ok((counts, cur))
 }

@@ -439,11 +439,11 @@ impl RunSettings {
     /// The domain randomisation these settings ask for (`None`: none, the
     /// paper's), `--domain-randomization` as the base that the single
     /// ranges override.
-    pub fn randomization(&self) -> Result<Option<crate::physics::dynamics::Randomization>, String> {
+    pub fn randomization(&self) -> crate::Result<Option<crate::physics::dynamics::Randomization>> {
         use crate::physics::dynamics::{Push, Randomization};
         let mut r = if self.domain_randomization { Randomization::standard() } else { Randomization::default() };
         // Factors must stay positive; the payload and the latency may be 0.
-        let range = |name: &str, v: &Option<Vec<f32>>, zero_ok: bool| -> Result<Option<(f32, f32)>, String> {
+        let range = |name: &str, v: &Option<Vec<f32>>, zero_ok: bool| -> crate::Result<Option<(f32, f32)>> {
             match v.as_deref() {
                 None => Ok(None),
                 Some([lo, hi])
@@ -451,10 +451,10 @@ impl RunSettings {
                 {
                     Ok(Some((*lo, *hi)))
                 }
-                Some(x) => Err(format!(
+                Some(x) => Err(crate::Error::Options(format!(
                     "--dr-{name}: want LO HI with {} LO <= HI, got {x:?}",
                     if zero_ok { "0 <=" } else { "0 <" }
-                )),
+                ))),
             }
         };
         let set = |slot: &mut Option<(f32, f32)>, v: Option<(f32, f32)>| {
@@ -469,12 +469,12 @@ impl RunSettings {
         set(&mut r.gain_scale, range("gains", &self.dr_gains, false)?);
         let latency = range("latency-ms", &self.dr_latency_ms, true)?;
         if latency.is_some_and(|(_, hi)| hi > 20.0) {
-            return Err("--dr-latency-ms: at most 20 ms (one policy period)".into());
+            return Err(crate::Error::options("--dr-latency-ms: at most 20 ms (one policy period)"));
         }
         set(&mut r.latency_ms, latency);
         if let Some(n) = self.dr_obs_noise {
             if !(n.is_finite() && n >= 0.0) {
-                return Err(format!("--dr-obs-noise: want a level >= 0, got {n}"));
+                return Err(crate::Error::Options(format!("--dr-obs-noise: want a level >= 0, got {n}")));
             }
             r.obs_noise = n;
         }
@@ -483,7 +483,11 @@ impl RunSettings {
                 [speed, interval] if *speed > 0.0 && *interval > 0.0 => {
                     Some(Push { max_speed: *speed, interval_s: *interval })
                 }
-                _ => return Err(format!("--dr-push: want SPEED INTERVAL, both positive, got {p:?}")),
+                _ => {
+                    return Err(crate::Error::Options(format!(
+                        "--dr-push: want SPEED INTERVAL, both positive, got {p:?}"
+                    )));
+                }
             };
         }
         // No option asked for a range: no randomisation.
@@ -529,8 +533,8 @@ impl RunPaths {
 }
 
 /// Loads `run.json`.
-pub fn load_settings(paths: &RunPaths) -> Result<RunSettings, String> {
+pub fn load_settings(paths: &RunPaths) -> crate::Result<RunSettings> {
     let p = paths.settings();
-    let s = std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-    serde_json::from_str(&s).map_err(|e| format!("{}: {e}", p.display()))
+    let s = std::fs::read_to_string(&p).map_err(crate::Error::io(&p))?;
+    serde_json::from_str(&s).map_err(crate::Error::json(&p))
 }

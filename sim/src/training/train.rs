@@ -40,19 +40,16 @@ use crate::tasks::scoop_toss::ScoopToss;
 use crate::training::rl::TaskEnv;
 
 /// Puts the run's imitation loss (if any) on a new or resumed trainer.
-pub(crate) fn apply_imitation<T: PolicyTask>(
-    t: &mut Trainer<TaskEnv<T>>,
-    settings: &RunSettings,
-) -> Result<(), String> {
+pub(crate) fn apply_imitation<T: PolicyTask>(t: &mut Trainer<TaskEnv<T>>, settings: &RunSettings) -> crate::Result<()> {
     let Some(coef) = settings.imitation_coef else { return Ok(()) };
     let decay = settings.imitation_decay.unwrap_or(0.998);
     if !(coef.is_finite() && coef >= 0.0 && (0.0..=1.0).contains(&decay)) {
-        return Err(format!(
+        return Err(crate::Error::Options(format!(
             "--imitation-coef {coef} / --imitation-decay {decay}: a weight >= 0 and a factor in [0, 1]"
-        ));
+        )));
     }
     let (obs, actions) = T::demonstration()?;
-    t.set_imitation(scoop_ppo::Imitation { obs, actions, coef, decay }).map_err(|e| e.to_string())
+    Ok(t.set_imitation(scoop_ppo::Imitation { obs, actions, coef, decay })?)
 }
 
 /// How to drive a training run (not part of what defines it).
@@ -108,15 +105,15 @@ pub(crate) fn checkpoint<T: PolicyTask>(
     trainer: &mut Trainer<TaskEnv<T>>,
     settings: &RunSettings,
     paths: &RunPaths,
-) -> Result<(), String> {
+) -> crate::Result<()> {
     trainer.restart_episodes();
-    trainer.save(paths.checkpoint()).map_err(|e| e.to_string())?;
+    trainer.save(paths.checkpoint())?;
     let summary = summarize(&paths.csv());
-    std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&paths.models).map_err(crate::Error::io(&paths.models))?;
     let prov = provenance(settings, trainer.env().task(), &summary);
     export_models(T::ROLE, &trainer.actor_dense(), trainer.env().scales(), &prov, &paths.models)?;
-    write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
-    write_card(&paths.models, settings, trainer.env().task(), &summary).map_err(|e| e.to_string())
+    write_plots(T::NAME, &paths.csv(), &paths.models).map_err(crate::Error::io(&paths.models))?;
+    write_card(&paths.models, settings, trainer.env().task(), &summary).map_err(crate::Error::io(&paths.models))
 }
 
 /// Builds a trainer: fresh (saving `run.json`) or resumed from the
@@ -126,11 +123,11 @@ pub fn open_trainer<T: PolicyTask>(
     paths: &RunPaths,
     resume: bool,
     update_threads: usize,
-) -> Result<(Trainer<TaskEnv<T>>, RunSettings), String> {
-    std::fs::create_dir_all(&paths.dir).map_err(|e| format!("{}: {e}", paths.dir.display()))?;
+) -> crate::Result<(Trainer<TaskEnv<T>>, RunSettings)> {
+    std::fs::create_dir_all(&paths.dir).map_err(crate::Error::io(&paths.dir))?;
     if resume {
         let saved = load_settings(paths)?;
-        let mut t = Trainer::load(paths.checkpoint(), task_env::<T>(&saved)?).map_err(|e| e.to_string())?;
+        let mut t = Trainer::load(paths.checkpoint(), task_env::<T>(&saved)?)?;
         t.freeze_actor_until(saved.critic_warmup.unwrap_or(0));
         apply_imitation(&mut t, &saved)?;
         t.set_num_threads(update_threads);
@@ -140,28 +137,28 @@ pub fn open_trainer<T: PolicyTask>(
         if let Some(src) = &settings.sti_from {
             let copy = paths.dir.join("sti_source.f32.safetensors");
             if src != &copy {
-                std::fs::copy(src, &copy).map_err(|e| format!("STI source {}: {e}", src.display()))?;
+                std::fs::copy(src, &copy).map_err(crate::Error::io(&src))?;
             }
             settings.sti_from = Some(copy);
         }
         if let Some(src) = &settings.sti_takeover {
             let copy = paths.dir.join("sti_approach.f32.safetensors");
             if src != &copy {
-                std::fs::copy(src, &copy).map_err(|e| format!("--sti-takeover {}: {e}", src.display()))?;
+                std::fs::copy(src, &copy).map_err(crate::Error::io(&src))?;
             }
             settings.sti_takeover = Some(copy);
         }
-        let mut t = Trainer::new(task_env::<T>(&settings)?, settings.ppo(update_threads)).map_err(|e| e.to_string())?;
+        let mut t = Trainer::new(task_env::<T>(&settings)?, settings.ppo(update_threads))?;
         t.freeze_actor_until(settings.critic_warmup.unwrap_or(0));
         apply_imitation(&mut t, &settings)?;
         if let Some(p) = &settings.warm_start {
-            let m = Model::load(p).map_err(|e| e.to_string())?;
-            t.warm_start_from_model(&m).map_err(|e| e.to_string())?;
+            let m = Model::load(p).map_err(crate::Error::model(p.display()))?;
+            t.warm_start_from_model(&m)?;
         }
         settings.experts_provenance = t.env().task().recorded_provenance();
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
-        std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
-        std::fs::write(paths.csv(), format!("{CSV_HEADER}\n")).map_err(|e| e.to_string())?;
+        std::fs::write(paths.settings(), json).map_err(crate::Error::io(&paths.settings()))?;
+        std::fs::write(paths.csv(), format!("{CSV_HEADER}\n")).map_err(crate::Error::io(&paths.csv()))?;
         Ok((t, settings.clone()))
     }
 }
@@ -171,28 +168,32 @@ pub fn train<T: PolicyTask>(
     settings: &RunSettings,
     paths: &RunPaths,
     drive: &Drive,
-) -> Result<Trainer<TaskEnv<T>>, String> {
+) -> crate::Result<Trainer<TaskEnv<T>>> {
     if !drive.resume && paths.checkpoint().exists() {
-        return Err(format!(
+        return Err(crate::Error::Options(format!(
             "{} exists: pass --resume to continue it, or remove the directory to start over",
             paths.checkpoint().display()
-        ));
+        )));
     }
     // Every check before `open_trainer`, which writes run.json and the CSV.
     let asked = drive.resume_changes();
     if !drive.resume && !asked.is_empty() {
-        return Err(format!(
+        return Err(crate::Error::Options(format!(
             "{} change a resumed run (pass --resume); a new run takes the plain options",
             asked.join(", ")
-        ));
+        )));
     }
     if let Some(p) = drive.set_fall_penalty
         && !p.is_finite()
     {
-        return Err(format!("--set-fall-penalty {p}: a finite number"));
+        return Err(crate::Error::Options(format!("--set-fall-penalty {p}: a finite number")));
     }
     let fraction = |flag: &str, f: f32| {
-        if (0.0..=1.0).contains(&f) { Ok(()) } else { Err(format!("{flag} {f}: a fraction in [0, 1]")) }
+        if (0.0..=1.0).contains(&f) {
+            Ok(())
+        } else {
+            Err(crate::Error::Options(format!("{flag} {f}: a fraction in [0, 1]")))
+        }
     };
     if let Some(f) = drive.set_rear_fraction {
         fraction("--set-rear-fraction", f)?;
@@ -262,12 +263,13 @@ pub fn train<T: PolicyTask>(
     }
     if settings.changes.len() != changes_before {
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
-        std::fs::write(paths.settings(), json).map_err(|e| e.to_string())?;
+        std::fs::write(paths.settings(), json).map_err(crate::Error::io(&paths.settings()))?;
     }
-    let base_wall = truncate_csv(&paths.csv(), trainer.iteration()).map_err(|e| e.to_string())?;
+    let base_wall = truncate_csv(&paths.csv(), trainer.iteration()).map_err(crate::Error::io(paths.csv()))?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        signal_hook::flag::register(sig, Arc::clone(&stop)).map_err(|e| e.to_string())?;
+        signal_hook::flag::register(sig, Arc::clone(&stop))
+            .map_err(|e| crate::Error::State(format!("signal handler: {e}")))?;
     }
     let bar =
         if drive.progress { indicatif::ProgressBar::new(drive.iterations) } else { indicatif::ProgressBar::hidden() };
@@ -311,7 +313,7 @@ pub fn train<T: PolicyTask>(
         );
     }
     let t0 = Instant::now();
-    let mut csv = std::fs::OpenOptions::new().append(true).open(paths.csv()).map_err(|e| e.to_string())?;
+    let mut csv = std::fs::OpenOptions::new().append(true).open(paths.csv()).map_err(crate::Error::io(paths.csv()))?;
     while trainer.iteration() < drive.iterations {
         let stats = trainer.iterate();
         let counts = trainer.env_mut().take_stats();
@@ -319,7 +321,7 @@ pub fn train<T: PolicyTask>(
         let radius = fields.radius;
         let wall = base_wall + t0.elapsed().as_secs_f64();
         let steps = trainer.state().total_steps;
-        writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, &fields)).map_err(|e| e.to_string())?;
+        writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, &fields)).map_err(crate::Error::io(paths.csv()))?;
         trainer.env_mut().update_curriculum();
         let pct = |v: Option<f32>| v.map_or("-".into(), |s| format!("{:.1}%", 100.0 * s));
         let b = &counts.by_start;
@@ -348,7 +350,7 @@ pub fn train<T: PolicyTask>(
         }
         let stopping = stop.load(Ordering::Relaxed);
         if stopping || trainer.iteration() % drive.checkpoint_every == 0 || trainer.iteration() == drive.iterations {
-            csv.flush().map_err(|e| e.to_string())?;
+            csv.flush().map_err(crate::Error::io(paths.csv()))?;
             checkpoint(&mut trainer, &settings, paths)?;
             bar.suspend(|| println!("checkpoint at iteration {} -> {}", trainer.iteration(), paths.dir.display()));
         }
@@ -363,16 +365,16 @@ pub fn train<T: PolicyTask>(
 
 /// `scoop-sim export <task>`: the checkpoint's actor into the model files
 /// and the card (no training).
-pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> Result<(PathBuf, PathBuf), String> {
+pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> crate::Result<(PathBuf, PathBuf)> {
     let settings = load_settings(paths)?;
     let (saved, task) = read_checkpoint::<T>(&settings, paths)?;
     let summary = summarize_upto(&paths.csv(), saved.state.iteration);
-    std::fs::create_dir_all(&paths.models).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&paths.models).map_err(crate::Error::io(&paths.models))?;
     let prov = provenance(&settings, &task, &summary);
     let scales = crate::tasks::training_scales();
     let out = export_models(T::ROLE, &saved.actor_dense(), &scales, &prov, &paths.models)?;
-    write_plots(T::NAME, &paths.csv(), &paths.models).map_err(|e| e.to_string())?;
-    write_card(&paths.models, &settings, &task, &summary).map_err(|e| e.to_string())?;
+    write_plots(T::NAME, &paths.csv(), &paths.models).map_err(crate::Error::io(&paths.models))?;
+    write_card(&paths.models, &settings, &task, &summary).map_err(crate::Error::io(&paths.models))?;
     Ok(out)
 }
 
@@ -382,8 +384,8 @@ pub fn export_from_checkpoint<T: PolicyTask>(paths: &RunPaths) -> Result<(PathBu
 pub fn read_checkpoint<T: PolicyTask>(
     settings: &RunSettings,
     paths: &RunPaths,
-) -> Result<(scoop_ppo::SavedRun, T), String> {
-    let saved = scoop_ppo::SavedRun::read(paths.checkpoint()).map_err(|e| e.to_string())?;
+) -> crate::Result<(scoop_ppo::SavedRun, T)> {
+    let saved = scoop_ppo::SavedRun::read(paths.checkpoint())?;
     let mut task = T::from_settings(settings);
     if let Some(state) = &saved.env_state {
         let (_, curriculum) = crate::training::rl::parse_env_state(state)?;
@@ -475,7 +477,7 @@ pub fn init_threads(threads: usize) {
 }
 
 /// Runs `scoop-sim train`.
-pub fn run_train(cli: &TrainCli) -> Result<(), String> {
+pub fn run_train(cli: &TrainCli) -> crate::Result<()> {
     init_threads(cli.threads);
     let paths = RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.models.clone() };
     let drive = Drive {
@@ -511,7 +513,7 @@ pub fn run_train(cli: &TrainCli) -> Result<(), String> {
 }
 
 /// Runs `scoop-sim export`.
-pub fn run_export(cli: &ExportCli) -> Result<(), String> {
+pub fn run_export(cli: &ExportCli) -> crate::Result<()> {
     let paths = RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.models.clone() };
     let (f, q) = match cli.task {
         TaskName::Approach => export_from_checkpoint::<Approach>(&paths)?,

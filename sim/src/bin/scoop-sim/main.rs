@@ -62,7 +62,7 @@ enum Cmd {
     Eval(scoop_sim::evaluation::EvalCli),
 }
 
-fn exit_on_error(what: &str, r: Result<(), String>) {
+fn exit_on_error(what: &str, r: Result<(), impl std::fmt::Display>) {
     if let Err(e) = r {
         eprintln!("scoop-sim {what}: {e}");
         std::process::exit(1);
