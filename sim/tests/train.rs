@@ -465,3 +465,21 @@ fn scoop_toss_demonstration_options_reach_the_task_the_log_and_a_resume() {
     let r = train::<ScoopToss>(&tiny(), &ps, &drive(3, true)).unwrap();
     assert_eq!(r.env().task().options, o);
 }
+
+/// A training run exports into `runs/train/<checkpoint directory name>`
+/// unless told otherwise: a fine-tune never rewrites the shipped models.
+#[test]
+fn a_run_exports_outside_the_shipped_models_unless_asked() {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        train: scoop_sim::training::train::TrainCli,
+    }
+    let paths = |args: &[&str]| Cmd::parse_from(std::iter::once("train").chain(args.iter().copied())).train.paths();
+    let p = paths(&["scoop_toss"]);
+    assert_eq!((p.dir, p.models), ("models/checkpoints/scoop_toss".into(), "runs/train/scoop_toss".into()));
+    let p = paths(&["approach", "--dir", "models/checkpoints/approach_dr"]);
+    assert_eq!(p.models, std::path::PathBuf::from("runs/train/approach_dr"));
+    assert_eq!(paths(&["meta", "--models", "models"]).models, std::path::PathBuf::from("models"));
+}

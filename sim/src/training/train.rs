@@ -451,9 +451,24 @@ pub struct TrainCli {
     /// Checkpoint directory (default `models/checkpoints/<task>`).
     #[arg(long)]
     pub dir: Option<PathBuf>,
-    /// Where the models, plots and card go.
-    #[arg(long, default_value = "models")]
-    pub models: PathBuf,
+    /// Where the models, plots and card go at each checkpoint (default
+    /// `runs/train/<checkpoint directory name>`). The shipped models and
+    /// card change only when this is `models`, so a fine-tune or a
+    /// stopped experiment never overwrites them by accident; `scoop-sim
+    /// export` puts a checkpoint into `models/` when it is to ship.
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+}
+
+impl TrainCli {
+    /// The run's checkpoint and export directories.
+    pub fn paths(&self) -> RunPaths {
+        let dir = self.task.dir_or_default(&self.dir);
+        let models = self.models.clone().unwrap_or_else(|| {
+            PathBuf::from("runs/train").join(dir.file_name().unwrap_or(std::ffi::OsStr::new(self.task.name())))
+        });
+        RunPaths { dir, models }
+    }
 }
 
 /// `scoop-sim export <task>`.
@@ -479,7 +494,8 @@ pub fn init_threads(threads: usize) {
 /// Runs `scoop-sim train`.
 pub fn run_train(cli: &TrainCli) -> crate::Result<()> {
     init_threads(cli.threads);
-    let paths = RunPaths { dir: cli.task.dir_or_default(&cli.dir), models: cli.models.clone() };
+    let paths = cli.paths();
+    eprintln!("exports at each checkpoint go to {}", paths.models.display());
     let drive = Drive {
         iterations: cli.iterations,
         checkpoint_every: cli.checkpoint_every.max(1),
