@@ -74,6 +74,32 @@ impl Fault {
     }
 }
 
+bitflags::bitflags! {
+    /// The faults one tick found: the bits of [`JointCmdMsg::fault_flags`],
+    /// bit `k` being [`Fault::ALL`]`[k]`.
+    #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+    pub struct Faults: u32 {
+        /// [`Fault::Stale`].
+        const STALE = Fault::Stale.bit();
+        /// [`Fault::NonFiniteState`].
+        const NON_FINITE_STATE = Fault::NonFiniteState.bit();
+        /// [`Fault::OutOfRangeState`].
+        const OUT_OF_RANGE_STATE = Fault::OutOfRangeState.bit();
+        /// [`Fault::NonFiniteOutput`].
+        const NON_FINITE_OUTPUT = Fault::NonFiniteOutput.bit();
+        /// [`Fault::Estop`].
+        const ESTOP = Fault::Estop.bit();
+        /// [`Fault::BadObjects`].
+        const BAD_OBJECTS = Fault::BadObjects.bit();
+    }
+}
+
+impl From<Fault> for Faults {
+    fn from(f: Fault) -> Self {
+        Faults::from_bits_retain(f.bit())
+    }
+}
+
 /// A state is stale when no new sample came for more than this many ticks.
 pub const STALE_TICKS: u32 = 3;
 
@@ -319,7 +345,7 @@ impl Controller {
         }
         let mut fault = check_state(state);
         if self.ticks_without_state > STALE_TICKS {
-            fault |= Fault::Stale.bit();
+            fault |= Faults::STALE;
         }
 
         let request = if input.teleop.sequence != self.last_teleop_sequence {
@@ -333,7 +359,7 @@ impl Controller {
         // non-finite output faults this very tick.
         let mut expert = None;
         let mut policy_targets = None;
-        if fault == 0
+        if fault.is_empty()
             && let Mode::Run(run) = self.sm.mode
         {
             match self.run_policy(run, state, input) {
@@ -347,7 +373,7 @@ impl Controller {
         }
 
         for f in Fault::ALL {
-            if fault & f.bit() != 0 {
+            if fault.contains(f.into()) {
                 self.counters.faults[f as usize] += 1;
             }
         }
@@ -398,7 +424,7 @@ impl Controller {
             expert: expert.map_or(255, |e| e as u8),
             mode: self.sm.mode.code(),
             _pad: [0; 6],
-            fault_flags: fault,
+            fault_flags: fault.bits(),
             _pad2: 0,
         }
     }
@@ -411,7 +437,7 @@ impl Controller {
         run: RunMode,
         state: &RobotStateMsg,
         input: &TickInput<'_>,
-    ) -> Result<Option<(Expert, [f32; NUM_JOINTS])>, u32> {
+    ) -> Result<Option<(Expert, [f32; NUM_JOINTS])>, Faults> {
         let nearest = input.objects.nearest_uncollected();
         let (selection, target) = match run {
             RunMode::Hold => return Ok(None),
@@ -457,15 +483,15 @@ impl Controller {
             }
         };
         if target.iter().any(|v| !v.is_finite()) {
-            return Err(Fault::BadObjects.bit());
+            return Err(Faults::BAD_OBJECTS);
         }
         let obs = build_observation(&state.robot_state(), &self.prev_action, &target);
         let out = self.policy.step(&obs, selection);
         if !out.is_finite() {
-            return Err(Fault::NonFiniteOutput.bit());
+            return Err(Faults::NON_FINITE_OUTPUT);
         }
         let mut targets = [0.0; NUM_JOINTS];
-        action_to_targets(&out.action, &mut targets).map_err(|_| Fault::NonFiniteOutput.bit())?;
+        action_to_targets(&out.action, &mut targets).map_err(|_| Faults::NON_FINITE_OUTPUT)?;
         self.prev_action = out.action;
         Ok(Some((out.expert, targets)))
     }
@@ -488,24 +514,24 @@ fn interpolate(a: &[f32; NUM_JOINTS], b: &[f32; NUM_JOINTS], tick: u32) -> [f32;
 pub const Q_MARGIN: f32 = 0.3;
 
 /// Fault bits of a robot state's content (not its age).
-pub fn check_state(s: &RobotStateMsg) -> u32 {
+pub fn check_state(s: &RobotStateMsg) -> Faults {
     let finite = s.orientation.iter().chain(&s.gyro).chain(&s.accel).chain(&s.q).chain(&s.dq).all(|v| v.is_finite());
     if !finite {
-        return Fault::NonFiniteState.bit();
+        return Faults::NON_FINITE_STATE;
     }
-    let mut f = 0;
+    let mut f = Faults::empty();
     let norm2: f32 = s.orientation.iter().map(|v| v * v).sum();
     let q_ok = (0..NUM_JOINTS).all(|j| s.q[j] >= Q_MIN[j] - Q_MARGIN && s.q[j] <= Q_MAX[j] + Q_MARGIN);
     let dq_ok = (0..NUM_JOINTS).all(|j| s.dq[j].abs() <= 3.0 * VELOCITY_LIMIT[j]);
     let imu_ok = s.gyro.iter().all(|w| w.abs() <= 60.0) && s.accel.iter().all(|a| a.abs() <= 300.0);
     if !(0.81..=1.21).contains(&norm2) || !q_ok || !dq_ok || !imu_ok {
-        f |= Fault::OutOfRangeState.bit();
+        f |= Faults::OUT_OF_RANGE_STATE;
     }
     if s.status & status::ESTOP != 0 {
-        f |= Fault::Estop.bit();
+        f |= Faults::ESTOP;
     }
     if s.status & status::STALE_LINK != 0 {
-        f |= Fault::Stale.bit();
+        f |= Faults::STALE;
     }
     f
 }
@@ -513,6 +539,20 @@ pub fn check_state(s: &RobotStateMsg) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fault_set_has_one_bit_per_fault_in_order() {
+        for (k, f) in Fault::ALL.iter().enumerate() {
+            assert_eq!(Faults::from(*f).bits(), 1 << k, "{}", f.name());
+        }
+        assert_eq!(Faults::all().bits().count_ones() as usize, Fault::ALL.len());
+        let mut s = RobotStateMsg { orientation: [1.0, 0.0, 0.0, 0.0], q: DEFAULT_POSE, ..RobotStateMsg::ZERO };
+        assert_eq!(check_state(&s), Faults::empty());
+        s.status = status::ESTOP | status::STALE_LINK;
+        assert_eq!(check_state(&s), Faults::ESTOP | Faults::STALE);
+        s.q[0] = f32::NAN;
+        assert_eq!(check_state(&s), Faults::NON_FINITE_STATE);
+    }
 
     #[test]
     fn recordings_name_the_selector_only_in_auto_mode() {

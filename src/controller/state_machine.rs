@@ -152,8 +152,8 @@ impl ModeRequest {
 /// What the state machine reacts to each tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Events {
-    /// A fault was detected this tick (bits of [`super::Fault`]).
-    pub fault: u32,
+    /// The faults detected this tick.
+    pub fault: super::Faults,
     /// A new request, if any.
     pub request: Option<ModeRequest>,
 }
@@ -190,7 +190,7 @@ impl StateMachine {
     /// Advances one tick. Faults win over requests; Damping is left only
     /// through StandUp.
     pub fn step(&mut self, ev: Events) -> Entered {
-        if ev.fault != 0 {
+        if !ev.fault.is_empty() {
             if !matches!(self.mode, Mode::Passive) {
                 self.mode = Mode::Damping { clear_ticks: 0 };
             }
@@ -271,8 +271,8 @@ impl StateMachine {
 mod tests {
     use super::*;
 
-    const NONE: Events = Events { fault: 0, request: None };
-    const FAULT: Events = Events { fault: 1, request: None };
+    const NONE: Events = Events { fault: crate::controller::Faults::empty(), request: None };
+    const FAULT: Events = Events { fault: crate::controller::Faults::STALE, request: None };
 
     fn run_until_standing(sm: &mut StateMachine) {
         for _ in 0..TRANSITION_TICKS {
@@ -296,7 +296,10 @@ mod tests {
             sm.step(NONE);
         }
         assert_eq!(sm.mode, Mode::Passive);
-        let e = sm.step(Events { fault: 0, request: Some(ModeRequest::Run(RunMode::Teleop)) });
+        let e = sm.step(Events {
+            fault: crate::controller::Faults::empty(),
+            request: Some(ModeRequest::Run(RunMode::Teleop)),
+        });
         assert_eq!(e, Entered::StandUp);
         run_until_standing(&mut sm);
         assert_eq!(sm.mode, Mode::Run(RunMode::Teleop));
@@ -311,7 +314,10 @@ mod tests {
         assert_eq!(sm.mode, Mode::Damping { clear_ticks: 0 });
         // A run request during the cool-down is remembered but does not skip
         // it (the request's tick is the first good tick).
-        sm.step(Events { fault: 0, request: Some(ModeRequest::Run(RunMode::Forced(Expert::ScoopToss))) });
+        sm.step(Events {
+            fault: crate::controller::Faults::empty(),
+            request: Some(ModeRequest::Run(RunMode::Forced(Expert::ScoopToss))),
+        });
         assert_eq!(sm.mode, Mode::Damping { clear_ticks: 1 });
         for _ in 0..FAULT_CLEAR_TICKS - 2 {
             assert_eq!(sm.step(NONE), Entered::Nothing);
@@ -337,9 +343,12 @@ mod tests {
         sm.step(NONE);
         run_until_standing(&mut sm);
         assert_eq!(sm.mode, Mode::Run(RunMode::Hold));
-        sm.step(Events { fault: 0, request: Some(ModeRequest::Run(RunMode::Auto)) });
+        sm.step(Events { fault: crate::controller::Faults::empty(), request: Some(ModeRequest::Run(RunMode::Auto)) });
         assert_eq!(sm.mode, Mode::Run(RunMode::Auto));
-        assert_eq!(sm.step(Events { fault: 0, request: Some(ModeRequest::Sit) }), Entered::SitDown);
+        assert_eq!(
+            sm.step(Events { fault: crate::controller::Faults::empty(), request: Some(ModeRequest::Sit) }),
+            Entered::SitDown
+        );
         for _ in 0..TRANSITION_TICKS {
             sm.step(NONE);
         }
@@ -354,7 +363,7 @@ mod tests {
     fn passive_request_wins_everywhere() {
         let mut sm = StateMachine::new(RunMode::Auto, true);
         sm.step(NONE);
-        sm.step(Events { fault: 0, request: Some(ModeRequest::Passive) });
+        sm.step(Events { fault: crate::controller::Faults::empty(), request: Some(ModeRequest::Passive) });
         assert_eq!(sm.mode, Mode::Passive);
     }
 
