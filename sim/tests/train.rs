@@ -7,7 +7,7 @@ use scoop_sim::tasks::approach::{Approach, ApproachOptions};
 use scoop_sim::tasks::meta::Meta;
 use scoop_sim::tasks::scoop_toss::ScoopToss;
 use scoop_sim::training::card::export_models;
-use scoop_sim::training::log::read_csv;
+use scoop_sim::training::log::read_progress;
 use scoop_sim::training::rl::TaskEnv;
 use scoop_sim::training::settings::{RunPaths, RunSettings};
 use scoop_sim::training::train::{Drive, train};
@@ -190,13 +190,8 @@ fn drive(iterations: u64, resume: bool) -> Drive {
 }
 
 /// The CSV without its timing columns.
-fn csv_learning(path: &std::path::Path) -> Vec<Vec<String>> {
-    let timing = ["wall_s", "steps_per_s", "collect_s", "update_s"];
-    let names: Vec<&str> = scoop_sim::training::log::CSV_HEADER.split(',').collect();
-    read_csv(path)
-        .into_iter()
-        .map(|r| r.into_iter().zip(&names).filter(|(_, n)| !timing.contains(n)).map(|(v, _)| v).collect())
-        .collect()
+fn csv_learning(path: &std::path::Path) -> Vec<scoop_sim::training::log::ProgressRow> {
+    read_progress(path).iter().map(|r| r.learning()).collect()
 }
 
 #[test]
@@ -213,7 +208,7 @@ fn tiny_training_checkpoints_and_resumes_identically() {
     assert_eq!(a.iteration(), 2);
     assert_eq!(a.state(), b.state(), "resumed run diverged");
     assert_eq!(csv_learning(&pa.csv()), csv_learning(&pb.csv()));
-    assert_eq!(read_csv(&pa.csv()).len(), 2);
+    assert_eq!(read_progress(&pa.csv()).len(), 2);
     for f in ["approach.f32.safetensors", "approach.int8.safetensors", "README.md", "approach_learning_curve.svg"] {
         assert!(pa.models.join(f).exists(), "{f} missing");
     }
@@ -454,13 +449,10 @@ fn scoop_toss_demonstration_options_reach_the_task_the_log_and_a_resume() {
     assert_eq!((b.threshold, b.min_episodes, b.step), (0.5, 4, 3));
     assert!(task.demo_first <= scoop_sim::tasks::scripted::DEMO_STATES - 3);
     // The log has the start-kind columns, filled.
-    let csv = std::fs::read_to_string(ps.csv()).unwrap();
-    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|c| *c == n).unwrap_or_else(|| panic!("{n} in {header:?}"));
-    let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
-    assert_eq!(last.len(), header.len());
-    assert_eq!(last[col("load_time_limit_s")], "2");
-    assert!(last[col("demo_first_state")].parse::<usize>().is_ok());
+    let rows = read_progress(&ps.csv());
+    let last = rows.last().expect("rows");
+    assert_eq!(last.load_time_limit_s, 2.0);
+    assert!(last.demo_first_state.is_some());
     // Resumed, the options come from run.json.
     let r = train::<ScoopToss>(&tiny(), &ps, &drive(3, true)).unwrap();
     assert_eq!(r.env().task().options, o);
@@ -482,4 +474,22 @@ fn a_run_exports_outside_the_shipped_models_unless_asked() {
     let p = paths(&["approach", "--dir", "models/checkpoints/approach_dr"]);
     assert_eq!(p.models, std::path::PathBuf::from("runs/train/approach_dr"));
     assert_eq!(paths(&["meta", "--models", "models"]).models, std::path::PathBuf::from("models"));
+}
+
+/// Every training log the repository keeps reads back whole, older column
+/// sets included (the card reads a warm start's log for its cost).
+#[test]
+fn every_committed_training_log_reads() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/checkpoints");
+    let mut logs = 0;
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let csv = entry.unwrap().path().join("progress.csv");
+        let Ok(text) = std::fs::read_to_string(&csv) else { continue };
+        let lines = text.lines().skip(1).filter(|l| !l.is_empty()).count();
+        let rows = read_progress(&csv);
+        assert_eq!(rows.len(), lines, "{}", csv.display());
+        assert!(rows.windows(2).all(|w| w[0].iteration < w[1].iteration), "{}", csv.display());
+        logs += 1;
+    }
+    assert!(logs >= 5, "found {logs} logs under {}", root.display());
 }

@@ -7,90 +7,191 @@ use scoop_ppo::IterationStats;
 
 use crate::tasks::counts::EpisodeCounts;
 
-/// CSV columns.
+/// The CSV's header: [`ProgressRow`]'s field names, in order (a test
+/// checks they agree).
 pub const CSV_HEADER: &str = "iteration,env_steps,wall_s,steps_per_s,collect_s,update_s,mean_reward,mean_episode_return,mean_episode_length,episodes,success_rate,fall_rate,timeout_rate,mean_success_time_s,target_radius,value_loss,surrogate_loss,entropy,kl,learning_rate,action_std,grad_norm,scoop_rate,load_rate,loaded_per_episode,scoop_toss_share,curriculum_level,load_time_limit_s,demo_first_state,ground_episodes,load_rate_ground,fall_rate_ground,load_rate_in_scoop,load_rate_demo,load_rate_sti,load_rate_by_demo_state";
 
-pub(crate) fn opt(v: Option<f32>) -> String {
-    v.map_or(String::new(), |x| format!("{x}"))
+fn some(x: Option<f32>) -> Option<f64> {
+    x.map(f64::from)
 }
 
-pub(crate) fn csv_row(
-    s: &IterationStats,
-    steps: u64,
-    wall: f64,
-    c: &EpisodeCounts,
-    p: &crate::tasks::ProgressFields,
-) -> String {
-    let timeouts = (c.episodes > 0).then(|| c.time_outs as f32 / c.episodes as f32);
-    let b = &c.by_start;
-    // Per demonstration state: "loads/episodes", ';'-separated (one CSV cell).
-    let by_demo = b.demo.iter().map(|t| format!("{}/{}", t.loads, t.episodes)).collect::<Vec<_>>().join(";");
-    let by_demo = if b.demo.iter().all(|t| t.episodes == 0) { String::new() } else { by_demo };
-    format!(
-        "{},{steps},{wall:.1},{:.0},{:.3},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-        s.iteration,
-        s.steps_per_s,
-        s.collect_s,
-        s.update_s,
-        s.mean_reward,
-        opt(s.mean_episode_return),
-        opt(s.mean_episode_length),
-        c.episodes,
-        opt(c.success_rate()),
-        opt(c.fall_rate()),
-        opt(timeouts),
-        opt(c.mean_success_time()),
-        p.radius,
-        s.value_loss,
-        s.surrogate_loss,
-        s.entropy,
-        s.kl,
-        s.learning_rate,
-        s.action_std,
-        s.grad_norm,
-        opt(c.scoop_rate()),
-        opt(c.load_rate()),
-        opt(c.loaded_per_episode()),
-        opt(c.scoop_toss_share()),
-        p.level,
-        p.load_time_limit,
-        p.demo_first_state.map_or(String::new(), |k| k.to_string()),
-        b.ground.episodes,
-        opt(b.ground.load_rate()),
-        opt(b.ground.fall_rate()),
-        opt(b.in_scoop.load_rate()),
-        opt(b.demo_all().load_rate()),
-        opt(b.sti.load_rate()),
-        by_demo
-    )
+/// One row of `progress.csv`: one PPO iteration. The field names are the
+/// CSV's columns, in order; a column an older run's file lacks reads as
+/// its default (empty for the optional ones).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct ProgressRow {
+    /// Iteration number (1 for the first).
+    pub iteration: u64,
+    /// Environment steps so far.
+    pub env_steps: u64,
+    /// Training wall time so far, over all sessions, s (0.1 s).
+    pub wall_s: f64,
+    /// Steps per second of this iteration (whole steps).
+    pub steps_per_s: f64,
+    /// Collection time of this iteration, s (ms).
+    pub collect_s: f64,
+    /// Update time of this iteration, s (ms).
+    pub update_s: f64,
+    /// Mean raw reward per step.
+    pub mean_reward: f32,
+    /// Mean return of the episodes that ended.
+    pub mean_episode_return: Option<f32>,
+    /// Their mean length, steps.
+    pub mean_episode_length: Option<f32>,
+    /// Episodes that ended.
+    pub episodes: u64,
+    /// Of them: successes, falls, time-outs.
+    pub success_rate: Option<f32>,
+    /// Fraction that fell.
+    pub fall_rate: Option<f32>,
+    /// Fraction cut by a time limit.
+    pub timeout_rate: Option<f32>,
+    /// Mean time to success, s.
+    pub mean_success_time_s: Option<f32>,
+    /// The curriculum's placement radius, m.
+    pub target_radius: f32,
+    /// PPO's value loss.
+    pub value_loss: f32,
+    /// PPO's surrogate loss.
+    pub surrogate_loss: f32,
+    /// Policy entropy.
+    pub entropy: f32,
+    /// KL divergence of the update.
+    pub kl: f32,
+    /// The (adaptive) learning rate.
+    pub learning_rate: f32,
+    /// The action std.
+    pub action_std: f32,
+    /// Gradient norm before clipping.
+    pub grad_norm: f32,
+    /// Fraction of episodes that got the cube into the scoop.
+    pub scoop_rate: Option<f32>,
+    /// Fraction that loaded.
+    pub load_rate: Option<f32>,
+    /// Objects loaded per episode (meta).
+    pub loaded_per_episode: Option<f32>,
+    /// Share of steps scoop_toss ran (meta).
+    pub scoop_toss_share: Option<f32>,
+    /// Curriculum level.
+    pub curriculum_level: u32,
+    /// Load time limit, s.
+    pub load_time_limit_s: f32,
+    /// First demonstration state starts draw (backplay).
+    pub demo_first_state: Option<usize>,
+    /// Episodes that started with the cube on the ground.
+    pub ground_episodes: u64,
+    /// Their load rate.
+    pub load_rate_ground: Option<f32>,
+    /// Their fall rate.
+    pub fall_rate_ground: Option<f32>,
+    /// Load rate of episodes started with the cube in the scoop.
+    pub load_rate_in_scoop: Option<f32>,
+    /// Load rate of episodes started from a demonstration state.
+    pub load_rate_demo: Option<f32>,
+    /// Load rate of episodes started from an STI state.
+    pub load_rate_sti: Option<f32>,
+    /// Per demonstration state: `loads/episodes`, `;`-separated (empty
+    /// without demonstration starts).
+    pub load_rate_by_demo_state: String,
 }
 
-/// The CSV's rows as (header -> column index, rows of fields).
-pub fn read_csv(path: &Path) -> Vec<Vec<String>> {
-    std::fs::read_to_string(path)
-        .map(|s| {
-            s.lines().skip(1).filter(|l| !l.is_empty()).map(|l| l.split(',').map(str::to_owned).collect()).collect()
-        })
-        .unwrap_or_default()
+impl ProgressRow {
+    /// The row of one iteration.
+    pub fn new(s: &IterationStats, steps: u64, wall: f64, c: &EpisodeCounts, p: &crate::tasks::ProgressFields) -> Self {
+        let b = &c.by_start;
+        let by_demo = if b.demo.iter().all(|t| t.episodes == 0) {
+            String::new()
+        } else {
+            b.demo.iter().map(|t| format!("{}/{}", t.loads, t.episodes)).collect::<Vec<_>>().join(";")
+        };
+        let round = |x: f64, per: f64| (x * per).round() / per;
+        Self {
+            iteration: s.iteration,
+            env_steps: steps,
+            wall_s: round(wall, 10.0),
+            steps_per_s: round(f64::from(s.steps_per_s), 1.0),
+            collect_s: round(f64::from(s.collect_s), 1000.0),
+            update_s: round(f64::from(s.update_s), 1000.0),
+            mean_reward: s.mean_reward,
+            mean_episode_return: s.mean_episode_return,
+            mean_episode_length: s.mean_episode_length,
+            episodes: c.episodes,
+            success_rate: c.success_rate(),
+            fall_rate: c.fall_rate(),
+            timeout_rate: (c.episodes > 0).then(|| c.time_outs as f32 / c.episodes as f32),
+            mean_success_time_s: c.mean_success_time(),
+            target_radius: p.radius,
+            value_loss: s.value_loss,
+            surrogate_loss: s.surrogate_loss,
+            entropy: s.entropy,
+            kl: s.kl,
+            learning_rate: s.learning_rate,
+            action_std: s.action_std,
+            grad_norm: s.grad_norm,
+            scoop_rate: c.scoop_rate(),
+            load_rate: c.load_rate(),
+            loaded_per_episode: c.loaded_per_episode(),
+            scoop_toss_share: c.scoop_toss_share(),
+            curriculum_level: p.level,
+            load_time_limit_s: p.load_time_limit,
+            demo_first_state: p.demo_first_state,
+            ground_episodes: b.ground.episodes,
+            load_rate_ground: b.ground.load_rate(),
+            fall_rate_ground: b.ground.fall_rate(),
+            load_rate_in_scoop: b.in_scoop.load_rate(),
+            load_rate_demo: b.demo_all().load_rate(),
+            load_rate_sti: b.sti.load_rate(),
+            load_rate_by_demo_state: by_demo,
+        }
+    }
+
+    /// The row with its timing columns zeroed: what a resumed run must
+    /// reproduce exactly.
+    pub fn learning(&self) -> Self {
+        Self { wall_s: 0.0, steps_per_s: 0.0, collect_s: 0.0, update_s: 0.0, ..self.clone() }
+    }
 }
 
-pub(crate) fn col(name: &str) -> usize {
-    CSV_HEADER.split(',').position(|c| c == name).expect("known column")
+/// The rows of a `progress.csv` (none when it is missing; a row that does
+/// not parse ends the read, as a run cut mid-write leaves one).
+pub fn read_progress(path: &Path) -> Vec<ProgressRow> {
+    // Flexible: the oldest logs have rows written before later columns.
+    let Ok(mut r) = csv::ReaderBuilder::new().flexible(true).from_path(path) else { return Vec::new() };
+    r.deserialize().map_while(Result::ok).collect()
+}
+
+/// Writes `rows` as a `progress.csv` (the header, then one line each).
+pub(crate) fn write_progress(path: &Path, rows: &[ProgressRow]) -> crate::Result<()> {
+    if rows.is_empty() {
+        return std::fs::write(path, format!("{CSV_HEADER}\n")).map_err(crate::Error::io(path));
+    }
+    let mut w = csv::Writer::from_path(path).map_err(csv_error(path))?;
+    for row in rows {
+        w.serialize(row).map_err(csv_error(path))?;
+    }
+    w.flush().map_err(crate::Error::io(path))
+}
+
+/// Appends one row to an existing `progress.csv` (no header).
+pub(crate) fn append_progress(path: &Path, row: &ProgressRow) -> crate::Result<()> {
+    let file = std::fs::OpenOptions::new().append(true).open(path).map_err(crate::Error::io(path))?;
+    let mut w = csv::WriterBuilder::new().has_headers(false).from_writer(file);
+    w.serialize(row).map_err(csv_error(path))?;
+    w.flush().map_err(crate::Error::io(path))
+}
+
+fn csv_error(path: &Path) -> impl Fn(csv::Error) -> crate::Error + '_ {
+    move |e| crate::Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) }
 }
 
 /// Keeps the CSV rows up to `iteration` (a resumed run rewrites the rows
 /// after its checkpoint) and returns the last kept row's wall time.
-pub(crate) fn truncate_csv(path: &Path, iteration: u64) -> std::io::Result<f64> {
-    let rows = read_csv(path);
-    let keep: Vec<&Vec<String>> = rows.iter().filter(|r| r[0].parse::<u64>().is_ok_and(|i| i <= iteration)).collect();
-    let mut out = String::from(CSV_HEADER);
-    out.push('\n');
-    for r in &keep {
-        out.push_str(&r.join(","));
-        out.push('\n');
-    }
-    std::fs::write(path, out)?;
-    Ok(keep.last().and_then(|r| r[col("wall_s")].parse().ok()).unwrap_or(0.0))
+pub(crate) fn truncate_csv(path: &Path, iteration: u64) -> crate::Result<f64> {
+    let mut rows = read_progress(path);
+    rows.retain(|r| r.iteration <= iteration);
+    write_progress(path, &rows)?;
+    Ok(rows.last().map_or(0.0, |r| r.wall_s))
 }
 
 /// Summary of a run for provenance and the card.
@@ -115,43 +216,38 @@ pub fn summarize(csv: &Path) -> RunSummary {
 
 /// Summary from the CSV rows up to `iteration` (a checkpoint's).
 pub fn summarize_upto(csv: &Path, iteration: u64) -> RunSummary {
-    let mut rows = read_csv(csv);
-    rows.retain(|r| r[0].parse::<u64>().is_ok_and(|i| i <= iteration));
-    let last = rows.last();
-    let get = |r: &Vec<String>, c: &str| r.get(col(c)).and_then(|v| v.parse::<f64>().ok());
+    let mut rows = read_progress(csv);
+    rows.retain(|r| r.iteration <= iteration);
     let tail = &rows[rows.len().saturating_sub(20)..];
-    let mean = |c: &str| {
-        let v: Vec<f64> = tail.iter().filter_map(|r| get(r, c)).collect();
-        (!v.is_empty()).then(|| (v.iter().sum::<f64>() / v.len() as f64) as f32)
-    };
+    let mean = |v: Vec<f64>| (!v.is_empty()).then(|| (v.iter().sum::<f64>() / v.len() as f64) as f32);
+    let last = rows.last();
     RunSummary {
-        iterations: last.and_then(|r| get(r, "iteration")).unwrap_or(0.0) as u64,
-        env_steps: last.and_then(|r| get(r, "env_steps")).unwrap_or(0.0) as u64,
-        wall_s: last.and_then(|r| get(r, "wall_s")).unwrap_or(0.0),
-        recent_success: mean("success_rate"),
-        recent_steps_per_s: mean("steps_per_s"),
+        iterations: last.map_or(0, |r| r.iteration),
+        env_steps: last.map_or(0, |r| r.env_steps),
+        wall_s: last.map_or(0.0, |r| r.wall_s),
+        recent_success: mean(tail.iter().filter_map(|r| r.success_rate.map(f64::from)).collect()),
+        recent_steps_per_s: mean(tail.iter().map(|r| r.steps_per_s).collect()),
     }
 }
 
 /// Writes `<name>`'s learning-curve SVGs from the CSV into `models`.
 pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()> {
-    let rows = read_csv(csv);
-    let series = |c: &str| -> Vec<(f64, f64)> {
-        rows.iter()
-            .filter_map(|r| Some((r[col("env_steps")].parse::<f64>().ok()? / 1e6, r.get(col(c))?.parse::<f64>().ok()?)))
-            .collect()
+    let rows = read_progress(csv);
+    let series = |value: fn(&ProgressRow) -> Option<f64>| -> Vec<(f64, f64)> {
+        rows.iter().filter_map(|r| Some((r.env_steps as f64 / 1e6, value(r)?))).collect()
     };
+
     let title = format!("{name}: training episodes");
     let svg = crate::plot::line_chart(
         &title,
         "environment steps (millions)",
         "fraction of episodes",
         &[
-            ("success", series("success_rate")),
-            ("fall", series("fall_rate")),
-            ("time-out", series("timeout_rate")),
-            ("scoop", series("scoop_rate")),
-            ("load", series("load_rate")),
+            ("success", series(|r| some(r.success_rate))),
+            ("fall", series(|r| some(r.fall_rate))),
+            ("time-out", series(|r| some(r.timeout_rate))),
+            ("scoop", series(|r| some(r.scoop_rate))),
+            ("load", series(|r| some(r.load_rate))),
         ],
     );
     std::fs::write(models.join(format!("{name}_learning_curve.svg")), svg)?;
@@ -165,11 +261,11 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
             })
             .collect()
     };
-    let reach: Vec<(f64, f64)> = series("demo_first_state")
+    let reach: Vec<(f64, f64)> = series(|r| r.demo_first_state.map(|k| k as f64))
         .into_iter()
         .map(|(x, k)| (x, 1.0 - k / crate::tasks::scripted::DEMO_STATES as f64))
         .collect();
-    let ground = series("load_rate_ground");
+    let ground = series(|r| some(r.load_rate_ground));
     if !reach.is_empty() || !ground.is_empty() {
         let svg = crate::plot::line_chart(
             &format!("{name}: load rate by start (20-iteration means)"),
@@ -177,8 +273,8 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
             "fraction",
             &[
                 ("cube on the ground", smooth(ground)),
-                ("demonstration states", smooth(series("load_rate_demo"))),
-                ("cube in the scoop", smooth(series("load_rate_in_scoop"))),
+                ("demonstration states", smooth(series(|r| some(r.load_rate_demo)))),
+                ("cube in the scoop", smooth(series(|r| some(r.load_rate_in_scoop)))),
                 ("demonstration reached back (1 = all)", reach),
             ],
         );
@@ -189,7 +285,7 @@ pub fn write_plots(name: &str, csv: &Path, models: &Path) -> std::io::Result<()>
         &title,
         "environment steps (millions)",
         "reward",
-        &[("mean reward", series("mean_reward"))],
+        &[("mean reward", series(|r| Some(f64::from(r.mean_reward))))],
     );
     std::fs::write(models.join(format!("{name}_reward.svg")), svg)
 }
@@ -200,4 +296,39 @@ pub fn trained_for(provenance: &str) -> String {
         .split(';')
         .find(|p| p.contains("iterations,") && p.contains("env steps"))
         .map_or_else(|| "unknown".into(), |p| p.trim().to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_header_is_the_rows_fields_and_rows_round_trip() {
+        let row = ProgressRow {
+            iteration: 3,
+            env_steps: 36864,
+            wall_s: 12.5,
+            mean_episode_return: Some(0.25),
+            demo_first_state: Some(4),
+            load_rate_by_demo_state: "1/2;0/3".into(),
+            ..ProgressRow::default()
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("progress.csv");
+        write_progress(&path, std::slice::from_ref(&row)).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().next(), Some(CSV_HEADER));
+        append_progress(&path, &ProgressRow { iteration: 4, ..row.clone() }).unwrap();
+        let back = read_progress(&path);
+        assert_eq!(back.len(), 2);
+        assert_eq!(back[0], row);
+        assert_eq!(back[1].iteration, 4);
+        assert_eq!(truncate_csv(&path, 3).unwrap(), 12.5);
+        assert_eq!(read_progress(&path), vec![row]);
+        // An older run's file with fewer columns reads, the rest default.
+        std::fs::write(&path, "iteration,env_steps,wall_s,success_rate\n7,100,2.5,\n").unwrap();
+        let old = read_progress(&path);
+        assert_eq!((old[0].iteration, old[0].wall_s, old[0].success_rate, old[0].load_rate), (7, 2.5, None, None));
+        assert!(write_progress(&path, &[]).is_ok() && read_progress(&path).is_empty());
+    }
 }

@@ -24,7 +24,6 @@
 //! (tested). A Ctrl-C checkpoint adds one such cut at the iteration it
 //! stops at.
 
-use std::io::Write as _;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -265,7 +264,7 @@ pub fn train<T: PolicyTask>(
         let json = serde_json::to_string_pretty(&settings).expect("plain data");
         std::fs::write(paths.settings(), json).map_err(crate::Error::io(&paths.settings()))?;
     }
-    let base_wall = truncate_csv(&paths.csv(), trainer.iteration()).map_err(crate::Error::io(paths.csv()))?;
+    let base_wall = truncate_csv(&paths.csv(), trainer.iteration())?;
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
         signal_hook::flag::register(sig, Arc::clone(&stop))
@@ -313,7 +312,6 @@ pub fn train<T: PolicyTask>(
         );
     }
     let t0 = Instant::now();
-    let mut csv = std::fs::OpenOptions::new().append(true).open(paths.csv()).map_err(crate::Error::io(paths.csv()))?;
     while trainer.iteration() < drive.iterations {
         let stats = trainer.iterate();
         let counts = trainer.env_mut().take_stats();
@@ -321,7 +319,7 @@ pub fn train<T: PolicyTask>(
         let radius = fields.radius;
         let wall = base_wall + t0.elapsed().as_secs_f64();
         let steps = trainer.state().total_steps;
-        writeln!(csv, "{}", csv_row(&stats, steps, wall, &counts, &fields)).map_err(crate::Error::io(paths.csv()))?;
+        append_progress(&paths.csv(), &ProgressRow::new(&stats, steps, wall, &counts, &fields))?;
         trainer.env_mut().update_curriculum();
         let pct = |v: Option<f32>| v.map_or("-".into(), |s| format!("{:.1}%", 100.0 * s));
         let b = &counts.by_start;
@@ -350,7 +348,6 @@ pub fn train<T: PolicyTask>(
         }
         let stopping = stop.load(Ordering::Relaxed);
         if stopping || trainer.iteration() % drive.checkpoint_every == 0 || trainer.iteration() == drive.iterations {
-            csv.flush().map_err(crate::Error::io(paths.csv()))?;
             checkpoint(&mut trainer, &settings, paths)?;
             bar.suspend(|| println!("checkpoint at iteration {} -> {}", trainer.iteration(), paths.dir.display()));
         }
