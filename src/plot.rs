@@ -1,77 +1,51 @@
-//! Minimal SVG charts (learning curves, success by sector, latency
-//! histograms). SVG text needs no font library at write time, unlike
-//! plotters' bitmap backend, and the files are small enough to commit.
+//! SVG charts (learning curves, success by sector, latency histograms),
+//! drawn with plotters' SVG backend. SVG text needs no font library at
+//! write time (plotters' bitmap backend would), and the files are small
+//! enough to commit beside the model card.
 
-use std::fmt::Write;
+use plotters::coord::Shift;
+use plotters::prelude::*;
 
-const W: f64 = 640.0;
-const H: f64 = 360.0;
-const L: f64 = 70.0;
-const R: f64 = 20.0;
-const T: f64 = 40.0;
-const B: f64 = 50.0;
-const COLORS: [&str; 10] =
-    ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
+const SIZE: (u32, u32) = (640, 360);
 
-fn nice_range(lo: f64, hi: f64) -> (f64, f64) {
-    if !(lo.is_finite() && hi.is_finite()) {
-        return (0.0, 1.0);
+/// The series colours, in order (matplotlib's "tab10").
+const COLORS: [RGBColor; 10] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+    RGBColor(0xe3, 0x77, 0xc2),
+    RGBColor(0x7f, 0x7f, 0x7f),
+    RGBColor(0xbc, 0xbd, 0x22),
+    RGBColor(0x17, 0xbe, 0xcf),
+];
+
+fn color(k: usize) -> RGBColor {
+    COLORS[k % COLORS.len()]
+}
+
+/// The finite points' range on each axis, padded by 5% in y (a flat or
+/// empty series still gets a unit range).
+fn ranges(series: &[(&str, Vec<(f64, f64)>)]) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, y) in series.iter().flat_map(|(_, p)| p.iter()).filter(|(a, b)| a.is_finite() && b.is_finite()) {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
     }
-    if (hi - lo).abs() < 1e-12 {
-        return (lo - 0.5, hi + 0.5);
-    }
-    let pad = 0.05 * (hi - lo);
-    (lo - pad, hi + pad)
-}
-
-fn header(svg: &mut String, title: &str, xlabel: &str, ylabel: &str) {
-    let _ = write!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">
-<rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="22" text-anchor="middle" font-size="15">{}</text>
-<text x="{}" y="{}" text-anchor="middle">{}</text>
-<text x="16" y="{}" text-anchor="middle" transform="rotate(-90 16 {})">{}</text>
-<rect x="{L}" y="{T}" width="{}" height="{}" fill="none" stroke="black"/>
-"#,
-        W / 2.0,
-        esc(title),
-        L + (W - L - R) / 2.0,
-        H - 12.0,
-        esc(xlabel),
-        T + (H - T - B) / 2.0,
-        T + (H - T - B) / 2.0,
-        esc(ylabel),
-        W - L - R,
-        H - T - B
-    );
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
-
-fn ticks(svg: &mut String, x: (f64, f64), y: (f64, f64), xticks: bool, log_x: bool) {
-    for k in 0..=4 {
-        let f = k as f64 / 4.0;
-        let yv = y.0 + f * (y.1 - y.0);
-        let py = H - B - f * (H - T - B);
-        let _ = writeln!(svg, r##"<line x1="{L}" y1="{py:.1}" x2="{}" y2="{py:.1}" stroke="#ddd"/>"##, W - R);
-        let _ = writeln!(svg, r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#, L - 4.0, py + 4.0, fmt_num(yv));
-        if xticks {
-            let xv = x.0 + f * (x.1 - x.0);
-            let px = L + f * (W - L - R);
-            let _ = writeln!(
-                svg,
-                r#"<text x="{px:.1}" y="{}" text-anchor="middle">{}</text>"#,
-                H - B + 16.0,
-                fmt_num(if log_x { 10f64.powf(xv) } else { xv })
-            );
+    let widen = |lo: f64, hi: f64, pad: f64| {
+        if lo > hi {
+            (0.0, 1.0)
+        } else if hi - lo < 1e-12 {
+            (lo - 0.5, hi + 0.5)
+        } else {
+            (lo - pad * (hi - lo), hi + pad * (hi - lo))
         }
-    }
+    };
+    (widen(x0, x1, 0.0), widen(y0, y1, 0.05))
 }
 
-fn fmt_num(v: f64) -> String {
+fn tick_label(v: &f64) -> String {
     let a = v.abs();
     if a != 0.0 && !(1e-2..1e5).contains(&a) {
         format!("{v:.2e}")
@@ -82,19 +56,99 @@ fn fmt_num(v: f64) -> String {
     }
 }
 
-/// A line chart of `series` (name, points) written as SVG text.
+/// Draws onto an SVG string; a drawing error (none is expected from the
+/// SVG backend) leaves what was drawn so far.
+fn svg(draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), Box<dyn std::error::Error>>) -> String {
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
+        let _ = root.fill(&WHITE).map_err(|e| e.to_string());
+        let _ = draw(&root).map_err(|e| e.to_string());
+        let _ = root.present();
+    }
+    out
+}
+
+/// A line chart of `series` (name, points) as SVG text.
 pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<(f64, f64)>)]) -> String {
-    chart(title, xlabel, ylabel, series, false)
+    let ((x0, x1), (y0, y1)) = ranges(series);
+    svg(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc(xlabel)
+            .y_desc(ylabel)
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
+            .max_light_lines(0)
+            .draw()?;
+        for (k, (name, points)) in series.iter().enumerate() {
+            let c = color(k);
+            let finite = points.iter().copied().filter(|(a, b)| a.is_finite() && b.is_finite());
+            chart
+                .draw_series(LineSeries::new(finite, c.stroke_width(2)))?
+                .label(*name)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }
 
 /// Latency histograms: per series, (latency in us, fraction of samples)
 /// points on a logarithmic latency axis (tails span decades).
 pub fn latency_histogram(title: &str, series: &[(&str, Vec<(f64, f64)>)]) -> String {
-    let logged: Vec<(&str, Vec<(f64, f64)>)> = series
-        .iter()
-        .map(|(n, p)| (*n, p.iter().filter(|(x, _)| *x > 0.0).map(|&(x, y)| (x.log10(), y)).collect()))
-        .collect();
-    chart(title, "latency (us, log scale)", "fraction of samples", &logged, true)
+    let positive: Vec<(&str, Vec<(f64, f64)>)> =
+        series.iter().map(|(n, p)| (*n, p.iter().copied().filter(|(x, _)| *x > 0.0).collect())).collect();
+    let ((x0, x1), (y0, y1)) = ranges(&positive);
+    // Whole decades, so the ticks fall on round numbers.
+    let (x0, x1) = if x0 > 0.0 {
+        let (lo, hi) = (x0.log10().floor(), x1.log10().ceil());
+        (10f64.powf(lo), 10f64.powf(hi.max(lo + 1.0)))
+    } else {
+        (1.0, 10.0)
+    };
+    svg(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d((x0..x1).log_scale(), y0.max(0.0)..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc("latency (us, log scale)")
+            .y_desc("fraction of samples")
+            .x_label_formatter(&tick_label)
+            .y_label_formatter(&tick_label)
+            .max_light_lines(0)
+            .draw()?;
+        for (k, (name, points)) in positive.iter().enumerate() {
+            let c = color(k);
+            chart
+                .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))?
+                .label(*name)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        // The tails are on the right: the legend goes there.
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }
 
 /// Histogram points of `samples_ns` for [`latency_histogram`]: 20 bins per
@@ -108,100 +162,56 @@ pub fn log_bins(samples_ns: &[u64]) -> Vec<(f64, f64)> {
     bins.into_iter().map(|(b, c)| (10f64.powf((b as f64 + 0.5) / 20.0), c as f64 / n)).collect()
 }
 
-fn chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<(f64, f64)>)], log_x: bool) -> String {
-    let pts = series.iter().flat_map(|(_, p)| p.iter()).filter(|(a, b)| a.is_finite() && b.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &(x, y) in pts {
-        x0 = x0.min(x);
-        x1 = x1.max(x);
-        y0 = y0.min(y);
-        y1 = y1.max(y);
-    }
-    let (x0, x1) = if x0 > x1 {
-        (0.0, 1.0)
-    } else if log_x {
-        // Whole decades, so the ticks fall on round numbers.
-        (x0.floor(), x1.ceil().max(x0.floor() + 1.0))
-    } else if x0 == x1 {
-        (x0 - 0.5, x1 + 0.5)
-    } else {
-        (x0, x1)
-    };
-    let (y0, y1) = if y0 > y1 { (0.0, 1.0) } else { nice_range(y0, y1) };
-    let mut svg = String::new();
-    header(&mut svg, title, xlabel, ylabel);
-    ticks(&mut svg, (x0, x1), (y0, y1), true, log_x);
-    let px = |x: f64| L + (x - x0) / (x1 - x0) * (W - L - R);
-    let py = |y: f64| H - B - (y - y0) / (y1 - y0) * (H - T - B);
-    for (k, (name, p)) in series.iter().enumerate() {
-        let c = COLORS[k % COLORS.len()];
-        let mut d = String::new();
-        for &(x, y) in p.iter().filter(|(a, b)| a.is_finite() && b.is_finite()) {
-            let _ = write!(d, "{}{:.1},{:.1}", if d.is_empty() { "M" } else { " L" }, px(x), py(y));
-        }
-        let _ = writeln!(svg, r#"<path d="{d}" fill="none" stroke="{c}" stroke-width="1.5"/>"#);
-        let ly = T + 14.0 + 16.0 * k as f64;
-        // Latency histograms keep their tails on the right: legend there.
-        let lx = if log_x { W - R - 230.0 } else { L + 10.0 };
-        let _ = writeln!(
-            svg,
-            r#"<line x1="{}" y1="{ly}" x2="{}" y2="{ly}" stroke="{c}" stroke-width="2"/><text x="{}" y="{}">{}</text>"#,
-            lx,
-            lx + 20.0,
-            lx + 25.0,
-            ly + 4.0,
-            esc(name)
-        );
-    }
-    svg.push_str("</svg>\n");
-    svg
-}
-
 /// A grouped bar chart: one group per category, one bar per series, values
 /// in [0, `ymax`].
 pub fn bar_chart(title: &str, ylabel: &str, categories: &[String], series: &[(&str, Vec<f64>)], ymax: f64) -> String {
-    let mut svg = String::new();
-    header(&mut svg, title, "", ylabel);
-    ticks(&mut svg, (0.0, 1.0), (0.0, ymax), false, false);
-    let n = categories.len().max(1) as f64;
-    let gw = (W - L - R) / n;
-    let bw = 0.8 * gw / series.len().max(1) as f64;
-    for (g, cat) in categories.iter().enumerate() {
-        let gx = L + g as f64 * gw;
-        let _ = writeln!(
-            svg,
-            r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#,
-            gx + gw / 2.0,
-            H - B + 16.0,
-            esc(cat)
-        );
-        for (k, (_, v)) in series.iter().enumerate() {
-            let val = v.get(g).copied().unwrap_or(0.0).clamp(0.0, ymax);
-            let h = val / ymax * (H - T - B);
-            let _ = writeln!(
-                svg,
-                r#"<rect x="{:.1}" y="{:.1}" width="{bw:.1}" height="{h:.1}" fill="{}"/>"#,
-                gx + 0.1 * gw + k as f64 * bw,
-                H - B - h,
-                COLORS[k % COLORS.len()]
-            );
+    let groups = categories.len().max(1);
+    let bars = series.len().max(1) as f64;
+    svg(|root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(36)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..groups as f64, 0.0..ymax)?;
+        chart
+            .configure_mesh()
+            .y_desc(ylabel)
+            .disable_x_mesh()
+            .x_labels(groups * 2 + 1)
+            .x_label_formatter(&|x| {
+                // Each category's label at its group's centre.
+                let g = (x - 0.5).round();
+                if (x - 0.5 - g).abs() < 1e-6 && g >= 0.0 {
+                    categories.get(g as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_label_formatter(&tick_label)
+            .max_light_lines(0)
+            .draw()?;
+        for (k, (name, values)) in series.iter().enumerate() {
+            let c = color(k);
+            let width = 0.8 / bars;
+            let rects = (0..categories.len()).map(|g| {
+                let v = values.get(g).copied().unwrap_or(0.0).clamp(0.0, ymax);
+                let x = g as f64 + 0.1 + k as f64 * width;
+                Rectangle::new([(x, 0.0), (x + width, v)], c.filled())
+            });
+            chart
+                .draw_series(rects)?
+                .label(*name)
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
         }
-    }
-    for (k, (name, _)) in series.iter().enumerate() {
-        let ly = T + 14.0 + 16.0 * k as f64;
-        let _ = writeln!(
-            svg,
-            r#"<rect x="{}" y="{}" width="14" height="10" fill="{}"/><text x="{}" y="{}">{}</text>"#,
-            W - R - 120.0,
-            ly - 8.0,
-            COLORS[k % COLORS.len()],
-            W - R - 100.0,
-            ly + 2.0,
-            esc(name)
-        );
-    }
-    svg.push_str("</svg>\n");
-    svg
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()?;
+        Ok(())
+    })
 }
 
 #[cfg(test)]
@@ -211,15 +221,17 @@ mod tests {
     #[test]
     fn charts_are_svg() {
         let s = line_chart("t", "x", "y", &[("a", vec![(0.0, 1.0), (1.0, 2.0)]), ("b", vec![])]);
-        assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"));
-        assert!(s.contains("M70.0,"));
+        assert!(s.starts_with("<svg") && s.trim_end().ends_with("</svg>"), "{s}");
+        assert!(s.contains("<polyline") && s.contains("\na\n</text>"), "{s}");
         let b = bar_chart("s", "rate", &["front".into(), "rear".into()], &[("f32", vec![0.5, 1.0])], 1.0);
-        assert!(b.contains("<rect") && b.contains("front"));
+        assert!(b.contains("<rect") && b.contains("\nfront\n</text>") && b.contains("\nrear\n</text>"), "{b}");
         let bins = log_bins(&[1000, 1100, 2000, 1_000_000]);
         assert!((bins.iter().map(|p| p.1).sum::<f64>() - 1.0).abs() < 1e-12);
         assert!(bins[0].0 > 0.95 && bins[0].0 < 1.2 && bins[0].1 == 0.5, "{bins:?}");
         assert!((bins.last().unwrap().0 - 1000.0).abs() < 70.0);
         let h = latency_histogram("h", &[("a", bins)]);
-        assert!(h.contains("latency (us, log scale)") && h.contains("<path"));
+        assert!(h.contains("latency (us, log scale)") && h.contains("<polyline"), "{h}");
+        // Nothing to draw is still a chart.
+        assert!(line_chart("e", "x", "y", &[]).trim_end().ends_with("</svg>"));
     }
 }

@@ -493,3 +493,22 @@ fn every_committed_training_log_reads() {
     }
     assert!(logs >= 5, "found {logs} logs under {}", root.display());
 }
+
+/// Every checkpoint the repository keeps still loads (the README's resume
+/// commands depend on it), those written before the PPO config gained
+/// fields included.
+#[test]
+fn every_committed_checkpoint_loads() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/checkpoints");
+    let mut found = 0;
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let path = entry.unwrap().path().join("checkpoint.bin");
+        if !path.exists() {
+            continue;
+        }
+        let run = scoop_ppo::SavedRun::read(&path).unwrap_or_else(|e| panic!("{e}"));
+        assert!(run.state.iteration > 0, "{}", path.display());
+        found += 1;
+    }
+    assert!(found >= 3, "found {found} checkpoints under {}", root.display());
+}

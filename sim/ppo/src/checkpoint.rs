@@ -64,6 +64,84 @@ struct File {
     env_state: Option<Vec<u8>>,
 }
 
+/// [`PpoConfig`] as version 1 first had it: without `separate_grad_clip`
+/// and `critic_learning_rate` (both off, as those runs trained).
+#[derive(Deserialize)]
+struct LegacyConfig {
+    seed: u64,
+    num_steps_per_env: usize,
+    actor_hidden: Vec<usize>,
+    critic_hidden: Vec<usize>,
+    init_noise_std: f32,
+    gamma: f32,
+    lam: f32,
+    clip_param: f32,
+    value_loss_coef: f32,
+    use_clipped_value_loss: bool,
+    entropy_coef: f32,
+    num_learning_epochs: usize,
+    num_mini_batches: usize,
+    max_grad_norm: f32,
+    learning_rate: f32,
+    schedule: crate::config::Schedule,
+    desired_kl: f32,
+    lr_min: f32,
+    lr_max: f32,
+    normalize_advantage: bool,
+    adam_beta1: f32,
+    adam_beta2: f32,
+    adam_eps: f32,
+    num_threads: usize,
+}
+
+/// A version 1 file with the [`LegacyConfig`].
+#[derive(Deserialize)]
+struct LegacyFile {
+    version: u32,
+    config: LegacyConfig,
+    state: TrainerState,
+    env_state: Option<Vec<u8>>,
+}
+
+impl LegacyFile {
+    fn into_file(self) -> File {
+        let c = self.config;
+        File {
+            version: self.version,
+            config: PpoConfig {
+                seed: c.seed,
+                num_steps_per_env: c.num_steps_per_env,
+                actor_hidden: c.actor_hidden,
+                critic_hidden: c.critic_hidden,
+                init_noise_std: c.init_noise_std,
+                gamma: c.gamma,
+                lam: c.lam,
+                clip_param: c.clip_param,
+                value_loss_coef: c.value_loss_coef,
+                use_clipped_value_loss: c.use_clipped_value_loss,
+                entropy_coef: c.entropy_coef,
+                num_learning_epochs: c.num_learning_epochs,
+                num_mini_batches: c.num_mini_batches,
+                max_grad_norm: c.max_grad_norm,
+                separate_grad_clip: false,
+                critic_learning_rate: None,
+                learning_rate: c.learning_rate,
+                schedule: c.schedule,
+                desired_kl: c.desired_kl,
+                lr_min: c.lr_min,
+                lr_max: c.lr_max,
+                normalize_advantage: c.normalize_advantage,
+                adam_beta1: c.adam_beta1,
+                adam_beta2: c.adam_beta2,
+                adam_eps: c.adam_eps,
+                num_threads: c.num_threads,
+            },
+            state: self.state,
+            env_state: self.env_state,
+        }
+    }
+}
+
 /// Writes a checkpoint: to `path.tmp` in the same directory, flushed to
 /// disk, then renamed over `path`, so a crash leaves either the old file or
 /// the new one, never a torn one.
@@ -104,8 +182,17 @@ pub(crate) fn load(path: &Path) -> Result<(PpoConfig, TrainerState, Option<Vec<u
     if found != VERSION {
         return Err(CheckpointError::Version { path: path.to_owned(), found });
     }
-    let (file, used): (File, usize) = bincode::serde::decode_from_slice(body, bincode::config::standard())
-        .map_err(|e| CheckpointError::Corrupt { path: path.to_owned(), reason: e.to_string() })?;
+    let decoded: Result<(File, usize), _> = bincode::serde::decode_from_slice(body, bincode::config::standard());
+    // Version 1 files written before the config had its gradient-clip and
+    // critic-rate options (2026-12-15) lack those two fields: read them as
+    // the defaults they ran with.
+    let (file, used) = match decoded {
+        Ok(d) => d,
+        Err(e) => match bincode::serde::decode_from_slice::<LegacyFile, _>(body, bincode::config::standard()) {
+            Ok((legacy, used)) => (legacy.into_file(), used),
+            Err(_) => return Err(CheckpointError::Corrupt { path: path.to_owned(), reason: e.to_string() }),
+        },
+    };
     if used != body.len() {
         return Err(CheckpointError::Corrupt {
             path: path.to_owned(),
