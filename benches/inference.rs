@@ -92,34 +92,51 @@ unsafe fn fma_loop_avx512(iters: u64) -> f32 {
     _mm512_reduce_add_ps(s)
 }
 
-/// Read bandwidth (GB/s) over a buffer of `bytes`, read again and again
-/// with 512-bit loads into 8 accumulators: the bound of a warm forward whose
-/// weights do not fit L1.
+/// Read bandwidth (GB/s) over a buffer of `bytes`, read again and again:
+/// the fastest of several read loops (512-bit and 256-bit loads, 4 to 16
+/// accumulators, plain adds or FMAs as the kernels use them), so the bound
+/// is what this CPU's loads allow rather than one loop's shape. A kernel
+/// that still beats it is reported after the table.
 fn read_bandwidth(bytes: usize) -> f64 {
     let buf: Vec<f32> = (0..bytes.next_multiple_of(512) / 4).map(|i| i as f32).collect();
-    let reps = (4_000_000_000 / bytes).max(10);
+    let reps = (2_000_000_000 / bytes).max(10);
+    let measure = |read: &dyn Fn(&[f32]) -> f32| {
+        black_box(read(black_box(&buf)));
+        let t = Instant::now();
+        for _ in 0..reps {
+            black_box(read(black_box(&buf)));
+        }
+        (buf.len() * 4 * reps) as f64 / t.elapsed().as_secs_f64() / 1e9
+    };
+    let mut best = f64::NAN;
     #[cfg(target_arch = "x86_64")]
     {
+        let mut keep = |gbps: f64| best = if best.is_nan() { gbps } else { best.max(gbps) };
         if Isa::Avx512.is_supported() {
-            let t = Instant::now();
-            for _ in 0..reps {
-                // SAFETY: AVX-512F checked above.
-                black_box(unsafe { sum_avx512(black_box(&buf)) });
-            }
-            return (buf.len() * 4 * reps) as f64 / t.elapsed().as_secs_f64() / 1e9;
+            // SAFETY (each closure): AVX-512F checked above.
+            keep(measure(&|b| unsafe { sum_avx512::<4>(b) }));
+            keep(measure(&|b| unsafe { sum_avx512::<8>(b) }));
+            keep(measure(&|b| unsafe { sum_avx512::<16>(b) }));
+            keep(measure(&|b| unsafe { fma_avx512::<8>(b) }));
+        }
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+            // SAFETY (each closure): AVX2 and FMA checked above.
+            keep(measure(&|b| unsafe { sum_avx2::<8>(b) }));
+            keep(measure(&|b| unsafe { sum_avx2::<16>(b) }));
+            keep(measure(&|b| unsafe { fma_avx2::<8>(b) }));
         }
     }
-    f64::NAN
+    best
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn sum_avx512(b: &[f32]) -> f32 {
+unsafe fn sum_avx512<const A: usize>(b: &[f32]) -> f32 {
     use core::arch::x86_64::*;
-    let mut acc = [_mm512_setzero_ps(); 8];
-    for c in b.chunks_exact(128) {
+    let mut acc = [_mm512_setzero_ps(); A];
+    for c in b.chunks_exact(16 * A) {
         for (k, a) in acc.iter_mut().enumerate() {
-            // SAFETY: `c` holds 128 floats, lane group k reads 16 of them.
+            // SAFETY: `c` holds 16 * A floats, lane group k reads 16 of them.
             *a = _mm512_add_ps(*a, unsafe { _mm512_loadu_ps(c.as_ptr().add(16 * k)) });
         }
     }
@@ -128,6 +145,69 @@ unsafe fn sum_avx512(b: &[f32]) -> f32 {
         s = _mm512_add_ps(s, a);
     }
     _mm512_reduce_add_ps(s)
+}
+
+/// The kernels' shape: a weight load feeding an FMA with a broadcast input.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
+unsafe fn fma_avx512<const A: usize>(b: &[f32]) -> f32 {
+    use core::arch::x86_64::*;
+    let mut acc = [_mm512_setzero_ps(); A];
+    let x = _mm512_set1_ps(0.5);
+    for c in b.chunks_exact(16 * A) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            // SAFETY: `c` holds 16 * A floats, lane group k reads 16 of them.
+            *a = _mm512_fmadd_ps(unsafe { _mm512_loadu_ps(c.as_ptr().add(16 * k)) }, x, *a);
+        }
+    }
+    let mut s = _mm512_setzero_ps();
+    for a in acc {
+        s = _mm512_add_ps(s, a);
+    }
+    _mm512_reduce_add_ps(s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn sum_avx2<const A: usize>(b: &[f32]) -> f32 {
+    use core::arch::x86_64::*;
+    let mut acc = [_mm256_setzero_ps(); A];
+    for c in b.chunks_exact(8 * A) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            // SAFETY: `c` holds 8 * A floats, lane group k reads 8 of them.
+            *a = _mm256_add_ps(*a, unsafe { _mm256_loadu_ps(c.as_ptr().add(8 * k)) });
+        }
+    }
+    let mut s = _mm256_setzero_ps();
+    for a in acc {
+        s = _mm256_add_ps(s, a);
+    }
+    let mut lanes = [0.0f32; 8];
+    // SAFETY: `lanes` holds 8 floats.
+    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), s) };
+    lanes.iter().sum()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fma_avx2<const A: usize>(b: &[f32]) -> f32 {
+    use core::arch::x86_64::*;
+    let mut acc = [_mm256_setzero_ps(); A];
+    let x = _mm256_set1_ps(0.5);
+    for c in b.chunks_exact(8 * A) {
+        for (k, a) in acc.iter_mut().enumerate() {
+            // SAFETY: `c` holds 8 * A floats, lane group k reads 8 of them.
+            *a = _mm256_fmadd_ps(unsafe { _mm256_loadu_ps(c.as_ptr().add(8 * k)) }, x, *a);
+        }
+    }
+    let mut s = _mm256_setzero_ps();
+    for a in acc {
+        s = _mm256_add_ps(s, a);
+    }
+    let mut lanes = [0.0f32; 8];
+    // SAFETY: `lanes` holds 8 floats.
+    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), s) };
+    lanes.iter().sum()
 }
 
 /// An untrained model in the file form `precision` loads (bf16 packs an
@@ -285,6 +365,21 @@ fn main() {
             r.warm.p99_ns,
             r.bound_ns,
             r.warm.median_ns / r.bound_ns
+        );
+    }
+    // The check that makes the column mean what it says: none of our
+    // kernels may run faster than the bound (peers have none).
+    let beaten: Vec<String> = rows
+        .iter()
+        .filter(|r| r.warm.median_ns < r.bound_ns)
+        .map(|r| format!("{} ({:.2})", r.case, r.warm.median_ns / r.bound_ns))
+        .collect();
+    if beaten.is_empty() {
+        println!("\nEvery kernel's warm median is at or above its bound (the bound holds on this CPU).");
+    } else {
+        println!(
+            "\nWARNING: faster than the read probe, so the bound does not hold on this CPU: {}",
+            beaten.join(", ")
         );
     }
     let find = |name: &str| rows.iter().chain(&peer_rows).find(|r| r.case.starts_with(name)).map(|r| r.warm.median_ns);
