@@ -25,11 +25,16 @@ pub struct Args {
     /// Bench the robot alone (no objects).
     #[arg(long)]
     pub robot_only: bool,
+    /// Also time this many PPO iterations of approach and of scoop_toss at
+    /// the training defaults (512 worlds x 24 steps), after one warm-up
+    /// iteration each, and print the collection / update split.
+    #[arg(long, default_value_t = 0)]
+    pub train: u64,
 }
 
 /// Runs the subcommand.
 pub fn run(a: Args) {
-    let Args { worlds, steps, noise, threads, robot_only } = a;
+    let Args { worlds, steps, noise, threads, robot_only, train } = a;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build().expect("rayon pool");
     pool.install(|| {
         println!("rayon threads: {}", rayon::current_num_threads());
@@ -65,5 +70,43 @@ pub fn run(a: Args) {
                 1e6 / (policy * DECIMATION as f64) * rayon::current_num_threads().min(n) as f64
             );
         }
+        if train > 0 {
+            println!("\n| task | env steps/s | collect s | update s | collect share | collect steps/s |");
+            println!("|---|---:|---:|---:|---:|---:|");
+            train_row::<scoop_sim::tasks::approach::Approach>("approach", train);
+            train_row::<scoop_sim::tasks::scoop_toss::ScoopToss>("scoop_toss", train);
+        }
     });
+}
+
+/// Median over `iterations` PPO iterations of `T` at the training defaults
+/// (in memory: no files written).
+fn train_row<T: scoop_sim::training::policy_task::PolicyTask>(name: &str, iterations: u64) {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Cmd {
+        #[command(flatten)]
+        train: scoop_sim::training::train::TrainCli,
+    }
+    let cli = Cmd::parse_from(["train", name]).train;
+    let settings = &cli.settings;
+    let env = match scoop_sim::training::policy_task::task_env::<T>(settings) {
+        Ok(env) => env,
+        Err(e) => return println!("| {name} | {e} | | | | |"),
+    };
+    let mut trainer = match scoop_ppo::Trainer::new(env, settings.ppo(rayon::current_num_threads())) {
+        Ok(t) => t,
+        Err(e) => return println!("| {name} | {e} | | | | |"),
+    };
+    trainer.iterate();
+    let steps = (settings.num_envs * settings.steps_per_env) as f64;
+    let mut runs: Vec<(f64, f64)> = (0..iterations)
+        .map(|_| {
+            let s = trainer.iterate();
+            (f64::from(s.collect_s), f64::from(s.update_s))
+        })
+        .collect();
+    runs.sort_by(|a, b| (a.0 + a.1).total_cmp(&(b.0 + b.1)));
+    let (c, u) = runs[runs.len() / 2];
+    println!("| {name} | {:.0} | {c:.3} | {u:.3} | {:.0}% | {:.0} |", steps / (c + u), 100.0 * c / (c + u), steps / c);
 }
