@@ -32,7 +32,7 @@ pub struct Args {
 }
 
 /// Runs the subcommand.
-pub fn run(a: Args) {
+pub fn run(a: Args) -> anyhow::Result<()> {
     let Args {
         controller: ControllerArgs { models, precision, selector },
         objects,
@@ -46,17 +46,14 @@ pub fn run(a: Args) {
     let precision_name = precision.name();
     // Refuse early, with the reason, if the models are not there.
     let cfg = scoop_toss::controller::ControllerConfig::default();
-    if let Err(e) = scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg) {
-        eprintln!("scoop-sim collect: {e}");
-        std::process::exit(1);
-    }
-    let exe = std::env::current_exe().expect("own executable path");
+    scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg)?;
+    let exe = std::env::current_exe().map_err(|e| anyhow::anyhow!("own executable path: {e}"))?;
     let mut controller = std::process::Command::new(exe)
         .args(["controller", "--models", &models, "--precision", precision_name, "--prefix", &prefix])
         .args(["--selector", selector.name()])
         .args(record.iter().flat_map(|r| [std::ffi::OsStr::new("--record"), r.as_os_str()]))
         .spawn()
-        .expect("start the controller process");
+        .map_err(|e| anyhow::anyhow!("starting the controller process: {e}"))?;
     println!("controller process {} paired with the simulator on {prefix}/robot/*", controller.id());
     let serve = scoop_sim::serve::ServeConfig {
         prefix: prefix.clone(),
@@ -76,20 +73,14 @@ pub fn run(a: Args) {
     // SAFETY: kill(2) on our own child process.
     unsafe { libc::kill(controller.id() as i32, libc::SIGTERM) };
     let _ = controller.wait();
-    match result {
-        Ok(reports) => {
-            let n = reports.len().max(1) as f32;
-            let loaded: u32 = reports.iter().map(|r| r.loaded).sum();
-            let secs: f32 = reports.iter().map(|r| r.seconds).sum();
-            println!(
-                "mean loaded objects {:.2} per episode, time per object {}",
-                loaded as f32 / n,
-                if loaded > 0 { format!("{:.1} s", secs / loaded as f32) } else { "-".into() }
-            );
-        }
-        Err(e) => {
-            eprintln!("scoop-sim collect: {e}");
-            std::process::exit(1);
-        }
-    }
+    let reports = result?;
+    let n = reports.len().max(1) as f32;
+    let loaded: u32 = reports.iter().map(|r| r.loaded).sum();
+    let secs: f32 = reports.iter().map(|r| r.seconds).sum();
+    println!(
+        "mean loaded objects {:.2} per episode, time per object {}",
+        loaded as f32 / n,
+        if loaded > 0 { format!("{:.1} s", secs / loaded as f32) } else { "-".into() }
+    );
+    Ok(())
 }

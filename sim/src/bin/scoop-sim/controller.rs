@@ -19,18 +19,11 @@ pub struct Args {
 }
 
 /// Runs the subcommand.
-pub fn run(a: Args) {
+pub fn run(a: Args) -> anyhow::Result<()> {
     let Args { controller: ControllerArgs { models, precision, selector }, prefix, record } = a;
     use scoop_toss::controller::realtime::{LoopConfig, Sync, Wake};
     let cfg = scoop_toss::controller::ControllerConfig { selector, ..Default::default() };
-    let (mut controller, hashes, _) = match scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg)
-    {
-        Ok(c) => c,
-        Err(e) => {
-            eprintln!("scoop-sim controller: {e}");
-            std::process::exit(1);
-        }
-    };
+    let (mut controller, hashes, _) = scoop_toss::controller::load(std::path::Path::new(&models), precision, cfg)?;
     let lc = LoopConfig {
         names: scoop_toss::messages::ServiceNames::new(&prefix),
         node_name: "scoop-sim-controller".into(),
@@ -45,8 +38,6 @@ pub fn run(a: Args) {
         print_every: 0,
         on_tick: None,
     };
-    if let Err(e) = scoop_toss::controller::realtime::run(&mut controller, &lc) {
-        eprintln!("scoop-sim controller: {e}");
-        std::process::exit(1);
-    }
+    scoop_toss::controller::realtime::run(&mut controller, &lc)?;
+    Ok(())
 }

@@ -62,26 +62,61 @@ enum Cmd {
     Eval(scoop_sim::evaluation::EvalCli),
 }
 
-fn exit_on_error(what: &str, r: Result<(), impl std::fmt::Display>) {
-    if let Err(e) = r {
-        eprintln!("scoop-sim {what}: {e}");
-        std::process::exit(1);
+impl Cmd {
+    /// The subcommand's name, for error lines.
+    fn name(&self) -> &'static str {
+        match self {
+            Cmd::Stand(_) => "stand",
+            Cmd::Bench(_) => "bench",
+            Cmd::Render(_) => "render",
+            Cmd::Sweep => "sweep",
+            Cmd::Collect(_) => "collect",
+            Cmd::Serve(_) => "serve",
+            Cmd::Controller(_) => "controller",
+            Cmd::Mcap(_) => "mcap",
+            Cmd::Urdf(_) => "urdf",
+            Cmd::Train(_) => "train",
+            Cmd::Export(_) => "export",
+            Cmd::Eval(_) => "eval",
+        }
     }
 }
 
-fn main() {
-    match Cli::parse().cmd {
-        Cmd::Stand(a) => stand::run(a),
-        Cmd::Bench(a) => bench::run(a),
+fn main() -> std::process::ExitCode {
+    let cmd = Cli::parse().cmd;
+    let name = cmd.name();
+    let result: anyhow::Result<()> = match cmd {
+        Cmd::Stand(a) => {
+            stand::run(a);
+            Ok(())
+        }
+        Cmd::Bench(a) => {
+            bench::run(a);
+            Ok(())
+        }
         Cmd::Render(a) => render::run(a),
-        Cmd::Sweep => sweep::run(),
+        Cmd::Sweep => {
+            sweep::run();
+            Ok(())
+        }
         Cmd::Collect(a) => collect::run(a),
         Cmd::Serve(a) => serve::run(a),
         Cmd::Controller(a) => controller::run(a),
         Cmd::Mcap(a) => mcap::run(a),
-        Cmd::Urdf(a) => urdf::run(a),
-        Cmd::Train(a) => exit_on_error("train", scoop_sim::training::train::run_train(&a)),
-        Cmd::Export(a) => exit_on_error("export", scoop_sim::training::train::run_export(&a)),
-        Cmd::Eval(a) => exit_on_error("eval", scoop_sim::evaluation::run_eval(&a)),
+        Cmd::Urdf(a) => {
+            urdf::run(a);
+            Ok(())
+        }
+        Cmd::Train(a) => scoop_sim::training::train::run_train(&a).map_err(Into::into),
+        Cmd::Export(a) => scoop_sim::training::train::run_export(&a).map_err(Into::into),
+        Cmd::Eval(a) => scoop_sim::evaluation::run_eval(&a).map_err(Into::into),
+    };
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // The errors name their causes themselves (`{:#}` would repeat them).
+            eprintln!("scoop-sim {name}: {e}");
+            std::process::ExitCode::FAILURE
+        }
     }
 }

@@ -11,19 +11,15 @@ pub struct Args {
 }
 
 /// Runs the subcommand.
-pub fn run(a: Args) {
+pub fn run(a: Args) -> anyhow::Result<()> {
     let Args { recording, out } = a;
-    match scoop_sim::mcap_export::export(&recording, &out) {
-        Ok(x) => println!(
-            "wrote {} ({} ticks, {} messages on {:?})",
-            out.display(),
-            x.ticks,
-            x.messages,
-            scoop_sim::mcap_export::TOPICS
-        ),
-        Err(e) => {
-            eprintln!("scoop-sim mcap: {e}");
-            std::process::exit(1);
-        }
-    }
+    let x = scoop_sim::mcap_export::export(&recording, &out)?;
+    println!(
+        "wrote {} ({} ticks, {} messages on {:?})",
+        out.display(),
+        x.ticks,
+        x.messages,
+        scoop_sim::mcap_export::TOPICS
+    );
+    Ok(())
 }

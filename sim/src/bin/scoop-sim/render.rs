@@ -34,11 +34,10 @@ pub struct Args {
 }
 
 /// Runs the subcommand.
-pub fn run(a: Args) {
+pub fn run(a: Args) -> anyhow::Result<()> {
     let Args { out, object, seconds, script, policy, angle, in_scoop } = a;
     let Some(kind) = ObjectKind::from_name(&object) else {
-        eprintln!("scoop-sim render: unknown object {object:?}");
-        std::process::exit(2);
+        anyhow::bail!("unknown object {object:?}");
     };
     let steps = (seconds / scoop_toss::robot::CONTROL_DT) as usize;
     let (w, rec) = match &policy {
@@ -53,11 +52,14 @@ pub fn run(a: Args) {
             (w, rec)
         }
         Some(path) => {
-            let model = scoop_toss::model::Model::load(path).unwrap_or_else(|e| {
-                eprintln!("scoop-sim render: {}: {e}", path.display());
-                std::process::exit(1);
-            });
+            let model = scoop_toss::model::Model::load(path)?;
             let role = model.meta.role;
+            if role == scoop_toss::model::Role::Meta {
+                anyhow::bail!(
+                    "{}: a meta-policy picks experts; render runs an expert (approach or scoop_toss)",
+                    path.display()
+                );
+            }
             let mut cfg = match role {
                 scoop_toss::model::Role::Approach => {
                     let a = angle.to_radians();
@@ -71,10 +73,8 @@ pub fn run(a: Args) {
             };
             cfg.episode.load_time_limit = seconds;
             cfg.episode.timeout = seconds;
-            let mut net = scoop_toss::policy::PolicyNetwork::new(&model, role).unwrap_or_else(|e| {
-                eprintln!("scoop-sim render: {}: {e}", path.display());
-                std::process::exit(1);
-            });
+            let mut net = scoop_toss::policy::PolicyNetwork::new(&model, role)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
             let mut w = World::new(cfg, 1);
             let mut info = w.reset(1);
             let mut rec = Recorder::new(&w);
@@ -90,11 +90,12 @@ pub fn run(a: Args) {
             (w, rec)
         }
     };
-    rec.write_gif(&out, &RenderOptions::default()).expect("writing the GIF");
+    rec.write_gif(&out, &RenderOptions::default()).map_err(|e| anyhow::anyhow!("writing {out}: {e}"))?;
     println!(
         "wrote {out} ({} frames), toss height {:.3} m, metrics {:?}",
         rec.len(),
         w.metrics().toss_height,
         w.metrics()
     );
+    Ok(())
 }

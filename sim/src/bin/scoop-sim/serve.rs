@@ -27,7 +27,7 @@ pub struct Args {
 }
 
 /// Runs the subcommand.
-pub fn run(a: Args) {
+pub fn run(a: Args) -> anyhow::Result<()> {
     let Args { prefix, objects, episodes, seed, realtime, give_up_after } = a;
     let serve = scoop_sim::serve::ServeConfig {
         prefix,
@@ -39,8 +39,6 @@ pub fn run(a: Args) {
         verbose: true,
         gif: None,
     };
-    if let Err(e) = scoop_sim::serve::serve(&serve, print_load, print_episode) {
-        eprintln!("scoop-sim serve: {e}");
-        std::process::exit(1);
-    }
+    scoop_sim::serve::serve(&serve, print_load, print_episode)?;
+    Ok(())
 }
