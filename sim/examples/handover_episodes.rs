@@ -100,6 +100,17 @@ struct Args {
     /// over DEG degrees, for at most TICKS ticks, before approach runs.
     #[arg(long, value_names = ["DEG", "TICKS"], num_args = 2)]
     settle: Option<Vec<f32>>,
+    /// When approach has run TICKS ticks in a row with the target within
+    /// 0.3 m of the ready point (close in, not handing over), the target is
+    /// deferred for SECONDS: the robot goes for the next nearest cube and
+    /// comes back to this one later.
+    #[arg(long, value_names = ["TICKS", "SECONDS"], num_args = 2)]
+    unstick: Option<Vec<f32>>,
+    /// When approach has run TICKS ticks in a row with the target within
+    /// RADIUS m of the ready point without handing over, scoop_toss takes
+    /// its turn anyway (130 ticks).
+    #[arg(long, value_names = ["TICKS", "RADIUS"], num_args = 2)]
+    stuck_scoop: Option<Vec<f32>>,
 }
 
 /// One episode: its events, objects loaded, hand-overs, hand-backs (the
@@ -294,9 +305,37 @@ fn main() {
             // During a scoop_toss turn: whether the target sat in the scoop
             // at some tick, and the highest it rose (m above its rest).
             let (mut scooped, mut peak, mut turn_target) = (false, 0f32, None);
+            let mut close_ticks = 0u32;
+            let (mut stuck_ticks, mut forced_left) = (0u32, 0u32);
             while info.done.is_none() {
-                let mut step = policy.step(&info.observation, selection);
+                let mut step = if forced_left > 0 {
+                    forced_left -= 1;
+                    policy.step(&info.observation, Selection::Forced(Expert::ScoopToss))
+                } else {
+                    policy.step(&info.observation, selection)
+                };
+                if let Some(sc) = &a.stuck_scoop {
+                    let (dd, _, _) = scoop_toss::handover::measure(&info.observation);
+                    stuck_ticks = if step.expert == Expert::Approach && dd < sc[1] { stuck_ticks + 1 } else { 0 };
+                    if stuck_ticks as f32 > sc[0] {
+                        stuck_ticks = 0;
+                        forced_left = 129;
+                        policy.reset_handover();
+                        step = policy.step(&info.observation, Selection::Forced(Expert::ScoopToss));
+                    }
+                }
                 let (d, _, _) = scoop_toss::handover::measure(&info.observation);
+                if let Some(u) = &a.unstick {
+                    close_ticks = if step.expert == Expert::Approach && d < 0.3 { close_ticks + 1 } else { 0 };
+                    if close_ticks as f32 > u[0]
+                        && let Some(t) = info.target
+                    {
+                        w.defer_target(t, (u[1] / CONTROL_DT) as u32);
+                        policy.reset_handover();
+                        close_ticks = 0;
+                        story.push_str(&format!(" {:.1}s deferred the target;", k as f32 * CONTROL_DT));
+                    }
+                }
                 last_d = d;
                 let g = &info.observation.0[scoop_toss::observation::GRAVITY];
                 tilts.push_back(scoop_sim::physics::metrics::tilt([g[0], g[1], g[2]]).to_degrees());

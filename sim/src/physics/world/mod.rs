@@ -128,6 +128,9 @@ struct Episode {
     torques: [f32; NUM_JOINTS],
     metrics: EpisodeMetrics,
     collected: Vec<bool>,
+    /// Per object: the step before which it is not the target (0: never
+    /// deferred). See [`World::defer_target`].
+    deferred_until: Vec<u32>,
     loaded_since: Option<f32>,
     /// Steps in a row the trunk has been tilted over `DOWN_TILT`.
     tilted_steps: u32,
@@ -269,6 +272,7 @@ impl World {
         e.tilted_steps = 0;
         e.done = None;
         e.collected.iter_mut().for_each(|c| *c = false);
+        e.deferred_until.iter_mut().for_each(|d| *d = 0);
         e.start = StartKind::Ground;
         self.core.start_metrics();
     }
@@ -327,6 +331,7 @@ impl World {
             torques: [0.0; NUM_JOINTS],
             metrics: EpisodeMetrics::default(),
             collected: vec![false; n],
+            deferred_until: vec![0; n],
             loaded_since: None,
             tilted_steps: 0,
             done: None,
@@ -648,6 +653,16 @@ impl World {
         self.core.target()
     }
 
+    /// Makes object `i` not the target for the next `steps` policy steps
+    /// (the nearest other uncollected object is, while one is left): a
+    /// target the robot keeps circling without reaching its hand-over point
+    /// is tried again later, from wherever the robot then comes.
+    pub fn defer_target(&mut self, i: usize, steps: u32) {
+        if let Some(d) = self.core.episode.deferred_until.get_mut(i) {
+            *d = self.core.episode.steps.saturating_add(steps);
+        }
+    }
+
     /// Episode metrics so far.
     pub fn metrics(&self) -> EpisodeMetrics {
         self.core.episode.metrics
@@ -744,11 +759,18 @@ impl Core {
 
     fn target(&self) -> Option<usize> {
         let base = self.trunk().translation;
-        (0..self.handles.objects.len()).filter(|&i| !self.episode.collected[i]).min_by(|&a, &b| {
-            let da = (v3(self.object_pos(a)) - base).length_squared();
-            let db = (v3(self.object_pos(b)) - base).length_squared();
-            da.total_cmp(&db)
-        })
+        let nearest = |deferred_too: bool| {
+            (0..self.handles.objects.len())
+                .filter(|&i| !self.episode.collected[i])
+                .filter(|&i| deferred_too || self.episode.deferred_until[i] <= self.episode.steps)
+                .min_by(|&a, &b| {
+                    let da = (v3(self.object_pos(a)) - base).length_squared();
+                    let db = (v3(self.object_pos(b)) - base).length_squared();
+                    da.total_cmp(&db)
+                })
+        };
+        // Deferred objects are targets again when nothing else is left.
+        nearest(false).or_else(|| nearest(true))
     }
 
     /// Velocity of the trunk origin (where the IMU is taken to sit).
