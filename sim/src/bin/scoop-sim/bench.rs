@@ -25,6 +25,9 @@ pub struct Args {
     /// Bench the robot alone (no objects).
     #[arg(long)]
     pub robot_only: bool,
+    /// Solver iterations per physics step (default: the model's, 4).
+    #[arg(long)]
+    pub solver_iterations: Option<usize>,
     /// Also time this many PPO iterations of approach and of scoop_toss at
     /// the training defaults (512 worlds x 24 steps), after one warm-up
     /// iteration each, and print the collection / update split.
@@ -34,7 +37,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(a: Args) {
-    let Args { worlds, steps, noise, threads, robot_only, train } = a;
+    let Args { worlds, steps, noise, threads, robot_only, solver_iterations, train } = a;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build().expect("rayon pool");
     pool.install(|| {
         println!("rayon threads: {}", rayon::current_num_threads());
@@ -45,7 +48,10 @@ pub fn run(a: Args) {
         }
         println!("reset (rebuild of the full scene): {:.1} us", t0.elapsed().as_secs_f64() * 1e6 / 200.0);
         for n in worlds {
-            let cfg = if robot_only { SceneConfig::robot_only() } else { SceneConfig::default() };
+            let mut cfg = if robot_only { SceneConfig::robot_only() } else { SceneConfig::default() };
+            if let Some(n) = solver_iterations {
+                cfg.solver_iterations = n;
+            }
             let mut env = VecEnv::new(cfg, n, 1);
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
             let mut actions = vec![[0.0f32; NUM_JOINTS]; n];
