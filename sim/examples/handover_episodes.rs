@@ -80,6 +80,9 @@ struct Args {
     /// Rapier solver iterations of the scene (default the simulator's).
     #[arg(long)]
     solver_iterations: Option<usize>,
+    /// Warm-start the joint constraints (`SceneConfig::warmstart_joints`).
+    #[arg(long)]
+    warmstart_joints: bool,
     /// Print every tick a joint reads past its limit by more than the
     /// controller's margin (`controller::Q_MARGIN`, where it faults).
     #[arg(long)]
@@ -210,7 +213,7 @@ fn main() {
             use scoop_toss::controller::TickInput;
             use scoop_toss::messages::TeleopMsg;
             let seed = a.seed + e;
-            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations), seed);
+            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations, a.warmstart_joints), seed);
             let mut seq = 0;
             let (mut k, mut last) = (0u64, None);
             let mut last_q = scoop_toss::robot::DEFAULT_POSE;
@@ -261,7 +264,7 @@ fn main() {
             return;
         }
         let r = scoop_sim::serve::in_process(
-            &scene(a.objects, a.down_limit, a.solver_iterations),
+            &scene(a.objects, a.down_limit, a.solver_iterations, a.warmstart_joints),
             a.seed,
             a.episodes as u32,
             &mut c,
@@ -286,7 +289,7 @@ fn main() {
         .map(|e| {
             let seed = a.seed + e;
             let mut policy = policy.clone();
-            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations), seed);
+            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations, a.warmstart_joints), seed);
             let mut info = w.reset(seed);
             for _ in 0..a.stand_first {
                 info = w.step(&[0.0; NUM_JOINTS]);
@@ -518,8 +521,14 @@ fn print_report(r: &scoop_sim::serve::EpisodeReport) {
 }
 
 /// The main job's scene, with the down limit asked.
-fn scene(objects: usize, down_limit: Option<f32>, solver_iterations: Option<usize>) -> scoop_sim::SceneConfig {
+fn scene(
+    objects: usize,
+    down_limit: Option<f32>,
+    solver_iterations: Option<usize>,
+    warmstart_joints: bool,
+) -> scoop_sim::SceneConfig {
     let mut s = scoop_sim::physics::config::collect_scene(objects);
+    s.warmstart_joints = warmstart_joints;
     if let Some(i) = solver_iterations {
         s.solver_iterations = i;
     }

@@ -60,6 +60,15 @@ pub struct SceneConfig {
     pub episode: EpisodeConfig,
     /// Solver iterations per physics step.
     pub solver_iterations: usize,
+    /// Warm-start the joint constraints from the last step's impulses
+    /// (rapier's `warmstart_joints`; default off, as rapier's and as every
+    /// shipped model was trained). Measured, not adopted: it costs 2-4% per
+    /// step (`bench --noise 2 --worlds 64 --solver-iterations 4
+    /// [--warmstart-joints]`), and the main job's 48 int8 episodes
+    /// (`handover_episodes --int8 --episodes 48 --solver-iterations N
+    /// [--warmstart-joints]`) load 234 against 286 at 8 iterations, 273
+    /// against 305 at 4, 73 against 82 at 2.
+    pub warmstart_joints: bool,
     /// Armature-like inertia per leg link, kg m^2.
     pub armature: f32,
     /// Initial trunk height, m (the robot drops and settles near 0.28 m,
@@ -107,6 +116,7 @@ impl Default for SceneConfig {
             placement: Placement::ScoopFront { radius: 0.0 },
             episode: EpisodeConfig::default(),
             solver_iterations: crate::physics::model::SOLVER_ITERATIONS,
+            warmstart_joints: false,
             armature: crate::physics::model::LINK_ARMATURE,
             start_height: 0.33,
             in_scoop_fraction: 0.0,

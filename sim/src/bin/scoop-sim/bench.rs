@@ -28,6 +28,9 @@ pub struct Args {
     /// Solver iterations per physics step (default: the model's, 4).
     #[arg(long)]
     pub solver_iterations: Option<usize>,
+    /// Warm-start the joint constraints (`SceneConfig::warmstart_joints`).
+    #[arg(long)]
+    pub warmstart_joints: bool,
     /// Also time this many PPO iterations of approach and of scoop_toss at
     /// the training defaults (512 worlds x 24 steps), after one warm-up
     /// iteration each, and print the collection / update split.
@@ -37,7 +40,7 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(a: Args) {
-    let Args { worlds, steps, noise, threads, robot_only, solver_iterations, train } = a;
+    let Args { worlds, steps, noise, threads, robot_only, solver_iterations, warmstart_joints, train } = a;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads.unwrap_or(0)).build().expect("rayon pool");
     pool.install(|| {
         println!("rayon threads: {}", rayon::current_num_threads());
@@ -52,6 +55,7 @@ pub fn run(a: Args) {
             if let Some(n) = solver_iterations {
                 cfg.solver_iterations = n;
             }
+            cfg.warmstart_joints = warmstart_joints;
             let mut env = VecEnv::new(cfg, n, 1);
             let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
             let mut actions = vec![[0.0f32; NUM_JOINTS]; n];

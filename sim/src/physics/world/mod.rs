@@ -339,7 +339,13 @@ impl World {
         };
         let mut core = Core { physics, handles, episode };
         core.start_metrics();
-        (core, build::integration_parameters(config.solver_iterations))
+        (
+            core,
+            IntegrationParameters {
+                warmstart_joints: config.warmstart_joints,
+                ..build::integration_parameters(config.solver_iterations)
+            },
+        )
     }
 
     /// One policy step: `action` -> joint targets (contract mapping), then
