@@ -117,7 +117,10 @@ fn read_bandwidth(bytes: usize) -> f64 {
             keep(measure(&|b| unsafe { sum_avx512::<4>(b) }));
             keep(measure(&|b| unsafe { sum_avx512::<8>(b) }));
             keep(measure(&|b| unsafe { sum_avx512::<16>(b) }));
-            keep(measure(&|b| unsafe { fma_avx512::<8>(b) }));
+            if is_x86_feature_detected!("fma") {
+                // SAFETY: AVX-512F and FMA checked above.
+                keep(measure(&|b| unsafe { fma_avx512::<8>(b) }));
+            }
         }
         if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
             // SAFETY (each closure): AVX2 and FMA checked above.
@@ -374,7 +377,9 @@ fn main() {
         .filter(|r| r.warm.median_ns < r.bound_ns)
         .map(|r| format!("{} ({:.2})", r.case, r.warm.median_ns / r.bound_ns))
         .collect();
-    if beaten.is_empty() {
+    if rows.iter().all(|r| r.bound_ns.is_nan()) {
+        println!("\nNo read loop runs on this CPU (no AVX2 or AVX-512), so there is no bound to check.");
+    } else if beaten.is_empty() {
         println!("\nEvery kernel's warm median is at or above its bound (the bound holds on this CPU).");
     } else {
         println!(

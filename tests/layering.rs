@@ -4,7 +4,11 @@
 //! it is an edge to the file that defines what the path names (a path that
 //! stops at a directory's `mod.rs` goes on to the child file that defines the
 //! named item). Test modules (`#[cfg(test)]`) and comments are left out: a
-//! test may use anything, a doc link is not a dependency. A circle means two
+//! test may use anything, a doc link is not a dependency. A directory's
+//! `mod.rs` and its own child files are one unit: the `mod.rs` declares,
+//! re-exports and composes its children (`physics/world/mod.rs` holds the
+//! `StartStates` of `world/starts.rs`), so its paths into them are not
+//! counted; a child's paths to its parent are. A circle means two
 //! files cannot be read, tested or moved apart, which is what the simulator's
 //! layout by concept is for.
 
@@ -101,9 +105,7 @@ fn expand(text: &[u8], mut at: usize, prefix: Vec<String>, out: &mut Vec<Vec<Str
             at += 1;
             loop {
                 at = expand(text, at, path.clone(), out);
-                while at < text.len() && text[at].is_ascii_whitespace() {
-                    at += 1;
-                }
+                at = skip_rename(text, at);
                 match text.get(at) {
                     Some(b',') => at += 1,
                     Some(b'}') => return at + 1,
@@ -133,6 +135,25 @@ fn expand(text: &[u8], mut at: usize, prefix: Vec<String>, out: &mut Vec<Vec<Str
             return at;
         }
     }
+}
+
+/// Past whitespace and an `as name` rename after a use-tree item.
+fn skip_rename(text: &[u8], mut at: usize) -> usize {
+    let skip_space = |at: &mut usize| {
+        while *at < text.len() && text[*at].is_ascii_whitespace() {
+            *at += 1;
+        }
+    };
+    skip_space(&mut at);
+    if text[at..].starts_with(b"as") && text.get(at + 2).is_some_and(|b| b.is_ascii_whitespace()) {
+        at += 2;
+        skip_space(&mut at);
+        while at < text.len() && is_ident_byte(text[at]) {
+            at += 1;
+        }
+        skip_space(&mut at);
+    }
+    at
 }
 
 /// Every path in `text` that starts with `crate::`, `super::` or `self::`,
@@ -243,8 +264,8 @@ fn edges(src: &CrateSource) -> BTreeMap<String, BTreeSet<String>> {
         let mut to = BTreeSet::new();
         for path in paths_in(module, text) {
             if let Some(target) = resolve(src, &defs, &path) {
-                // A directory module declares and re-exports its children;
-                // that is ownership, not a dependency.
+                // A directory module declares, re-exports and composes its
+                // children: one unit with them, not a dependency.
                 let child_of_here = module.is_empty() || target.starts_with(&format!("{module}::"));
                 if target != *module && !(is_dir && child_of_here) {
                     to.insert(target);
@@ -386,11 +407,12 @@ fn the_checker_finds_a_circle_and_resolves_reexports() {
         ("", "pub mod a;\npub mod b;\n"),
         ("a", "mod inner;\npub use inner::Thing;\nuse crate::b::other;\n"),
         ("a::inner", "pub struct Thing;\n"),
-        ("b", "pub fn other() {}\nuse crate::{a::Thing, b::other as _};\n"),
+        ("b", "pub fn other() {}\nuse crate::{b::other as _, a::Thing};\n"),
     ];
     let src = CrateSource { files: files.iter().map(|(m, t)| (m.to_string(), code_only(t))).collect() };
     let graph = edges(&src);
-    // `crate::a::Thing` is defined in a::inner, so b depends on a::inner, not a.
+    // `crate::a::Thing` is defined in a::inner, so b depends on a::inner, not
+    // a (and a rename before it in the group does not hide it).
     assert!(graph["b"].contains("a::inner"), "{graph:?}");
     assert!(graph["a"].contains("b"), "{graph:?}");
     assert!(circles(&graph).is_empty(), "{graph:?}");

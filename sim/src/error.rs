@@ -18,7 +18,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// A model file that is missing, malformed or does not fit its use.
-    #[error("{context}: {source}")]
+    #[error("{}{source}", if context.is_empty() { String::new() } else { format!("{context}: ") })]
     Model {
         /// Which model (its file, or its part in the run).
         context: String,
@@ -85,6 +85,21 @@ impl Error {
         move |source| Error::Model { context, source }
     }
 
+    /// For `map_err`: an error of the model file at `path`, said of
+    /// `label` (a part in the run, or empty). The file is named once: a
+    /// read error already names it.
+    pub fn model_file(label: &str, path: impl AsRef<Path>) -> impl FnOnce(ModelError) -> Error {
+        let (label, path) = (label.to_string(), path.as_ref().display().to_string());
+        move |source| {
+            let context = match (&source, label.is_empty()) {
+                (ModelError::Io { .. }, _) => label,
+                (_, true) => path,
+                (_, false) => format!("{label} {path}"),
+            };
+            Error::Model { context, source }
+        }
+    }
+
     /// For `map_err`: a JSON error in `path`.
     pub fn json(path: impl AsRef<Path>) -> impl FnOnce(serde_json::Error) -> Error {
         let path = path.as_ref().to_path_buf();
@@ -116,6 +131,19 @@ mod tests {
             .unwrap_err();
         assert!(e.to_string().starts_with("walk model: "), "{e}");
         assert!(matches!(e, Error::Model { .. }));
+        // A model file's path appears once, whether or not the read names it.
+        let e = scoop_toss::model::Model::load("/nonexistent/m.safetensors")
+            .map_err(Error::model_file("", "/nonexistent/m.safetensors"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e.matches("/nonexistent/m.safetensors").count(), 1, "{e}");
+        let e = scoop_toss::model::Model::load("/nonexistent/m.safetensors")
+            .map_err(Error::model_file("STI source", "/nonexistent/m.safetensors"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("STI source: /nonexistent/m.safetensors: "), "{e}");
+        let bad = Error::model_file("walk", "w.safetensors")(ModelError::MissingMetadata("role")).to_string();
+        assert!(bad.starts_with("walk w.safetensors: "), "{bad}");
         let e = serde_json::from_str::<u32>("x").map_err(Error::json("run.json")).unwrap_err();
         assert!(e.to_string().starts_with("run.json: "), "{e}");
         assert_eq!(Error::options("--x: no").to_string(), "--x: no");

@@ -53,7 +53,7 @@ pub fn load_network(
     precision: scoop_toss::policy::Precision,
 ) -> crate::Result<scoop_toss::policy::PolicyNetwork> {
     let path = path.as_ref();
-    let model = scoop_toss::model::Model::load(path).map_err(crate::Error::model(path.display()))?;
+    let model = scoop_toss::model::Model::load(path).map_err(crate::Error::model_file("", path))?;
     scoop_toss::policy::PolicyNetwork::with_precision(&model, role, precision)
         .map_err(crate::Error::model(path.display()))
 }

@@ -512,3 +512,44 @@ fn every_committed_checkpoint_loads() {
     }
     assert!(found >= 3, "found {found} checkpoints under {}", root.display());
 }
+
+/// Checkpoints are written as version 2; a version-1 file of the same
+/// layout still loads (those written 2026-12-15 to 2026-12-20), another
+/// version is refused by name.
+#[test]
+fn checkpoint_versions_one_and_two_load_others_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let p = RunPaths { dir: tmp.path().join("ckpt"), models: tmp.path().join("out") };
+    train::<Approach>(&tiny(), &p, &drive(1, false)).unwrap();
+    let bytes = std::fs::read(p.checkpoint()).unwrap();
+    let at = scoop_ppo::checkpoint::MAGIC.len();
+    assert_eq!(bytes[at], 2, "the version follows the magic");
+    let with_version = |v: u8| {
+        let mut b = bytes.clone();
+        b[at] = v;
+        let f = tmp.path().join(format!("v{v}.bin"));
+        std::fs::write(&f, b).unwrap();
+        scoop_ppo::SavedRun::read(&f)
+    };
+    assert_eq!(with_version(1).unwrap().state, scoop_ppo::SavedRun::read(p.checkpoint()).unwrap().state);
+    let Err(err) = with_version(3) else { panic!("version 3 is refused") };
+    let err = err.to_string();
+    assert!(err.contains("version 3"), "{err}");
+}
+
+/// A deferred target is not the target while another object is left, and
+/// is again once its time is up.
+#[test]
+fn a_deferred_target_gives_way_to_the_next_nearest() {
+    let mut w = scoop_sim::World::new(scoop_sim::physics::config::collect_scene(3), 4);
+    let first = w.target().expect("a target");
+    w.defer_target(first, 5);
+    let still = [0.0f32; scoop_toss::robot::NUM_JOINTS];
+    w.step(&still);
+    let other = w.target().expect("another target");
+    assert_ne!(other, first);
+    for _ in 0..5 {
+        w.step(&still);
+    }
+    assert_eq!(w.target(), Some(first), "back once the deferral is over");
+}

@@ -17,8 +17,8 @@ use crate::state::TrainerState;
 
 /// First bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"SCOOPPPO";
-/// Format version this build reads and writes.
-pub const VERSION: u32 = 1;
+/// Format version this build writes (it also reads version 1, see [`load`]).
+pub const VERSION: u32 = 2;
 
 /// Why a checkpoint could not be written or read.
 #[derive(Debug, thiserror::Error)]
@@ -35,7 +35,7 @@ pub enum CheckpointError {
     #[error("{0}: not a scoop-ppo checkpoint")]
     NotACheckpoint(PathBuf),
     /// A checkpoint of another format version.
-    #[error("{path}: checkpoint format version {found}, this build reads {VERSION}")]
+    #[error("{path}: checkpoint format version {found}, this build reads 1 and {VERSION}")]
     Version {
         /// The file.
         path: PathBuf,
@@ -179,25 +179,30 @@ pub(crate) fn load(path: &Path) -> Result<(PpoConfig, TrainerState, Option<Vec<u
     // another version gets a clear error rather than a decode failure.
     let (found, _): (u32, usize) = bincode::serde::decode_from_slice(body, bincode::config::standard())
         .map_err(|e| CheckpointError::Corrupt { path: path.to_owned(), reason: e.to_string() })?;
-    if found != VERSION {
+    if found != VERSION && found != 1 {
         return Err(CheckpointError::Version { path: path.to_owned(), found });
     }
-    let decoded: Result<(File, usize), _> = bincode::serde::decode_from_slice(body, bincode::config::standard());
-    // Version 1 files written before the config had its gradient-clip and
-    // critic-rate options (2026-12-15) lack those two fields: read them as
-    // the defaults they ran with.
-    let (file, used) = match decoded {
-        Ok(d) => d,
-        Err(e) => match bincode::serde::decode_from_slice::<LegacyFile, _>(body, bincode::config::standard()) {
-            Ok((legacy, used)) => (legacy.into_file(), used),
-            Err(_) => return Err(CheckpointError::Corrupt { path: path.to_owned(), reason: e.to_string() }),
-        },
+    let corrupt = |reason: String| CheckpointError::Corrupt { path: path.to_owned(), reason };
+    let whole = |used: usize| used == body.len();
+    let current = bincode::serde::decode_from_slice::<File, _>(body, bincode::config::standard());
+    let file = match current {
+        Ok((file, used)) if whole(used) => file,
+        // Version 1 files written before the config had its gradient-clip
+        // and critic-rate options (2026-12-15) lack those two fields: read
+        // them as the defaults they ran with. Version 2 has them always.
+        other if found == 1 => {
+            match bincode::serde::decode_from_slice::<LegacyFile, _>(body, bincode::config::standard()) {
+                Ok((legacy, used)) if whole(used) => legacy.into_file(),
+                _ => {
+                    return Err(corrupt(match other {
+                        Ok((_, used)) => format!("{} trailing bytes", body.len() - used),
+                        Err(e) => e.to_string(),
+                    }));
+                }
+            }
+        }
+        Ok((_, used)) => return Err(corrupt(format!("{} trailing bytes", body.len() - used))),
+        Err(e) => return Err(corrupt(e.to_string())),
     };
-    if used != body.len() {
-        return Err(CheckpointError::Corrupt {
-            path: path.to_owned(),
-            reason: format!("{} trailing bytes", body.len() - used),
-        });
-    }
     Ok((file.config, file.state, file.env_state))
 }

@@ -119,12 +119,12 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &
     let hierarchy = |meta: &Model, precision: Precision| -> crate::Result<HierarchicalPolicy> {
         let load = |role| {
             let p = dir.join(precision.file_name(role));
-            Model::load(&p).map_err(crate::Error::model(p.display()))
+            Model::load(&p).map_err(crate::Error::model_file("", &p))
         };
         let mut h = HierarchicalPolicy::new(meta, &load(Role::Approach)?, &load(Role::ScoopToss)?)
             .map_err(crate::Error::model("the hierarchy"))?;
         let walk =
-            precision.load_walk(&dir).map_err(crate::Error::model(dir.join(precision.walk_file_name()).display()))?;
+            precision.load_walk(&dir).map_err(crate::Error::model_file("", dir.join(precision.walk_file_name())))?;
         h.set_walk(
             walk.map(|m| PolicyNetwork::with_precision(&m, Role::Approach, precision))
                 .transpose()
@@ -143,7 +143,7 @@ pub fn run_eval(cli: &crate::evaluation::EvalCli, meta_f32: &Model, meta_int8: &
         let (name, path) = spec
             .split_once('=')
             .ok_or_else(|| crate::Error::Options(format!("--ablation {spec}: expected NAME=PATH")))?;
-        let m = Model::load(path).map_err(crate::Error::model(path))?;
+        let m = Model::load(path).map_err(crate::Error::model_file("--ablation", path))?;
         let obs = scoop_toss::quantize::synthetic_observations(2000, 0);
         let q = scoop_toss::quantize::quantize_model(&m, &obs).map_err(crate::Error::model(path))?;
         let (mut a, mut b) = (hf.clone(), hq.clone());

@@ -158,7 +158,7 @@ impl EvalCli {
     pub fn models(&self) -> crate::Result<(Model, Model)> {
         let f = self.model_path();
         let q = self.int8.clone().unwrap_or_else(|| f.to_string_lossy().replace("f32", "int8").into());
-        let load = |p: &std::path::Path| Model::load(p).map_err(crate::Error::model(p.display()));
+        let load = |p: &std::path::Path| Model::load(p).map_err(crate::Error::model_file("", p));
         Ok((load(&f)?, load(&q)?))
     }
 }

@@ -79,9 +79,9 @@ pub fn export_models(
     let name = role.name();
     let f = models.join(format!("{name}.f32.safetensors"));
     let q = models.join(format!("{name}.int8.safetensors"));
-    model.save(&f).map_err(crate::Error::model(f.display()))?;
+    model.save(&f).map_err(crate::Error::model_file("", &f))?;
     let calibration = scoop_toss::quantize::synthetic_observations(2000, 0);
-    quantize_model(&model, &calibration).and_then(|m| m.save(&q)).map_err(crate::Error::model(q.display()))?;
+    quantize_model(&model, &calibration).and_then(|m| m.save(&q)).map_err(crate::Error::model_file("", &q))?;
     Ok((f, q))
 }
 

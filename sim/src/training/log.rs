@@ -189,6 +189,20 @@ fn csv_error(path: &Path) -> impl Fn(csv::Error) -> crate::Error + '_ {
 /// after its checkpoint) and returns the last kept row's wall time.
 pub(crate) fn truncate_csv(path: &Path, iteration: u64) -> crate::Result<f64> {
     let mut rows = read_progress(path);
+    // Rewriting keeps only the rows that parse: refuse rather than drop any.
+    let lines = std::fs::read_to_string(path)
+        .map_err(crate::Error::io(path))?
+        .lines()
+        .skip(1)
+        .filter(|l| !l.is_empty())
+        .count();
+    if rows.len() < lines {
+        return Err(crate::Error::State(format!(
+            "{}: row {} of {lines} does not parse; not rewriting the log (fix or move it, then resume)",
+            path.display(),
+            rows.len() + 1
+        )));
+    }
     rows.retain(|r| r.iteration <= iteration);
     write_progress(path, &rows)?;
     Ok(rows.last().map_or(0.0, |r| r.wall_s))

@@ -36,7 +36,7 @@ pub trait PolicyTask: Task + Sized {
         let Some(path) = &settings.sti_from else { return Ok(env) };
         let (role, scene) =
             Self::sti_source().ok_or_else(|| crate::Error::Options(format!("{}: no STI for this task", Self::NAME)))?;
-        let model = Model::load(path).map_err(crate::Error::model(format!("STI source {}", path.display())))?;
+        let model = Model::load(path).map_err(crate::Error::model_file("STI source", path))?;
         let n = settings.sti_states.unwrap_or(crate::starts::sti::STI_STATES);
         let buffer = match (settings.sti_arrival_rule(), &settings.sti_takeover) {
             (Some(_), Some(_)) => return Err(crate::Error::options("--sti-arrival and --sti-takeover: one at a time")),
@@ -50,8 +50,7 @@ pub trait PolicyTask: Task + Sized {
                 )));
             }
             (None, Some(a)) if role == Role::ScoopToss => {
-                let approach =
-                    Model::load(a).map_err(crate::Error::model(format!("--sti-takeover {}", a.display())))?;
+                let approach = Model::load(a).map_err(crate::Error::model_file("--sti-takeover", a))?;
                 crate::starts::sti::collect_takeovers(&approach, &model, n, settings.seed, settings.solver_iterations)?
             }
             (None, Some(_)) => {
@@ -180,9 +179,9 @@ pub(crate) fn meta_experts(settings: &RunSettings) -> crate::Result<(Model, Mode
     let int8 = scoop_toss::policy::Precision::Int8;
     let load = |role: Role| {
         let p = dir.join(int8.file_name(role));
-        Model::load(&p).map_err(crate::Error::model(format!("{} (train and export the experts first)", p.display())))
+        Model::load(&p).map_err(crate::Error::model_file("an expert (train and export the experts first)", &p))
     };
-    let walk = int8.load_walk(&dir).map_err(crate::Error::model(dir.join(int8.walk_file_name()).display()))?;
+    let walk = int8.load_walk(&dir).map_err(crate::Error::model_file("", dir.join(int8.walk_file_name())))?;
     Ok((load(Role::Approach)?, load(Role::ScoopToss)?, walk))
 }
 

@@ -151,7 +151,7 @@ pub fn open_trainer<T: PolicyTask>(
         t.freeze_actor_until(settings.critic_warmup.unwrap_or(0));
         apply_imitation(&mut t, &settings)?;
         if let Some(p) = &settings.warm_start {
-            let m = Model::load(p).map_err(crate::Error::model(p.display()))?;
+            let m = Model::load(p).map_err(crate::Error::model_file("--warm-start", p))?;
             t.warm_start_from_model(&m)?;
         }
         settings.experts_provenance = t.env().task().recorded_provenance();
@@ -492,7 +492,7 @@ pub fn init_threads(threads: usize) {
 pub fn run_train(cli: &TrainCli) -> crate::Result<()> {
     init_threads(cli.threads);
     let paths = cli.paths();
-    eprintln!("exports at each checkpoint go to {}", paths.models.display());
+    println!("exports at each checkpoint go to {}", paths.models.display());
     let drive = Drive {
         iterations: cli.iterations,
         checkpoint_every: cli.checkpoint_every.max(1),

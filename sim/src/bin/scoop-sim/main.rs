@@ -103,10 +103,7 @@ fn main() -> std::process::ExitCode {
         Cmd::Serve(a) => serve::run(a),
         Cmd::Controller(a) => controller::run(a),
         Cmd::Mcap(a) => mcap::run(a),
-        Cmd::Urdf(a) => {
-            urdf::run(a);
-            Ok(())
-        }
+        Cmd::Urdf(a) => urdf::run(a),
         Cmd::Train(a) => scoop_sim::training::train::run_train(&a).map_err(Into::into),
         Cmd::Export(a) => scoop_sim::training::train::run_export(&a).map_err(Into::into),
         Cmd::Eval(a) => scoop_sim::evaluation::run_eval(&a).map_err(Into::into),

@@ -52,7 +52,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             (w, rec)
         }
         Some(path) => {
-            let model = scoop_toss::model::Model::load(path)?;
+            let model = scoop_toss::model::Model::load(path).map_err(scoop_sim::Error::model_file("", path))?;
             let role = model.meta.role;
             if role == scoop_toss::model::Role::Meta {
                 anyhow::bail!(

@@ -9,8 +9,9 @@ pub struct Args {
 }
 
 /// Runs the subcommand.
-pub fn run(a: Args) {
+pub fn run(a: Args) -> anyhow::Result<()> {
     let Args { out } = a;
-    std::fs::write(&out, scoop_sim::physics::urdf::to_urdf()).expect("writing the URDF");
+    std::fs::write(&out, scoop_sim::physics::urdf::to_urdf()).map_err(scoop_sim::Error::io(&out))?;
     println!("wrote {out}");
+    Ok(())
 }

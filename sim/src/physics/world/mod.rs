@@ -290,7 +290,7 @@ impl World {
 
     /// Starts a new episode: rebuilds the world from scratch (so an episode
     /// depends on nothing but the configuration and `seed`), robot at the
-    /// default pose (or a state of the configuration's STI buffer), objects
+    /// default pose (or a state of its start states' STI buffer), objects
     /// placed by the configuration's placement.
     pub fn reset(&mut self, seed: u64) -> StepInfo {
         let (core, params) = Self::fresh(&self.config, seed);

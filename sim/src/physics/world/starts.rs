@@ -3,8 +3,9 @@
 //! states) and the world's start options that draw from them.
 //!
 //! The states are data handed to the world ([`World::with_starts`],
-//! [`World::set_starts`]); how they are made (stepping a scripted motion,
-//! rolling an expert out) lives in [`crate::starts`], above the physics.
+//! [`World::set_starts`]); how they are made lives above the physics:
+//! stepping a scripted motion in [`crate::tasks::scripted`], rolling an
+//! expert out in [`crate::starts`].
 
 use std::sync::Arc;
 
@@ -44,9 +45,9 @@ impl StartStates {
     /// needed them: a world configured to start along the demonstration
     /// but given none is a programming error, not a silent plain start.
     fn demonstration_for(&self, option: &str) -> Arc<[Snapshot]> {
-        self.demonstration.clone().unwrap_or_else(|| {
-            panic!("SceneConfig::{option} needs the demonstration's states: give them with World::with_starts")
-        })
+        self.demonstration
+            .clone()
+            .unwrap_or_else(|| panic!("{option} needs the demonstration's states: give them with World::with_starts"))
     }
 }
 
@@ -171,7 +172,7 @@ impl World {
             return;
         }
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x3c6e_f372_fe94_f82b);
-        let demo = self.starts.demonstration_for("settled_start");
+        let demo = self.starts.demonstration_for("SceneConfig::settled_start");
         self.restore(&demo[0]);
         // A ground start; the cube keeps its height, so the metrics (toss
         // height) are right before it moves.
@@ -195,7 +196,7 @@ impl World {
         if rng.random_range(0.0..1.0f32) >= f {
             return;
         }
-        let n = self.starts.demonstration_for("ground_scoop_fraction").len();
+        let n = self.starts.demonstration_for("SceneConfig::ground_scoop_fraction").len();
         // Backplay: only the states from `demo_first_state` on.
         let k = rng.random_range(self.config.demo_first_state.min(n - 1)..n);
         self.start_from_demo(k);
@@ -204,7 +205,7 @@ impl World {
     /// Starts a fresh episode from state `k` (clamped to the last) of the
     /// scripted ground-scoop demonstration: full time, no metrics yet.
     pub fn start_from_demo(&mut self, k: usize) {
-        let starts = self.starts.demonstration_for("ground_scoop_fraction");
+        let starts = self.starts.demonstration_for("start_from_demo");
         let k = k.min(starts.len() - 1);
         self.restore(&starts[k]);
         self.start_fresh_episode();
