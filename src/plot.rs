@@ -56,29 +56,64 @@ fn tick_label(v: &f64) -> String {
     }
 }
 
+type Drawn = Result<(), Box<dyn std::error::Error>>;
+type Svg<'b> = SVGBackend<'b>;
+
 /// Draws onto an SVG string; a drawing error (none is expected from the
 /// SVG backend) leaves what was drawn so far.
-fn svg(draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), Box<dyn std::error::Error>>) -> String {
+fn svg(draw: impl FnOnce(&DrawingArea<Svg<'_>, Shift>) -> Drawn) -> String {
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
-        let _ = root.fill(&WHITE).map_err(|e| e.to_string());
-        let _ = draw(&root).map_err(|e| e.to_string());
+        let _ = root.fill(&WHITE);
+        let _ = draw(&root);
         let _ = root.present();
     }
     out
+}
+
+/// Every chart's frame: the title, margins and axis label areas.
+fn frame<'a, 'b>(root: &'a DrawingArea<Svg<'b>, Shift>, title: &str) -> ChartBuilder<'a, 'b, Svg<'b>> {
+    let mut b = ChartBuilder::on(root);
+    b.caption(title, ("sans-serif", 16)).margin(10).x_label_area_size(36).y_label_area_size(56);
+    b
+}
+
+/// One line per series (its finite points), in the series colours, each
+/// with its legend entry.
+fn draw_lines<X, Y>(
+    chart: &mut ChartContext<'_, Svg<'_>, Cartesian2d<X, Y>>,
+    series: &[(&str, Vec<(f64, f64)>)],
+) -> Drawn
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    for (k, (name, points)) in series.iter().enumerate() {
+        let c = color(k);
+        let finite = points.iter().copied().filter(|(a, b)| a.is_finite() && b.is_finite());
+        chart
+            .draw_series(LineSeries::new(finite, c.stroke_width(2)))?
+            .label(*name)
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    Ok(())
+}
+
+/// The legend box at `position`.
+fn draw_legend<'a, 'b: 'a, X: Ranged, Y: Ranged>(
+    chart: &mut ChartContext<'a, Svg<'b>, Cartesian2d<X, Y>>,
+    position: SeriesLabelPosition,
+) -> Drawn {
+    chart.configure_series_labels().position(position).background_style(WHITE.mix(0.85)).border_style(BLACK).draw()?;
+    Ok(())
 }
 
 /// A line chart of `series` (name, points) as SVG text.
 pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<(f64, f64)>)]) -> String {
     let ((x0, x1), (y0, y1)) = ranges(series);
     svg(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, y0..y1)?;
+        let mut chart = frame(root, title).build_cartesian_2d(x0..x1, y0..y1)?;
         chart
             .configure_mesh()
             .x_desc(xlabel)
@@ -87,21 +122,8 @@ pub fn line_chart(title: &str, xlabel: &str, ylabel: &str, series: &[(&str, Vec<
             .y_label_formatter(&tick_label)
             .max_light_lines(0)
             .draw()?;
-        for (k, (name, points)) in series.iter().enumerate() {
-            let c = color(k);
-            let finite = points.iter().copied().filter(|(a, b)| a.is_finite() && b.is_finite());
-            chart
-                .draw_series(LineSeries::new(finite, c.stroke_width(2)))?
-                .label(*name)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(())
+        draw_lines(&mut chart, series)?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
     })
 }
 
@@ -119,12 +141,7 @@ pub fn latency_histogram(title: &str, series: &[(&str, Vec<(f64, f64)>)]) -> Str
         (1.0, 10.0)
     };
     svg(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d((x0..x1).log_scale(), y0.max(0.0)..y1)?;
+        let mut chart = frame(root, title).build_cartesian_2d((x0..x1).log_scale(), y0.max(0.0)..y1)?;
         chart
             .configure_mesh()
             .x_desc("latency (us, log scale)")
@@ -133,21 +150,9 @@ pub fn latency_histogram(title: &str, series: &[(&str, Vec<(f64, f64)>)]) -> Str
             .y_label_formatter(&tick_label)
             .max_light_lines(0)
             .draw()?;
-        for (k, (name, points)) in positive.iter().enumerate() {
-            let c = color(k);
-            chart
-                .draw_series(LineSeries::new(points.iter().copied(), c.stroke_width(2)))?
-                .label(*name)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
-        }
+        draw_lines(&mut chart, &positive)?;
         // The tails are on the right: the legend goes there.
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
     })
 }
 
@@ -168,12 +173,7 @@ pub fn bar_chart(title: &str, ylabel: &str, categories: &[String], series: &[(&s
     let groups = categories.len().max(1);
     let bars = series.len().max(1) as f64;
     svg(|root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(36)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..groups as f64, 0.0..ymax)?;
+        let mut chart = frame(root, title).build_cartesian_2d(0.0..groups as f64, 0.0..ymax)?;
         chart
             .configure_mesh()
             .y_desc(ylabel)
@@ -204,13 +204,7 @@ pub fn bar_chart(title: &str, ylabel: &str, categories: &[String], series: &[(&s
                 .label(*name)
                 .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        Ok(())
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
     })
 }
 
