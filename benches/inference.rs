@@ -108,59 +108,43 @@ fn read_bandwidth(bytes: usize) -> f64 {
         }
         (buf.len() * 4 * reps) as f64 / t.elapsed().as_secs_f64() / 1e9
     };
+    // f64::max skips the NaN: the first measurement becomes the best.
     let mut best = f64::NAN;
     #[cfg(target_arch = "x86_64")]
     {
-        let mut keep = |gbps: f64| best = if best.is_nan() { gbps } else { best.max(gbps) };
-        if Isa::Avx512.is_supported() {
-            // SAFETY (each closure): AVX-512F checked above.
-            keep(measure(&|b| unsafe { sum_avx512::<4>(b) }));
-            keep(measure(&|b| unsafe { sum_avx512::<8>(b) }));
-            keep(measure(&|b| unsafe { sum_avx512::<16>(b) }));
-            if is_x86_feature_detected!("fma") {
-                // SAFETY: AVX-512F and FMA checked above.
-                keep(measure(&|b| unsafe { fma_avx512::<8>(b) }));
-            }
+        let mut keep = |gbps: f64| best = best.max(gbps);
+        // Every AVX-512 or AVX2 CPU this targets has FMA; the loops need it
+        // for their FMA form.
+        if is_x86_feature_detected!("fma") && Isa::Avx512.is_supported() {
+            // SAFETY (each closure): AVX-512F and FMA checked above.
+            keep(measure(&|b| unsafe { read_avx512::<4, false>(b) }));
+            keep(measure(&|b| unsafe { read_avx512::<8, false>(b) }));
+            keep(measure(&|b| unsafe { read_avx512::<16, false>(b) }));
+            keep(measure(&|b| unsafe { read_avx512::<8, true>(b) }));
         }
-        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+        if is_x86_feature_detected!("fma") && is_x86_feature_detected!("avx2") {
             // SAFETY (each closure): AVX2 and FMA checked above.
-            keep(measure(&|b| unsafe { sum_avx2::<8>(b) }));
-            keep(measure(&|b| unsafe { sum_avx2::<16>(b) }));
-            keep(measure(&|b| unsafe { fma_avx2::<8>(b) }));
+            keep(measure(&|b| unsafe { read_avx2::<8, false>(b) }));
+            keep(measure(&|b| unsafe { read_avx2::<16, false>(b) }));
+            keep(measure(&|b| unsafe { read_avx2::<8, true>(b) }));
         }
     }
     best
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn sum_avx512<const A: usize>(b: &[f32]) -> f32 {
-    use core::arch::x86_64::*;
-    let mut acc = [_mm512_setzero_ps(); A];
-    for c in b.chunks_exact(16 * A) {
-        for (k, a) in acc.iter_mut().enumerate() {
-            // SAFETY: `c` holds 16 * A floats, lane group k reads 16 of them.
-            *a = _mm512_add_ps(*a, unsafe { _mm512_loadu_ps(c.as_ptr().add(16 * k)) });
-        }
-    }
-    let mut s = _mm512_setzero_ps();
-    for a in acc {
-        s = _mm512_add_ps(s, a);
-    }
-    _mm512_reduce_add_ps(s)
-}
-
-/// The kernels' shape: a weight load feeding an FMA with a broadcast input.
+/// Reads `b` with 512-bit loads into `A` accumulators: added, or (`FMA`,
+/// the kernels' shape) fed to an FMA with a broadcast input.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
-unsafe fn fma_avx512<const A: usize>(b: &[f32]) -> f32 {
+unsafe fn read_avx512<const A: usize, const FMA: bool>(b: &[f32]) -> f32 {
     use core::arch::x86_64::*;
     let mut acc = [_mm512_setzero_ps(); A];
     let x = _mm512_set1_ps(0.5);
     for c in b.chunks_exact(16 * A) {
         for (k, a) in acc.iter_mut().enumerate() {
             // SAFETY: `c` holds 16 * A floats, lane group k reads 16 of them.
-            *a = _mm512_fmadd_ps(unsafe { _mm512_loadu_ps(c.as_ptr().add(16 * k)) }, x, *a);
+            let w = unsafe { _mm512_loadu_ps(c.as_ptr().add(16 * k)) };
+            *a = if FMA { _mm512_fmadd_ps(w, x, *a) } else { _mm512_add_ps(*a, w) };
         }
     }
     let mut s = _mm512_setzero_ps();
@@ -170,37 +154,18 @@ unsafe fn fma_avx512<const A: usize>(b: &[f32]) -> f32 {
     _mm512_reduce_add_ps(s)
 }
 
+/// [`read_avx512`] with 256-bit loads.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn sum_avx2<const A: usize>(b: &[f32]) -> f32 {
-    use core::arch::x86_64::*;
-    let mut acc = [_mm256_setzero_ps(); A];
-    for c in b.chunks_exact(8 * A) {
-        for (k, a) in acc.iter_mut().enumerate() {
-            // SAFETY: `c` holds 8 * A floats, lane group k reads 8 of them.
-            *a = _mm256_add_ps(*a, unsafe { _mm256_loadu_ps(c.as_ptr().add(8 * k)) });
-        }
-    }
-    let mut s = _mm256_setzero_ps();
-    for a in acc {
-        s = _mm256_add_ps(s, a);
-    }
-    let mut lanes = [0.0f32; 8];
-    // SAFETY: `lanes` holds 8 floats.
-    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), s) };
-    lanes.iter().sum()
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn fma_avx2<const A: usize>(b: &[f32]) -> f32 {
+unsafe fn read_avx2<const A: usize, const FMA: bool>(b: &[f32]) -> f32 {
     use core::arch::x86_64::*;
     let mut acc = [_mm256_setzero_ps(); A];
     let x = _mm256_set1_ps(0.5);
     for c in b.chunks_exact(8 * A) {
         for (k, a) in acc.iter_mut().enumerate() {
             // SAFETY: `c` holds 8 * A floats, lane group k reads 8 of them.
-            *a = _mm256_fmadd_ps(unsafe { _mm256_loadu_ps(c.as_ptr().add(8 * k)) }, x, *a);
+            let w = unsafe { _mm256_loadu_ps(c.as_ptr().add(8 * k)) };
+            *a = if FMA { _mm256_fmadd_ps(w, x, *a) } else { _mm256_add_ps(*a, w) };
         }
     }
     let mut s = _mm256_setzero_ps();
