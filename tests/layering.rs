@@ -98,21 +98,16 @@ fn is_ident_byte(b: u8) -> bool {
 fn expand(text: &[u8], mut at: usize, prefix: Vec<String>, out: &mut Vec<Vec<String>>) -> usize {
     let mut path = prefix;
     loop {
-        while at < text.len() && text[at].is_ascii_whitespace() {
-            at += 1;
-        }
-        if at < text.len() && text[at] == b'{' {
+        at = skip_space(text, at);
+        if text.get(at) == Some(&b'{') {
             at += 1;
             loop {
                 at = expand(text, at, path.clone(), out);
                 at = skip_rename(text, at);
                 match text.get(at) {
-                    Some(b',') => at += 1,
+                    Some(b',') => at = skip_space(text, at + 1),
                     Some(b'}') => return at + 1,
                     _ => return at,
-                }
-                while at < text.len() && text[at].is_ascii_whitespace() {
-                    at += 1;
                 }
                 if text.get(at) == Some(&b'}') {
                     return at + 1;
@@ -137,21 +132,22 @@ fn expand(text: &[u8], mut at: usize, prefix: Vec<String>, out: &mut Vec<Vec<Str
     }
 }
 
+fn skip_space(text: &[u8], mut at: usize) -> usize {
+    while at < text.len() && text[at].is_ascii_whitespace() {
+        at += 1;
+    }
+    at
+}
+
 /// Past whitespace and an `as name` rename after a use-tree item.
-fn skip_rename(text: &[u8], mut at: usize) -> usize {
-    let skip_space = |at: &mut usize| {
-        while *at < text.len() && text[*at].is_ascii_whitespace() {
-            *at += 1;
-        }
-    };
-    skip_space(&mut at);
+fn skip_rename(text: &[u8], at: usize) -> usize {
+    let mut at = skip_space(text, at);
     if text[at..].starts_with(b"as") && text.get(at + 2).is_some_and(|b| b.is_ascii_whitespace()) {
-        at += 2;
-        skip_space(&mut at);
+        at = skip_space(text, at + 2);
         while at < text.len() && is_ident_byte(text[at]) {
             at += 1;
         }
-        skip_space(&mut at);
+        at = skip_space(text, at);
     }
     at
 }

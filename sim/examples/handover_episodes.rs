@@ -317,9 +317,9 @@ fn main() {
                 } else {
                     policy.step(&info.observation, selection)
                 };
+                let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                 if let Some(sc) = &a.stuck_scoop {
-                    let (dd, _, _) = scoop_toss::handover::measure(&info.observation);
-                    stuck_ticks = if step.expert == Expert::Approach && dd < sc[1] { stuck_ticks + 1 } else { 0 };
+                    stuck_ticks = if step.expert == Expert::Approach && d < sc[1] { stuck_ticks + 1 } else { 0 };
                     if stuck_ticks as f32 > sc[0] {
                         stuck_ticks = 0;
                         forced_left = 129;
@@ -327,7 +327,6 @@ fn main() {
                         step = policy.step(&info.observation, Selection::Forced(Expert::ScoopToss));
                     }
                 }
-                let (d, _, _) = scoop_toss::handover::measure(&info.observation);
                 if let Some(u) = &a.unstick {
                     close_ticks = if step.expert == Expert::Approach && d < 0.3 { close_ticks + 1 } else { 0 };
                     if close_ticks as f32 > u[0]

@@ -476,14 +476,19 @@ fn a_run_exports_outside_the_shipped_models_unless_asked() {
     assert_eq!(paths(&["meta", "--models", "models"]).models, std::path::PathBuf::from("models"));
 }
 
+/// The run directories the repository keeps, `models/checkpoints/*`.
+fn committed_runs() -> Vec<std::path::PathBuf> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/checkpoints");
+    std::fs::read_dir(&root).unwrap().map(|e| e.unwrap().path()).collect()
+}
+
 /// Every training log the repository keeps reads back whole, older column
 /// sets included (the card reads a warm start's log for its cost).
 #[test]
 fn every_committed_training_log_reads() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/checkpoints");
     let mut logs = 0;
-    for entry in std::fs::read_dir(&root).unwrap() {
-        let csv = entry.unwrap().path().join("progress.csv");
+    for run in committed_runs() {
+        let csv = run.join("progress.csv");
         let Ok(text) = std::fs::read_to_string(&csv) else { continue };
         let lines = text.lines().skip(1).filter(|l| !l.is_empty()).count();
         let rows = read_progress(&csv);
@@ -491,7 +496,7 @@ fn every_committed_training_log_reads() {
         assert!(rows.windows(2).all(|w| w[0].iteration < w[1].iteration), "{}", csv.display());
         logs += 1;
     }
-    assert!(logs >= 5, "found {logs} logs under {}", root.display());
+    assert!(logs >= 5, "found {logs} logs under models/checkpoints");
 }
 
 /// Every checkpoint the repository keeps still loads (the README's resume
@@ -499,10 +504,9 @@ fn every_committed_training_log_reads() {
 /// fields included.
 #[test]
 fn every_committed_checkpoint_loads() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/checkpoints");
     let mut found = 0;
-    for entry in std::fs::read_dir(&root).unwrap() {
-        let path = entry.unwrap().path().join("checkpoint.bin");
+    for run in committed_runs() {
+        let path = run.join("checkpoint.bin");
         if !path.exists() {
             continue;
         }
@@ -510,7 +514,7 @@ fn every_committed_checkpoint_loads() {
         assert!(run.state.iteration > 0, "{}", path.display());
         found += 1;
     }
-    assert!(found >= 3, "found {found} checkpoints under {}", root.display());
+    assert!(found >= 3, "found {found} checkpoints under models/checkpoints");
 }
 
 /// Checkpoints are written as version 2; a version-1 file of the same

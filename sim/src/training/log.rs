@@ -156,9 +156,22 @@ impl ProgressRow {
 /// The rows of a `progress.csv` (none when it is missing; a row that does
 /// not parse ends the read, as a run cut mid-write leaves one).
 pub fn read_progress(path: &Path) -> Vec<ProgressRow> {
+    parse_progress(path).map(|(rows, _)| rows).unwrap_or_default()
+}
+
+/// The rows of a `progress.csv` up to the first that does not parse, and
+/// that row's error if there is one.
+fn parse_progress(path: &Path) -> Result<(Vec<ProgressRow>, Option<csv::Error>), csv::Error> {
     // Flexible: the oldest logs have rows written before later columns.
-    let Ok(mut r) = csv::ReaderBuilder::new().flexible(true).from_path(path) else { return Vec::new() };
-    r.deserialize().map_while(Result::ok).collect()
+    let mut reader = csv::ReaderBuilder::new().flexible(true).from_path(path)?;
+    let mut rows = Vec::new();
+    for row in reader.deserialize() {
+        match row {
+            Ok(r) => rows.push(r),
+            Err(e) => return Ok((rows, Some(e))),
+        }
+    }
+    Ok((rows, None))
 }
 
 /// Writes `rows` as a `progress.csv` (the header, then one line each).
@@ -188,17 +201,11 @@ fn csv_error(path: &Path) -> impl Fn(csv::Error) -> crate::Error + '_ {
 /// Keeps the CSV rows up to `iteration` (a resumed run rewrites the rows
 /// after its checkpoint) and returns the last kept row's wall time.
 pub(crate) fn truncate_csv(path: &Path, iteration: u64) -> crate::Result<f64> {
-    let mut rows = read_progress(path);
+    let (mut rows, bad) = parse_progress(path).map_err(csv_error(path))?;
     // Rewriting keeps only the rows that parse: refuse rather than drop any.
-    let lines = std::fs::read_to_string(path)
-        .map_err(crate::Error::io(path))?
-        .lines()
-        .skip(1)
-        .filter(|l| !l.is_empty())
-        .count();
-    if rows.len() < lines {
+    if let Some(e) = bad {
         return Err(crate::Error::State(format!(
-            "{}: row {} of {lines} does not parse; not rewriting the log (fix or move it, then resume)",
+            "{}: row {} does not parse ({e}); not rewriting the log (fix or move it, then resume)",
             path.display(),
             rows.len() + 1
         )));
@@ -344,5 +351,13 @@ mod tests {
         let old = read_progress(&path);
         assert_eq!((old[0].iteration, old[0].wall_s, old[0].success_rate, old[0].load_rate), (7, 2.5, None, None));
         assert!(write_progress(&path, &[]).is_ok() && read_progress(&path).is_empty());
+        // A row that does not parse stops the read, and a resume's rewrite
+        // refuses rather than drop it and what follows.
+        let broken = "iteration,env_steps\n1,10\nnot-a-number,20\n3,30\n";
+        std::fs::write(&path, broken).unwrap();
+        assert_eq!(read_progress(&path).len(), 1);
+        let err = truncate_csv(&path, 3).unwrap_err().to_string();
+        assert!(err.contains("row 2 does not parse"), "{err}");
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), broken);
     }
 }

@@ -203,9 +203,7 @@ impl<T: Task> TaskEnv<T> {
     /// robot state of `buffer` (the other expert's rollouts).
     pub fn with_sti(mut self, buffer: crate::starts::sti::StiBuffer) -> Self {
         self.sti = Some(std::sync::Arc::new(buffer));
-        let scene = self.scene();
-        self.vec.set_config(&scene);
-        self.vec.set_starts(&self.starts());
+        self.apply_scene();
         self
     }
 
@@ -213,14 +211,21 @@ impl<T: Task> TaskEnv<T> {
     /// its dynamics from `ranges` (by its seed).
     pub fn with_randomization(mut self, ranges: crate::physics::dynamics::Randomization) -> Self {
         self.randomization = Some(ranges);
-        let scene = self.scene();
-        self.vec.set_config(&scene);
+        self.apply_scene();
         self
     }
 
     /// The STI buffer in use.
     pub fn sti(&self) -> Option<&crate::starts::sti::StiBuffer> {
         self.sti.as_deref()
+    }
+
+    /// Gives every world the task's current scene and start states (from
+    /// each world's next reset on).
+    fn apply_scene(&mut self) {
+        let scene = self.scene();
+        self.vec.set_config(&scene);
+        self.vec.set_starts(&self.starts());
     }
 
     /// The task's start states with the STI buffer attached.
@@ -247,9 +252,7 @@ impl<T: Task> TaskEnv<T> {
     /// it then defines applies from each world's next reset.
     pub fn update_task(&mut self, f: impl FnOnce(&mut T)) {
         f(&mut self.task);
-        let scene = self.scene();
-        self.vec.set_config(&scene);
-        self.vec.set_starts(&self.starts());
+        self.apply_scene();
     }
 
     /// The worlds.
@@ -279,8 +282,7 @@ impl<T: Task> TaskEnv<T> {
         let level = self.task.update_curriculum(episodes, successes);
         let changed = self.task.update_starts(&counts) || level;
         if changed {
-            let scene = self.scene();
-            self.vec.set_config(&scene);
+            self.apply_scene();
             self.cohort = Cohort::open(self.vec.len(), false);
         }
         changed
@@ -459,8 +461,7 @@ impl<T: Task> scoop_ppo::VecEnv for TaskEnv<T> {
             return Err(format!("state of {} worlds, the environment has {}", counts.len(), self.vec.len()));
         }
         self.task.set_curriculum_state(&cur).map_err(|e| e.to_string())?;
-        let scene = self.scene();
-        self.vec.set_config(&scene);
+        self.apply_scene();
         let infos = self.vec.reset_all_to(&counts);
         let mut scratch = vec![0.0; counts.len() * OBS_DIM];
         for (i, info) in infos.iter().enumerate() {
