@@ -20,7 +20,7 @@ mod stand;
 mod sweep;
 mod urdf;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[derive(Parser)]
 #[command(about = "Scoop-and-Toss simulator")]
@@ -62,29 +62,11 @@ enum Cmd {
     Eval(scoop_sim::evaluation::EvalCli),
 }
 
-impl Cmd {
-    /// The subcommand's name, for error lines.
-    fn name(&self) -> &'static str {
-        match self {
-            Cmd::Stand(_) => "stand",
-            Cmd::Bench(_) => "bench",
-            Cmd::Render(_) => "render",
-            Cmd::Sweep => "sweep",
-            Cmd::Collect(_) => "collect",
-            Cmd::Serve(_) => "serve",
-            Cmd::Controller(_) => "controller",
-            Cmd::Mcap(_) => "mcap",
-            Cmd::Urdf(_) => "urdf",
-            Cmd::Train(_) => "train",
-            Cmd::Export(_) => "export",
-            Cmd::Eval(_) => "eval",
-        }
-    }
-}
-
 fn main() -> std::process::ExitCode {
-    let cmd = Cli::parse().cmd;
-    let name = cmd.name();
+    // The subcommand's name as clap knows it, for the error line.
+    let matches = Cli::command().get_matches();
+    let name = matches.subcommand_name().unwrap_or("scoop-sim").to_string();
+    let cmd = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit()).cmd;
     let result: anyhow::Result<()> = match cmd {
         Cmd::Stand(a) => {
             stand::run(a);
