@@ -114,6 +114,20 @@ struct Args {
     /// its turn anyway (130 ticks).
     #[arg(long, value_names = ["TICKS", "RADIUS"], num_args = 2)]
     stuck_scoop: Option<Vec<f32>>,
+    /// Run this open-loop motion (a `robust_demo_search` JSON file) in
+    /// scoop_toss's turns instead of the network: the default pose for
+    /// `--motion-settle` ticks, then the motion. Measures the teacher the
+    /// clone was made from on the main job's own hand-overs.
+    #[arg(long)]
+    scoop_motion: Option<String>,
+    /// With `--scoop-motion`: ticks at the default pose first.
+    #[arg(long, default_value_t = 25)]
+    motion_settle: u64,
+    /// With `--scoop-motion`: start the motion at the first tick of the
+    /// turn past MIN with the joints' mean speed under SPEED rad/s (at MAX
+    /// at the latest) instead of after `--motion-settle` ticks.
+    #[arg(long, value_names = ["MIN", "MAX", "SPEED"], num_args = 3)]
+    motion_trigger: Option<Vec<f32>>,
 }
 
 /// One episode: its events, objects loaded, hand-overs, hand-backs (the
@@ -284,6 +298,7 @@ fn main() {
         );
         return;
     }
+    let motion = a.scoop_motion.as_ref().map(|f| scoop_sim::tasks::scripted::Motion::read(f).expect("motion file"));
     let stories: Vec<Story> = (0..a.episodes)
         .into_par_iter()
         .map(|e| {
@@ -310,6 +325,7 @@ fn main() {
             let (mut scooped, mut peak, mut turn_target) = (false, 0f32, None);
             let mut close_ticks = 0u32;
             let (mut stuck_ticks, mut forced_left) = (0u32, 0u32);
+            let mut motion_start: Option<u64> = None;
             while info.done.is_none() {
                 let mut step = if forced_left > 0 {
                     forced_left -= 1;
@@ -400,6 +416,25 @@ fn main() {
                     }
                     last = step.expert;
                     since = 0;
+                }
+                if let Some(m) = &motion
+                    && step.expert == Expert::ScoopToss
+                {
+                    if since == 0 {
+                        motion_start = None;
+                    }
+                    let (_, _, speed) = scoop_toss::handover::measure(&info.observation);
+                    let due = match &a.motion_trigger {
+                        Some(t) => since as f32 >= t[1] || (since as f32 >= t[0] && speed < t[2]),
+                        None => since >= a.motion_settle,
+                    };
+                    if motion_start.is_none() && due {
+                        motion_start = Some(since);
+                    }
+                    step.action = match motion_start {
+                        Some(s0) => scoop_sim::tasks::scripted::action_for_targets(&m.targets((since - s0) as usize)),
+                        None => [0.0; NUM_JOINTS],
+                    };
                 }
                 if let Some(v) = &a.settle
                     && step.expert == Expert::Approach
