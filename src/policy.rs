@@ -168,6 +168,47 @@ pub struct HierarchicalPolicy {
     /// the target is farther than [`crate::handover::WALK_DISTANCE`] from
     /// the ready point ([`HierarchicalPolicy::set_walk`]).
     walk: Option<PolicyNetwork>,
+    /// With the hand-over selector: hold the default pose at the start of
+    /// approach's turn after a hand-back while the trunk is tilted
+    /// ([`HierarchicalPolicy::set_handback_settle`]).
+    settle: Option<HandbackSettle>,
+    /// The expert of the last tick, and ticks since it changed.
+    last: Expert,
+    since_switch: u32,
+    /// Whether the last change of expert was scoop_toss handing back.
+    handed_back: bool,
+}
+
+/// With the hand-over selector, after scoop_toss hands back: approach's
+/// first `ticks` ticks hold the default pose (action 0) on every tick the
+/// trunk is tilted over `tilt`. Why: the toss leaves the robot rocking,
+/// and approach starting to walk from there is where most of the main
+/// job's falls begin. Not with the meta-policy: it switches expert tick by
+/// tick, and a hold it was not cloned with keeps it switching.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandbackSettle {
+    /// Tilt of the trunk (angle of gravity from the base's -z), rad.
+    pub tilt: f32,
+    /// Ticks of approach's turn it applies to.
+    pub ticks: u32,
+}
+
+impl HandbackSettle {
+    /// 8 degrees, 25 ticks (0.5 s): measured with
+    /// `sim/examples/handover_episodes.rs` (`--no-handback-settle` against
+    /// the default), 96 int8 episodes at each of the seeds 900, 2000 and
+    /// 3000: falls 125 -> 92, objects loaded 1683 -> 1717; 8 degrees and 50
+    /// ticks, or 12 degrees and 25, loaded fewer.
+    pub const MEASURED: Self = Self { tilt: 0.139_626_34, ticks: 25 };
+
+    /// Whether it holds the pose `since_switch` ticks into approach's turn
+    /// after a hand-back, at the observation's tilt. A non-finite gravity
+    /// never holds (the controller's own checks deal with such a state).
+    pub fn holds(&self, obs: &Observation, since_switch: u32) -> bool {
+        let g = &obs.0[crate::observation::GRAVITY];
+        let norm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        since_switch < self.ticks && norm > 0.0 && (-g[2] / norm).clamp(-1.0, 1.0).acos() > self.tilt
+    }
 }
 
 /// Precision of a set of model files.
@@ -236,6 +277,10 @@ impl HierarchicalPolicy {
             scoop_toss: PolicyNetwork::with_isa(scoop_toss, Role::ScoopToss, isa)?,
             handover: crate::handover::Handover::new(Default::default()),
             walk: None,
+            settle: None,
+            last: Expert::Approach,
+            since_switch: 0,
+            handed_back: false,
         })
     }
 
@@ -253,6 +298,10 @@ impl HierarchicalPolicy {
             scoop_toss: PolicyNetwork::with_precision(scoop_toss, Role::ScoopToss, precision)?,
             handover: crate::handover::Handover::new(Default::default()),
             walk: None,
+            settle: None,
+            last: Expert::Approach,
+            since_switch: 0,
+            handed_back: false,
         })
     }
 
@@ -273,6 +322,7 @@ impl HierarchicalPolicy {
             Self::with_precision(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?, precision)?;
         if let Some(m) = precision.load_walk(dir)? {
             p.set_walk(Some(PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
+            p.set_handback_settle(Some(HandbackSettle::MEASURED));
         }
         Ok(p)
     }
@@ -287,6 +337,15 @@ impl HierarchicalPolicy {
     /// often, so the original makes the last 0.3 m.
     pub fn set_walk(&mut self, walk: Option<PolicyNetwork>) {
         self.walk = walk;
+    }
+
+    /// The hand-over selector's hold after a hand-back (`None`: approach
+    /// runs at once). The loaders ([`HierarchicalPolicy::load_dir`],
+    /// `controller::load`) set [`HandbackSettle::MEASURED`] with the walk
+    /// network, the hand-over set it was measured on; the paper has no such
+    /// hold.
+    pub fn set_handback_settle(&mut self, settle: Option<HandbackSettle>) {
+        self.settle = settle;
     }
 
     /// Whether a walk network is set.
@@ -305,8 +364,19 @@ impl HierarchicalPolicy {
                 (Expert::choose(&logits), Some(logits))
             }
         };
+        if expert != self.last {
+            self.handed_back = self.last == Expert::ScoopToss;
+            (self.last, self.since_switch) = (expert, 0);
+        } else {
+            self.since_switch = self.since_switch.saturating_add(1);
+        }
         let mut action = [0.0f32; NUM_JOINTS];
+        let hold = expert == Expert::Approach
+            && self.handed_back
+            && matches!(selection, Selection::Handover)
+            && self.settle.is_some_and(|s| s.holds(obs, self.since_switch));
         match (expert, &mut self.walk) {
+            _ if hold => {}
             (Expert::Approach, Some(walk))
                 if !matches!(selection, Selection::Forced(_)) && crate::handover::walk_turn(obs) =>
             {
@@ -328,6 +398,7 @@ impl HierarchicalPolicy {
     /// a fault, a mode change).
     pub fn reset_handover(&mut self) {
         self.handover.reset();
+        (self.last, self.since_switch, self.handed_back) = (Expert::Approach, 0, false);
     }
 
     /// Evicts all the networks' weights (the walk network's too) from the
@@ -348,5 +419,30 @@ impl HierarchicalPolicy {
             Role::Approach => &self.approach,
             Role::ScoopToss => &self.scoop_toss,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tilted(deg: f32) -> Observation {
+        let mut o = Observation([0.0; crate::observation::OBS_DIM]);
+        let r = deg.to_radians();
+        o.0[crate::observation::GRAVITY.start] = r.sin();
+        o.0[crate::observation::GRAVITY.start + 2] = -r.cos();
+        o
+    }
+
+    #[test]
+    fn the_handback_settle_holds_only_early_and_only_when_tilted() {
+        let s = HandbackSettle::MEASURED;
+        assert!(s.holds(&tilted(10.0), 0));
+        assert!(s.holds(&tilted(10.0), 24));
+        assert!(!s.holds(&tilted(10.0), 25), "past its ticks");
+        assert!(!s.holds(&tilted(6.0), 0), "level enough");
+        let mut nan = tilted(10.0);
+        nan.0[crate::observation::GRAVITY.start + 2] = f32::NAN;
+        assert!(!s.holds(&nan, 0), "a NaN gravity never holds");
     }
 }

@@ -99,10 +99,15 @@ struct Args {
     /// (`EpisodeConfig::down_limit`; default the main job's, 1 s).
     #[arg(long)]
     down_limit: Option<f32>,
-    /// After a hand-back, hold the default pose while the trunk is tilted
-    /// over DEG degrees, for at most TICKS ticks, before approach runs.
+    /// The selector's hold after a hand-back: the default pose while the
+    /// trunk is tilted over DEG degrees, in the first TICKS ticks of
+    /// approach's turn (`HandbackSettle`; default
+    /// `HandbackSettle::MEASURED`, as the controller loads the set).
     #[arg(long, value_names = ["DEG", "TICKS"], num_args = 2)]
-    settle: Option<Vec<f32>>,
+    handback_settle: Option<Vec<f32>>,
+    /// Approach runs at once after a hand-back (no `HandbackSettle`).
+    #[arg(long)]
+    no_handback_settle: bool,
     /// When approach has run TICKS ticks in a row with the target within
     /// 0.3 m of the ready point (close in, not handing over), the target is
     /// deferred for SECONDS: the robot goes for the next nearest cube and
@@ -205,6 +210,11 @@ fn main() {
         rule.patience_ticks = p;
     }
     policy.set_handover_rule(rule);
+    policy.set_handback_settle(match &a.handback_settle {
+        _ if a.no_handback_settle => None,
+        Some(v) => Some(scoop_toss::policy::HandbackSettle { tilt: v[0].to_radians(), ticks: v[1] as u32 }),
+        None => Some(scoop_toss::policy::HandbackSettle::MEASURED),
+    });
     // The directory's walk network, as the controller loads it.
     if !a.no_walk && a.walk.is_none() {
         let m = p.load_walk(std::path::Path::new(&a.models)).unwrap_or_else(|e| panic!("walk network: {e}"));
@@ -435,14 +445,6 @@ fn main() {
                         Some(s0) => scoop_sim::tasks::scripted::action_for_targets(&m.targets((since - s0) as usize)),
                         None => [0.0; NUM_JOINTS],
                     };
-                }
-                if let Some(v) = &a.settle
-                    && step.expert == Expert::Approach
-                    && handbacks > 0
-                    && (since as f32) < v[1]
-                    && tilts.back().is_some_and(|&t| t > v[0])
-                {
-                    step.action = [0.0; NUM_JOINTS];
                 }
                 if a.trace == Some(e) && k % a.trace_every == 0 {
                     let p = w.trunk_pose();

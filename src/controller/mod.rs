@@ -229,6 +229,8 @@ pub fn load(
         ));
         hashes.insert("approach_walk".to_string(), hash);
         policy.set_walk(Some(crate::policy::PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
+        policy.set_handback_settle(Some(crate::policy::HandbackSettle::MEASURED));
+        lines.push(format!("hand-over selector, after a hand-back: {:?}", crate::policy::HandbackSettle::MEASURED));
     }
     // Which kernels really run: a CPU without VNNI or AVX512-BF16 falls back
     // to the portable loops, and that should be visible at start-up.
