@@ -271,17 +271,11 @@ impl HierarchicalPolicy {
 
     /// As [`HierarchicalPolicy::new`] on a given ISA.
     pub fn with_isa(meta: &Model, approach: &Model, scoop_toss: &Model, isa: Isa) -> Result<Self, ModelError> {
-        Ok(Self {
-            meta: PolicyNetwork::with_isa(meta, Role::Meta, isa)?,
-            approach: PolicyNetwork::with_isa(approach, Role::Approach, isa)?,
-            scoop_toss: PolicyNetwork::with_isa(scoop_toss, Role::ScoopToss, isa)?,
-            handover: crate::handover::Handover::new(Default::default()),
-            walk: None,
-            settle: None,
-            last: Expert::Approach,
-            since_switch: 0,
-            handed_back: false,
-        })
+        Ok(Self::from_networks(
+            PolicyNetwork::with_isa(meta, Role::Meta, isa)?,
+            PolicyNetwork::with_isa(approach, Role::Approach, isa)?,
+            PolicyNetwork::with_isa(scoop_toss, Role::ScoopToss, isa)?,
+        ))
     }
 
     /// Builds the hierarchy in one precision (see
@@ -292,17 +286,27 @@ impl HierarchicalPolicy {
         scoop_toss: &Model,
         precision: Precision,
     ) -> Result<Self, ModelError> {
-        Ok(Self {
-            meta: PolicyNetwork::with_precision(meta, Role::Meta, precision)?,
-            approach: PolicyNetwork::with_precision(approach, Role::Approach, precision)?,
-            scoop_toss: PolicyNetwork::with_precision(scoop_toss, Role::ScoopToss, precision)?,
+        Ok(Self::from_networks(
+            PolicyNetwork::with_precision(meta, Role::Meta, precision)?,
+            PolicyNetwork::with_precision(approach, Role::Approach, precision)?,
+            PolicyNetwork::with_precision(scoop_toss, Role::ScoopToss, precision)?,
+        ))
+    }
+
+    /// The hierarchy over three built networks: the default hand-over
+    /// rule, no walk network, no hold after a hand-back, approach's turn.
+    fn from_networks(meta: PolicyNetwork, approach: PolicyNetwork, scoop_toss: PolicyNetwork) -> Self {
+        Self {
+            meta,
+            approach,
+            scoop_toss,
             handover: crate::handover::Handover::new(Default::default()),
             walk: None,
             settle: None,
             last: Expert::Approach,
             since_switch: 0,
             handed_back: false,
-        })
+        }
     }
 
     /// Replaces the meta-policy network (`meta` in `precision`, see

@@ -21,7 +21,7 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::{Distribution, Normal};
 use rayon::prelude::*;
 use scoop_sim::World;
-use scoop_sim::starts::imitation::DemoData;
+use scoop_sim::starts::imitation::{DemoData, refit};
 use scoop_sim::tasks::scripted::{Motion, action_for_targets};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::observation::OBS_DIM;
@@ -292,19 +292,8 @@ fn main() -> anyhow::Result<()> {
             d.data.len()
         );
         data.extend(d.data);
-        let o = scoop_ppo::regression::FitOptions {
-            epochs: a.epochs,
-            learning_rate: a.learning_rate,
-            ..Default::default()
-        };
-        let curve = scoop_ppo::regression::fit(&mut mlp, &data.obs, &data.actions, &o, &mut rng);
-        println!(
-            "  fit on {} pairs: mse {:.5} -> {:.5} ({:.0} s)",
-            data.len(),
-            curve.first().copied().unwrap_or(0.0),
-            curve.last().copied().unwrap_or(0.0),
-            t.elapsed().as_secs_f32()
-        );
+        let (first, last) = refit(&mut mlp, &data, a.epochs, a.learning_rate, &mut rng);
+        println!("  fit on {} pairs: mse {first:.5} -> {last:.5} ({:.0} s)", data.len(), t.elapsed().as_secs_f32());
     }
     let (loads, round) = best.expect("round 0 ran");
     println!("wrote {} (round {round}, {loads} loaded in int8 on the held-out episodes)", a.out);

@@ -14,7 +14,7 @@
 //! `cargo run -p scoop-sim --release --example self_imitation -- OUT.f32.safetensors --start models/handover/scoop_toss.f32.safetensors --approach models/handover/approach.f32.safetensors`
 
 use clap::Parser;
-use scoop_sim::starts::imitation::{DemoData, loads_from_states, record_successes};
+use scoop_sim::starts::imitation::{DemoData, loads_from_states, record_successes, refit};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::policy::PolicyNetwork;
 
@@ -128,19 +128,8 @@ fn main() {
         let d = record_successes(&net, &train, a.per_state, a.noise, a.limit, a.hold, a.seed + round as u64);
         println!("  rollouts: {} of {} loaded, {} fell; {} pairs added", d.loads, d.rollouts, d.falls, d.len());
         data.extend(d);
-        let o = scoop_ppo::regression::FitOptions {
-            epochs: a.epochs,
-            learning_rate: a.learning_rate,
-            ..Default::default()
-        };
-        let curve = scoop_ppo::regression::fit(&mut mlp, &data.obs, &data.actions, &o, &mut rng);
-        println!(
-            "  fit on {} pairs: mse {:.5} -> {:.5} ({:.0} s)",
-            data.len(),
-            curve.first().copied().unwrap_or(0.0),
-            curve.last().copied().unwrap_or(0.0),
-            t.elapsed().as_secs_f32()
-        );
+        let (first, last) = refit(&mut mlp, &data, a.epochs, a.learning_rate, &mut rng);
+        println!("  fit on {} pairs: mse {first:.5} -> {last:.5} ({:.0} s)", data.len(), t.elapsed().as_secs_f32());
     }
     let (loads, round) = best.expect("round 0 ran");
     println!("wrote {} (round {round}, {loads}/{} held-out loads)", a.out, held_out.len());

@@ -212,6 +212,22 @@ pub fn clone_actor(
     (net.to_dense(), curve)
 }
 
+/// Refits `mlp` from its current weights to all of `data` (`epochs`
+/// passes, Adam at `learning_rate`, the other fit options their defaults),
+/// as each round of self-imitation and DAgger does; returns the mean
+/// squared error of the first and the last epoch.
+pub fn refit(
+    mlp: &mut scoop_ppo::mlp::Mlp,
+    data: &DemoData,
+    epochs: usize,
+    learning_rate: f32,
+    rng: &mut Xoshiro256PlusPlus,
+) -> (f32, f32) {
+    let o = scoop_ppo::regression::FitOptions { epochs, learning_rate, ..Default::default() };
+    let curve = scoop_ppo::regression::fit(mlp, &data.obs, &data.actions, &o, rng);
+    (curve.first().copied().unwrap_or(0.0), curve.last().copied().unwrap_or(0.0))
+}
+
 /// Outcomes of episodes from one start.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StartOutcome {
