@@ -70,8 +70,15 @@ impl Default for HandoverRule {
 }
 
 /// Where the default rule's disc lies from the ready point (ahead, left;
-/// m): where approach parks the target.
-pub const PARK: [f32; 2] = [0.03, -0.08];
+/// m): where approach parks the target, moved 1 cm further ahead and 0.5 cm
+/// further right, towards where the shipped scoop_toss loads most (in 96
+/// main-job episodes, int8, hand-overs with the target 8-10 cm right loaded
+/// 76-80%, 5-6 cm right 47-65%; 5 cm ahead 78%, 1-2 cm ahead 55-61%). Over
+/// seeds 900, 2000 and 3000 (96 episodes each, `handover_episodes --int8
+/// --centre AHEAD LEFT`): 1810 loaded with 110 falls here, 1717 with 92 at
+/// the former (0.03, -0.08); (0.045, -0.09) and (0.03, -0.09) loaded 584
+/// and 575 at seed 2000, against 617 here and 572 there.
+pub const PARK: [f32; 2] = [0.04, -0.085];
 
 /// The selector's state.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,7 +1,9 @@
 //! The main job's episodes in-process with the hand-over selector
 //! (`scoop_toss::handover`), told as events: each hand-over and what came
 //! of it (loaded, missed), each fall with the expert that ran and the steps
-//! since the last switch. Shows which side of the hand-over fails; with
+//! since the last switch, and each miss with where the tossed cube came
+//! down (the totals by tray wall at the end). Shows which side of the
+//! hand-over fails; with
 //! `--time-split`, where approach's time goes (how long the target lay at
 //! each distance from the ready point, and where it lay while approach
 //! circled within 15 cm of it).
@@ -13,7 +15,7 @@ use rayon::prelude::*;
 use scoop_sim::World;
 use scoop_toss::model::{Model, Role};
 use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
-use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS, Q_MAX, Q_MIN};
+use scoop_toss::robot::{CONTROL_DT, NUM_JOINTS, Q_MAX, Q_MIN, tray};
 
 #[derive(Parser)]
 struct Args {
@@ -148,6 +150,27 @@ struct Split {
     bands: [u64; 4],
     scoop_toss: u64,
     near: std::collections::BTreeMap<(i32, i32), u64>,
+    /// Missed turns by what became of the target ([`MISSES`]).
+    misses: [u64; MISSES.len()],
+}
+
+/// What became of a missed target: never in the scoop; scooped but not
+/// tossed through the tray's rim height; tossed and down through it beyond
+/// the tray's front, back, left or right wall (the wall it missed by most);
+/// down through the rim within the walls and still out.
+const MISSES: [&str; 7] =
+    ["never in the scoop", "scooped, not over the rim", "in front", "behind", "left", "right", "bounced out"];
+
+/// The [`MISSES`] class of a missed turn.
+fn miss_class(scooped: bool, rim: Option<[f32; 2]>) -> usize {
+    let half = tray::WIDTH * 0.5;
+    match (scooped, rim) {
+        (false, _) => 0,
+        (true, None) => 1,
+        (true, Some([x, y])) if x.abs().max(y.abs()) < half => 6,
+        (true, Some([x, y])) if x.abs() >= y.abs() => 2 + (x < 0.0) as usize,
+        (true, Some([_, y])) => 4 + (y < 0.0) as usize,
+    }
 }
 
 impl Split {
@@ -156,6 +179,9 @@ impl Split {
             *a += b;
         }
         self.scoop_toss += o.scoop_toss;
+        for (a, b) in self.misses.iter_mut().zip(o.misses) {
+            *a += b;
+        }
         for (k, v) in &o.near {
             *self.near.entry(*k).or_default() += v;
         }
@@ -333,6 +359,10 @@ fn main() {
             // During a scoop_toss turn: whether the target sat in the scoop
             // at some tick, and the highest it rose (m above its rest).
             let (mut scooped, mut peak, mut turn_target) = (false, 0f32, None);
+            // Where a tossed target came down through the tray's rim height
+            // (base frame, m off the tray floor's centre).
+            let mut rim: Option<[f32; 2]> = None;
+            let mut prev_z = f32::NAN;
             let mut close_ticks = 0u32;
             let (mut stuck_ticks, mut forced_left) = (0u32, 0u32);
             let mut motion_start: Option<u64> = None;
@@ -393,6 +423,7 @@ fn main() {
                         handovers += 1;
                         loads_at_start = info.metrics.loaded_objects;
                         (scooped, peak, turn_target) = (false, 0.0, info.target);
+                        (rim, prev_z) = (None, f32::NAN);
                         // Where the simulator sees the cube and the trunk.
                         let (e, v) = match info.target {
                             Some(i) => scoop_sim::tasks::approach::arrival_error(&w, i),
@@ -417,10 +448,20 @@ fn main() {
                         backs.push((tilts.back().copied().unwrap_or(0.0), false));
                         let got = info.metrics.loaded_objects > loads_at_start;
                         let pose = scoop_sim::tasks::approach::pose_error(&info.state.q);
+                        if !got {
+                            split.misses[miss_class(scooped, rim)] += 1;
+                        }
                         let how = if got {
                             String::new()
                         } else {
-                            format!(", {}, rose {:.0} cm", if scooped { "scooped" } else { "never in the scoop" }, 100.0 * peak)
+                            let at = rim.map_or(String::new(), |r| {
+                                format!(", down through the rim {:+.0} {:+.0} cm off the tray", 100.0 * r[0], 100.0 * r[1])
+                            });
+                            format!(
+                                ", {}, rose {:.0} cm{at}",
+                                if scooped { "scooped" } else { "never in the scoop" },
+                                100.0 * peak
+                            )
                         };
                         story += &format!(" {t:.1}s {} (pose {pose:.2}{how});", if got { "loaded" } else { "missed" });
                     }
@@ -471,6 +512,12 @@ fn main() {
                 {
                     scooped |= scoop_sim::tasks::scripted::object_in_scoop(&w, i);
                     peak = peak.max(w.object_position(i)[2] - scoop_sim::ObjectKind::Cube.rest_height());
+                    let b = w.object_in_base(i);
+                    let (c, top) = (tray::FLOOR_CENTER, tray::FLOOR_CENTER[2] + tray::WALL_HEIGHT);
+                    if rim.is_none() && peak > 0.1 && prev_z >= top && b[2] < top {
+                        rim = Some([b[0] - c[0], b[1] - c[1]]);
+                    }
+                    prev_z = b[2];
                 }
                 // The controller faults a joint read this far past its limit.
                 let over = (0..NUM_JOINTS)
@@ -542,11 +589,13 @@ fn main() {
     let row: Vec<String> =
         bands.windows(2).zip(&by).map(|(b, (n, f))| format!("{:.0}-{:.0} deg: {f}/{n}", b[0], b[1])).collect();
     println!("falls within 3 s of a hand-back, by the trunk's tilt at it: {}", row.join(", "));
+    let mut all = Split::default();
+    for s in &stories {
+        all.add(&s.6);
+    }
+    let misses: Vec<String> = MISSES.iter().zip(all.misses).map(|(m, n)| format!("{m} {n}")).collect();
+    println!("missed turns (where the tossed target came down through the tray's rim height): {}", misses.join(", "));
     if a.time_split {
-        let mut all = Split::default();
-        for s in &stories {
-            all.add(&s.6);
-        }
         all.print();
     }
 }

@@ -31,42 +31,14 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
+use scoop_sim::tasks::motion_search::{MotionSearch, to_motion};
 use scoop_sim::tasks::scripted::{
-    DEMO_STEPS, Motion, NK, NP, SCOOP_STEPS, TossParams, action_for_targets, gauss, object_in_scoop, world_with_cube_at,
+    DEMO_STEPS, Motion, SCOOP_STEPS, action_for_targets, gauss, object_in_scoop, world_with_cube_at,
 };
 use scoop_sim::{Snapshot, World};
 
 /// Cube 5 cm ahead of the settled scoop tip: the demonstration's cell.
 const AHEAD: f32 = 0.05;
-/// Numbers in a motion: the scoop's, then the toss's.
-const N: usize = NP + 8;
-
-fn to_motion(x: &[f32; N]) -> Motion {
-    let mut scoop = [0.0; NP];
-    scoop.copy_from_slice(&x[..NP]);
-    for d in &mut scoop[NP - NK..] {
-        *d = d.max(1.0);
-    }
-    let toss = TossParams(core::array::from_fn(|i| {
-        let (lo, hi) = TossParams::RANGE[i];
-        x[NP + i].clamp(lo, hi)
-    }));
-    Motion { scoop, toss }
-}
-
-fn from_motion(m: &Motion) -> [f32; N] {
-    core::array::from_fn(|i| if i < NP { m.scoop[i] } else { m.toss.0[i - NP] })
-}
-
-/// Initial search std of each number: rad for keyframes, steps for ramps,
-/// 5% of the range for the toss.
-fn sigma0() -> [f32; N] {
-    core::array::from_fn(|i| match i {
-        i if i < NP - NK => 0.06,
-        i if i < NP => 1.0,
-        i => 0.04 * (TossParams::RANGE[i - NP].1 - TossParams::RANGE[i - NP].0),
-    })
-}
 
 /// (loaded, in the scoop when the scoop ended, fell). A hand-over start
 /// (`hold` given) begins a fresh episode and holds the default pose `hold`
@@ -146,7 +118,6 @@ fn main() {
     let (gens, pop, k, jitter) = (arg(0, 60.0) as usize, arg(1, 24.0) as usize, arg(2, 16.0) as usize, arg(3, 0.02));
     let out = a.get(4);
     let noise: f32 = a.get(6).and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    let elite = (pop / 4).max(2);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
     // The seed motion (a file this tool wrote, or `demo`): searched from at
     // a quarter of the initial std; without one, Motion::FIRST at full std.
@@ -156,9 +127,9 @@ fn main() {
         _ => None,
     };
     let start_motion = seed_motion.unwrap_or(Motion::FIRST);
-    let (mut mean, mut sigma) = match seed_motion {
-        Some(m) => (from_motion(&m), sigma0().map(|s| 0.25 * s)),
-        None => (from_motion(&Motion::FIRST), sigma0()),
+    let mut search = match seed_motion {
+        Some(m) => MotionSearch::new(&m, 0.25),
+        None => MotionSearch::new(&Motion::FIRST, 1.0),
     };
     let t = std::time::Instant::now();
     // Hand-over starts: a pool drawn once (held-out ones from other seeds).
@@ -208,24 +179,11 @@ fn main() {
     println!("gen | mean: loads scooped falls of {k} | best candidate | sigma (scoop rad) | s");
     for g in 0..gens {
         let starts: Vec<Snapshot> = draw(g);
-        let mut xs = vec![mean];
-        for _ in 1..pop {
-            xs.push(core::array::from_fn(|i| mean[i] + gauss(&mut rng) * sigma[i]));
-        }
+        let xs = search.sample(&mut rng, pop);
         let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
         let sc = score(&ms, &starts, (noise, g as u64 + 1), hold);
-        let mut order: Vec<usize> = (0..pop).collect();
-        order.sort_by(|&i, &j| fitness(sc[j]).total_cmp(&fitness(sc[i])));
-        // Weighted recombination of the elite (log weights, as CMA-ES).
-        let w: Vec<f32> = (0..elite).map(|r| ((elite as f32 + 0.5).ln() - (r as f32 + 1.0).ln()).max(0.0)).collect();
-        let ws: f32 = w.iter().sum();
-        let new: [f32; N] =
-            core::array::from_fn(|i| order[..elite].iter().zip(&w).map(|(&c, wi)| xs[c][i] * wi).sum::<f32>() / ws);
-        for i in 0..N {
-            let var = order[..elite].iter().zip(&w).map(|(&c, wi)| wi * (xs[c][i] - mean[i]).powi(2)).sum::<f32>() / ws;
-            sigma[i] = (0.6 * sigma[i] + 0.4 * var.sqrt()).max(0.15 * sigma0()[i]);
-        }
-        mean = new;
+        let f: Vec<f32> = sc.iter().map(|&t| fitness(t)).collect();
+        let order = search.update(&xs, &f);
         let b = sc[order[0]];
         println!(
             "{g:>3} | {:>2} {:>2} {:>2} | {:>2} {:>2} {:>2} | {:.3} | {:.0}",
@@ -235,11 +193,11 @@ fn main() {
             b.0,
             b.1,
             b.2,
-            sigma[..NP - NK].iter().sum::<f32>() / (NP - NK) as f32,
+            search.keyframe_sigma(),
             t.elapsed().as_secs_f32()
         );
     }
-    let m = to_motion(&mean);
+    let m = to_motion(&search.mean);
     let r = score(&[m], &held, (0.0, 0), hold)[0];
     let rn = score(&[m], &held, (noise, 999), hold)[0];
     if noise > 0.0 {

@@ -13,6 +13,7 @@ use crate::physics::world::{StepInfo, World};
 pub mod approach;
 pub mod counts;
 pub mod meta;
+pub mod motion_search;
 pub mod scoop_toss;
 pub mod scripted;
 
