@@ -172,6 +172,11 @@ pub struct HierarchicalPolicy {
     /// approach's turn after a hand-back while the trunk is tilted
     /// ([`HierarchicalPolicy::set_handback_settle`]).
     settle: Option<HandbackSettle>,
+    /// Ticks over which the actions ramp up from 0 after a reset
+    /// ([`HierarchicalPolicy::set_start_ramp`]).
+    start_ramp: Option<u32>,
+    /// Ticks since the policy started ([`HierarchicalPolicy::restart`]).
+    since_reset: u32,
     /// The expert of the last tick, and ticks since it changed.
     last: Expert,
     since_switch: u32,
@@ -303,6 +308,8 @@ impl HierarchicalPolicy {
             handover: crate::handover::Handover::new(Default::default()),
             walk: None,
             settle: None,
+            start_ramp: None,
+            since_reset: 0,
             last: Expert::Approach,
             since_switch: 0,
             handed_back: false,
@@ -352,6 +359,16 @@ impl HierarchicalPolicy {
         self.settle = settle;
     }
 
+    /// Scale the actions of the first `ticks` ticks after a start (a fresh
+    /// policy, [`Self::restart`]) from 1/`ticks` up to 1 (`None`: the
+    /// networks' actions as they are). Why: from the controller's stand-up
+    /// (the robot still at the default pose) the walk network's first steps
+    /// towards a cube can throw it over (`controller::START_RAMP` has the
+    /// measurement; off unless set).
+    pub fn set_start_ramp(&mut self, ticks: Option<u32>) {
+        self.start_ramp = ticks;
+    }
+
     /// Whether a walk network is set.
     pub fn has_walk(&self) -> bool {
         self.walk.is_some()
@@ -389,6 +406,11 @@ impl HierarchicalPolicy {
             (Expert::Approach, _) => self.approach.run(obs, &mut action),
             (Expert::ScoopToss, _) => self.scoop_toss.run(obs, &mut action),
         }
+        if let Some(n) = self.start_ramp.filter(|&n| self.since_reset < n) {
+            let s = (self.since_reset + 1) as f32 / n as f32;
+            action.iter_mut().for_each(|a| *a *= s);
+        }
+        self.since_reset = self.since_reset.saturating_add(1);
         PolicyOutput { expert, action, meta_logits }
     }
 
@@ -403,6 +425,14 @@ impl HierarchicalPolicy {
     pub fn reset_handover(&mut self) {
         self.handover.reset();
         (self.last, self.since_switch, self.handed_back) = (Expert::Approach, 0, false);
+    }
+
+    /// Starts over from standing (the controller's run after its stand-up,
+    /// or after a hold): the hand-over state as [`Self::reset_handover`],
+    /// and the start ramp ([`Self::set_start_ramp`]) from its first tick.
+    pub fn restart(&mut self) {
+        self.reset_handover();
+        self.since_reset = 0;
     }
 
     /// Evicts all the networks' weights (the walk network's too) from the

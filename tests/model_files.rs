@@ -164,6 +164,31 @@ fn hierarchy_loads_a_directory_and_can_be_forced() {
     assert_ne!(a, s);
 }
 
+#[test]
+fn the_start_ramp_scales_the_first_ticks_after_a_restart_only() {
+    let m = [f32_model(Role::Meta, 1), f32_model(Role::Approach, 2), f32_model(Role::ScoopToss, 3)];
+    let plain = || HierarchicalPolicy::new(&m[0], &m[1], &m[2]).unwrap();
+    let approach = Selection::Forced(scoop_toss::policy::Expert::Approach);
+    let full = plain().step(&obs(), approach).action;
+    assert!(full.iter().any(|a| a.abs() > 1e-3), "a network that acts");
+    let mut p = plain();
+    p.set_start_ramp(Some(4));
+    for restart in 0..2 {
+        for k in 1..=6u32 {
+            let out = p.step(&obs(), approach).action;
+            let s = (k.min(4) as f32) / 4.0;
+            for (a, f) in out.iter().zip(&full) {
+                assert!((a - f * s).abs() < 1e-6, "restart {restart}, tick {k}: {a} against {}", f * s);
+            }
+        }
+        // A hand-over reset (the joystick's scoop button) does not ramp
+        // again; a restart (standing again) does.
+        p.reset_handover();
+        assert_eq!(p.step(&obs(), approach).action, full);
+        p.restart();
+    }
+}
+
 /// Writes a file with arbitrary metadata and tensors and a correct hash,
 /// so each test breaks exactly one thing.
 fn craft(md: &HashMap<String, String>, tensors: &[(String, Dtype, Vec<usize>, Vec<u8>)], fix_hash: bool) -> Vec<u8> {

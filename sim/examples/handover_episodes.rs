@@ -110,6 +110,11 @@ struct Args {
     /// Approach runs at once after a hand-back (no `HandbackSettle`).
     #[arg(long)]
     no_handback_settle: bool,
+    /// The actions of an episode's first TICKS ticks ramp up from 0
+    /// (`HierarchicalPolicy::set_start_ramp`, `ControllerConfig::start_ramp`
+    /// with `--controller`; measured: `controller::START_RAMP`).
+    #[arg(long)]
+    start_ramp: Option<u32>,
     /// When approach has run TICKS ticks in a row with the target within
     /// 0.3 m of the ready point (close in, not handing over), the target is
     /// deferred for SECONDS: the robot goes for the next nearest cube and
@@ -241,6 +246,7 @@ fn main() {
         Some(v) => Some(scoop_toss::policy::HandbackSettle { tilt: v[0].to_radians(), ticks: v[1] as u32 }),
         None => Some(scoop_toss::policy::HandbackSettle::MEASURED),
     });
+    policy.set_start_ramp(a.start_ramp.filter(|&t| t > 0));
     // The directory's walk network, as the controller loads it.
     if !a.no_walk && a.walk.is_none() {
         let m = p.load_walk(std::path::Path::new(&a.models)).unwrap_or_else(|e| panic!("walk network: {e}"));
@@ -254,6 +260,7 @@ fn main() {
             } else {
                 scoop_toss::controller::Selector::Handover
             },
+            start_ramp: a.start_ramp.filter(|&t| t > 0),
             ..Default::default()
         };
         // The policy above (its rule and walk network) under the controller.

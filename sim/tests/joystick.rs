@@ -13,7 +13,12 @@ use scoop_toss::policy::Precision;
 #[test]
 fn steering_to_a_cube_and_pressing_the_button_loads_it() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/handover");
-    let cfg = ControllerConfig { mode: RunMode::Teleop, auto_start: true, selector: Selector::Handover };
+    let cfg = ControllerConfig {
+        mode: RunMode::Teleop,
+        auto_start: true,
+        selector: Selector::Handover,
+        ..Default::default()
+    };
     let (mut c, _, _) = scoop_toss::controller::load(&dir, Precision::Int8, cfg).expect("shipped models");
     let mut scene = collect_scene(10);
     scene.episode.timeout = 40.0;

@@ -130,6 +130,18 @@ pub fn max_step() -> [f32; NUM_JOINTS] {
     core::array::from_fn(|j| 2.0 * VELOCITY_LIMIT[j] * crate::robot::CONTROL_DT)
 }
 
+/// Ticks over which the policy's actions ramp up from 0 when the run
+/// starts from standing (after the 2 s stand-up, or a hold), as measured;
+/// off by default ([`ControllerConfig::start_ramp`]). Without it the walk
+/// network's first steps from the still robot threw it over in 7 of 192
+/// main-job episodes within 4 s of the start; with 10 ticks in 2 (through
+/// the controller, int8, meta-policy, `sim/examples/handover_episodes.rs
+/// --controller --meta --int8 --episodes 96 --seed 900|2000 [--start-ramp
+/// 10]`). But loads did not follow: 582 / 580 against 616 / 570, falls 31 /
+/// 35 against 30 / 41, and `collect` 3.33 per episode against 6.33 on its 3
+/// episodes, 5.00 against 5.70 on `--episodes 10 --seed 100`.
+pub const START_RAMP: u32 = 10;
+
 /// Tunables of the controller core.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig {
@@ -140,6 +152,10 @@ pub struct ControllerConfig {
     pub auto_start: bool,
     /// Who picks the expert in auto mode.
     pub selector: Selector,
+    /// The policy's actions ramp up over this many ticks each time the run
+    /// starts from standing ([`HierarchicalPolicy::set_start_ramp`]; off by
+    /// default, [`START_RAMP`] has the measurement).
+    pub start_ramp: Option<u32>,
 }
 
 impl ControllerConfig {
@@ -178,7 +194,7 @@ impl Selector {
 
 impl Default for ControllerConfig {
     fn default() -> Self {
-        Self { mode: RunMode::Auto, auto_start: true, selector: Selector::Meta }
+        Self { mode: RunMode::Auto, auto_start: true, selector: Selector::Meta, start_ramp: None }
     }
 }
 
@@ -288,7 +304,8 @@ pub struct TickInput<'a> {
 
 impl Controller {
     /// A controller around a loaded policy.
-    pub fn new(policy: HierarchicalPolicy, config: ControllerConfig) -> Self {
+    pub fn new(mut policy: HierarchicalPolicy, config: ControllerConfig) -> Self {
+        policy.set_start_ramp(config.start_ramp);
         Self {
             policy,
             sm: StateMachine::new(config.mode, config.auto_start),
@@ -393,7 +410,7 @@ impl Controller {
             // Holding the default pose is action 0: the next policy tick must
             // not see a stale previous action; the hand-over starts over.
             self.prev_action = [0.0; NUM_JOINTS];
-            self.policy.reset_handover();
+            self.policy.restart();
         }
         if expert.is_some() && self.last_expert.is_some() && expert != self.last_expert {
             self.counters.expert_switches += 1;

@@ -161,7 +161,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
         ModeArg::ScoopToss => RunMode::Forced(Expert::ScoopToss),
     };
     let selector = args.selector;
-    let config = ControllerConfig { mode, auto_start: !args.no_auto_start, selector };
+    let config = ControllerConfig { mode, auto_start: !args.no_auto_start, selector, ..ControllerConfig::default() };
     let (controller, models, lines) = scoop_toss::controller::load(&args.models, precision, config)?;
     for l in lines {
         eprintln!("{l}");
