@@ -172,7 +172,7 @@ pub struct HierarchicalPolicy {
     /// approach's turn after a hand-back while the trunk is tilted
     /// ([`HierarchicalPolicy::set_handback_settle`]).
     settle: Option<HandbackSettle>,
-    /// Ticks over which the actions ramp up from 0 after a reset
+    /// Ticks over which the actions ramp up from 0 after a start
     /// ([`HierarchicalPolicy::set_start_ramp`]).
     start_ramp: Option<u32>,
     /// Ticks since the policy started ([`HierarchicalPolicy::restart`]).
@@ -332,8 +332,7 @@ impl HierarchicalPolicy {
         let mut p =
             Self::with_precision(&load(Role::Meta)?, &load(Role::Approach)?, &load(Role::ScoopToss)?, precision)?;
         if let Some(m) = precision.load_walk(dir)? {
-            p.set_walk(Some(PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
-            p.set_handback_settle(Some(HandbackSettle::MEASURED));
+            p.set_walk_with_hold(Some(PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
         }
         Ok(p)
     }
@@ -347,6 +346,15 @@ impl HierarchicalPolicy {
     /// original, but stops in a stance the scoop_toss clone loads from less
     /// often, so the original makes the last 0.3 m.
     pub fn set_walk(&mut self, walk: Option<PolicyNetwork>) {
+        self.walk = walk;
+    }
+
+    /// The walk network with the hold after a hand-back it was measured
+    /// with ([`HandbackSettle::MEASURED`] when `walk` is set, none without):
+    /// how the loaders ([`HierarchicalPolicy::load_dir`],
+    /// `controller::load`) set up the main job's set.
+    pub fn set_walk_with_hold(&mut self, walk: Option<PolicyNetwork>) {
+        self.settle = walk.as_ref().map(|_| HandbackSettle::MEASURED);
         self.walk = walk;
     }
 

@@ -209,9 +209,7 @@ fn main() -> anyhow::Result<()> {
     let policy_with = |scoop_toss: &Model, p: Precision| -> anyhow::Result<HierarchicalPolicy> {
         let (meta, approach, walk) = if p == Precision::Int8 { &int8s } else { &f32s };
         let mut h = HierarchicalPolicy::with_precision(meta, approach, scoop_toss, p)?;
-        h.set_walk(walk.clone());
-        // The hand-back hold, as `HierarchicalPolicy::load_dir` sets it for the main job.
-        h.set_handback_settle(Some(scoop_toss::policy::HandbackSettle::MEASURED));
+        h.set_walk_with_hold(walk.clone());
         Ok(h)
     };
     let model_of = |mlp: &scoop_ppo::mlp::Mlp, round: usize| Model {

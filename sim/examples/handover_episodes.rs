@@ -246,7 +246,8 @@ fn main() {
         Some(v) => Some(scoop_toss::policy::HandbackSettle { tilt: v[0].to_radians(), ticks: v[1] as u32 }),
         None => Some(scoop_toss::policy::HandbackSettle::MEASURED),
     });
-    policy.set_start_ramp(a.start_ramp.filter(|&t| t > 0));
+    let start_ramp = a.start_ramp.filter(|&t| t > 0);
+    policy.set_start_ramp(start_ramp);
     // The directory's walk network, as the controller loads it.
     if !a.no_walk && a.walk.is_none() {
         let m = p.load_walk(std::path::Path::new(&a.models)).unwrap_or_else(|e| panic!("walk network: {e}"));
@@ -260,7 +261,7 @@ fn main() {
             } else {
                 scoop_toss::controller::Selector::Handover
             },
-            start_ramp: a.start_ramp.filter(|&t| t > 0),
+            start_ramp,
             ..Default::default()
         };
         // The policy above (its rule and walk network) under the controller.

@@ -20,7 +20,7 @@ use clap::Parser;
 use rand::SeedableRng;
 use rand::rngs::Xoshiro256PlusPlus;
 use rayon::prelude::*;
-use scoop_sim::tasks::motion_search::{MotionSearch, to_motion};
+use scoop_sim::tasks::motion_search::{MotionSearch, Outcome, progress_header, tally, to_motion};
 use scoop_sim::tasks::scripted::{Motion, SCOOP_STEPS, action_for_targets, gauss, object_in_scoop};
 use scoop_sim::{Snapshot, World};
 use scoop_toss::policy::{Expert, HierarchicalPolicy, Precision, Selection};
@@ -147,7 +147,7 @@ fn run(w: &mut World, h: &Handover, m: &Motion, settle: usize, noise: (f32, u64)
 }
 
 /// Per motion: (loads, scooped, falls) over the hand-overs.
-fn score(ms: &[Motion], hs: &[Handover], settle: usize, noise: (f32, u64)) -> Vec<(usize, usize, usize)> {
+fn score(ms: &[Motion], hs: &[Handover], settle: usize, noise: (f32, u64)) -> Vec<Outcome> {
     let jobs: Vec<(usize, usize)> = (0..ms.len()).flat_map(|i| (0..hs.len()).map(move |j| (i, j))).collect();
     let scene = scoop_sim::physics::config::collect_scene(10);
     let r: Vec<(bool, bool, bool)> = jobs
@@ -157,19 +157,7 @@ fn score(ms: &[Motion], hs: &[Handover], settle: usize, noise: (f32, u64)) -> Ve
             |w, &(i, j)| run(w, &hs[j], &ms[i], settle, (noise.0, noise.1 ^ ((j as u64) << 20))),
         )
         .collect();
-    let mut out = vec![(0, 0, 0); ms.len()];
-    for (&(i, _), o) in jobs.iter().zip(r) {
-        out[i].0 += o.0 as usize;
-        out[i].1 += o.1 as usize;
-        out[i].2 += o.2 as usize;
-    }
-    out
-}
-
-/// A load counts most; a scoop that held the cube is partial credit, a
-/// fall a penalty (as `robust_demo_search` scores).
-fn fitness(t: (usize, usize, usize)) -> f32 {
-    t.0 as f32 + 0.3 * t.1 as f32 - 0.5 * t.2 as f32
+    tally(ms.len(), &jobs, &r)
 }
 
 fn main() -> anyhow::Result<()> {
@@ -191,26 +179,12 @@ fn main() -> anyhow::Result<()> {
     println!("{} on the held-out hand-overs: loads {} scooped {} falls {}", a.motion, base.0, base.1, base.2);
     let mut search = MotionSearch::new(&start, a.scale);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(a.seed);
-    println!("gen | mean: loads scooped falls of {} | best candidate | sigma (scoop rad) | s", a.starts);
+    println!("{}", progress_header(a.starts));
     for g in 0..a.generations {
         let starts: Vec<Handover> = (0..a.starts).map(|i| pool[(g * a.starts + i) % pool.len()].clone()).collect();
-        let xs = search.sample(&mut rng, a.population);
-        let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
-        let sc = score(&ms, &starts, a.settle, (a.noise, g as u64 + 1));
-        let f: Vec<f32> = sc.iter().map(|&s| fitness(s)).collect();
-        let order = search.update(&xs, &f);
-        let b = sc[order[0]];
-        println!(
-            "{g:>3} | {:>2} {:>2} {:>2} | {:>2} {:>2} {:>2} | {:.3} | {:.0}",
-            sc[0].0,
-            sc[0].1,
-            sc[0].2,
-            b.0,
-            b.1,
-            b.2,
-            search.keyframe_sigma(),
-            t.elapsed().as_secs_f32()
-        );
+        let (mean, best) =
+            search.generation(&mut rng, a.population, |ms| score(ms, &starts, a.settle, (a.noise, g as u64 + 1)));
+        println!("{}", search.progress(g, mean, best, t.elapsed().as_secs_f32()));
     }
     let m = to_motion(&search.mean);
     let r = score(&[m], &held, a.settle, (0.0, 0))[0];

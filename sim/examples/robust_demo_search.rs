@@ -31,7 +31,7 @@
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rayon::prelude::*;
-use scoop_sim::tasks::motion_search::{MotionSearch, to_motion};
+use scoop_sim::tasks::motion_search::{MotionSearch, Outcome, progress_header, tally, to_motion};
 use scoop_sim::tasks::scripted::{
     DEMO_STEPS, Motion, SCOOP_STEPS, action_for_targets, gauss, object_in_scoop, world_with_cube_at,
 };
@@ -90,7 +90,7 @@ fn placements(seed: u64, n: usize, jitter: f32) -> Vec<Snapshot> {
 
 /// Per motion: (loads, scooped, falls) over the starts, with action noise
 /// of std `noise.0` drawn from seed `noise.1` and the start's index.
-fn score(ms: &[Motion], starts: &[Snapshot], noise: (f32, u64), hold: Option<usize>) -> Vec<(usize, usize, usize)> {
+fn score(ms: &[Motion], starts: &[Snapshot], noise: (f32, u64), hold: Option<usize>) -> Vec<Outcome> {
     let jobs: Vec<(usize, usize)> = (0..ms.len()).flat_map(|i| (0..starts.len()).map(move |j| (i, j))).collect();
     let r: Vec<(bool, bool, bool)> = jobs
         .par_iter()
@@ -99,17 +99,7 @@ fn score(ms: &[Motion], starts: &[Snapshot], noise: (f32, u64), hold: Option<usi
             |w, &(i, j)| run(w, &starts[j], &ms[i], (noise.0, noise.1 ^ (j as u64) << 20), hold),
         )
         .collect();
-    let mut out = vec![(0, 0, 0); ms.len()];
-    for (&(i, _), o) in jobs.iter().zip(r) {
-        out[i].0 += o.0 as usize;
-        out[i].1 += o.1 as usize;
-        out[i].2 += o.2 as usize;
-    }
-    out
-}
-
-fn fitness(t: (usize, usize, usize)) -> f32 {
-    t.0 as f32 + 0.3 * t.1 as f32 - 0.5 * t.2 as f32
+    tally(ms.len(), &jobs, &r)
 }
 
 fn main() {
@@ -176,26 +166,11 @@ fn main() {
         base.1,
         base.2
     );
-    println!("gen | mean: loads scooped falls of {k} | best candidate | sigma (scoop rad) | s");
+    println!("{}", progress_header(k));
     for g in 0..gens {
         let starts: Vec<Snapshot> = draw(g);
-        let xs = search.sample(&mut rng, pop);
-        let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
-        let sc = score(&ms, &starts, (noise, g as u64 + 1), hold);
-        let f: Vec<f32> = sc.iter().map(|&t| fitness(t)).collect();
-        let order = search.update(&xs, &f);
-        let b = sc[order[0]];
-        println!(
-            "{g:>3} | {:>2} {:>2} {:>2} | {:>2} {:>2} {:>2} | {:.3} | {:.0}",
-            sc[0].0,
-            sc[0].1,
-            sc[0].2,
-            b.0,
-            b.1,
-            b.2,
-            search.keyframe_sigma(),
-            t.elapsed().as_secs_f32()
-        );
+        let (mean, best) = search.generation(&mut rng, pop, |ms| score(ms, &starts, (noise, g as u64 + 1), hold));
+        println!("{}", search.progress(g, mean, best, t.elapsed().as_secs_f32()));
     }
     let m = to_motion(&search.mean);
     let r = score(&[m], &held, (0.0, 0), hold)[0];

@@ -22,7 +22,6 @@ use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rapier3d::prelude::*;
 use scoop_sim::physics::build::{self, BuildSpec, Handles, Physics, joint_axis};
-use scoop_sim::physics::world::GRAVITY;
 use scoop_toss::robot::{DEFAULT_POSE, KD, KP, NUM_JOINTS, TORQUE_LIMIT, pd_torque};
 
 #[derive(Parser)]
@@ -97,24 +96,6 @@ fn spec(k: usize) -> BuildSpec {
     }
 }
 
-fn step(pipeline: &mut PhysicsPipeline, params: &IntegrationParameters, p: &mut Physics) {
-    pipeline.step(
-        Vec3::new(0.0, 0.0, -GRAVITY),
-        params,
-        &mut p.islands,
-        &mut p.broad_phase,
-        &mut p.narrow_phase,
-        &mut p.bodies,
-        &mut p.colliders,
-        &mut p.impulse_joints,
-        &mut p.multibody_joints,
-        &mut p.soft_bodies,
-        &mut p.ccd,
-        &build::ScoopHooks { prediction: build::SCOOP_FLOOR_PREDICTION, dt: params.dt },
-        &(),
-    );
-}
-
 /// Copies robot `src` (and, for the first, its ground) into `dst`.
 fn merge(dst: &mut Physics, src: &Physics, h: &Handles, with_ground: bool) -> Robot {
     let mut map = std::collections::HashMap::new();
@@ -168,7 +149,7 @@ fn main() {
         for _ in 0..n {
             for (pl, p, r, rng) in separate.iter_mut() {
                 r.drive(&mut p.bodies, rng, a.offset);
-                step(pl, &params, p);
+                build::step(pl, &params, p);
             }
         }
         t.elapsed().as_secs_f64()
@@ -182,7 +163,7 @@ fn main() {
             for (r, rng) in robots.iter().zip(rngs.iter_mut()) {
                 r.drive(&mut shared.bodies, rng, a.offset);
             }
-            step(&mut pipeline, &params, &mut shared);
+            build::step(&mut pipeline, &params, &mut shared);
         }
         t.elapsed().as_secs_f64()
     };

@@ -244,8 +244,7 @@ pub fn load(
             m.meta.provenance
         ));
         hashes.insert("approach_walk".to_string(), hash);
-        policy.set_walk(Some(crate::policy::PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
-        policy.set_handback_settle(Some(crate::policy::HandbackSettle::MEASURED));
+        policy.set_walk_with_hold(Some(crate::policy::PolicyNetwork::with_precision(&m, Role::Approach, precision)?));
         lines.push(format!("hand-over selector, after a hand-back: {:?}", crate::policy::HandbackSettle::MEASURED));
     }
     // Which kernels really run: a CPU without VNNI or AVX512-BF16 falls back

@@ -117,6 +117,29 @@ pub fn integration_parameters(solver_iterations: usize) -> IntegrationParameters
     }
 }
 
+/// Standard gravity, m/s^2, along world -z.
+pub const GRAVITY: f32 = 9.81;
+
+/// One physics step of everything in `p` under [`GRAVITY`], with the scoop
+/// floor's contact hook ([`ScoopHooks`]): how every world steps.
+pub fn step(pipeline: &mut PhysicsPipeline, params: &IntegrationParameters, p: &mut Physics) {
+    pipeline.step(
+        Vec3::new(0.0, 0.0, -GRAVITY),
+        params,
+        &mut p.islands,
+        &mut p.broad_phase,
+        &mut p.narrow_phase,
+        &mut p.bodies,
+        &mut p.colliders,
+        &mut p.impulse_joints,
+        &mut p.multibody_joints,
+        &mut p.soft_bodies,
+        &mut p.ccd,
+        &ScoopHooks { prediction: SCOOP_FLOOR_PREDICTION, dt: params.dt },
+        &(),
+    );
+}
+
 /// Converts a contract (nalgebra) isometry into a rapier (glam) pose.
 pub fn to_pose(iso: &nalgebra::Isometry3<f32>) -> Pose {
     let t = iso.translation.vector;

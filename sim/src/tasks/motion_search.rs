@@ -10,6 +10,33 @@ use super::scripted::{Motion, NK, NP, TossParams, gauss};
 /// Numbers in a motion: the scoop's, then the toss's.
 pub const N: usize = NP + 8;
 
+/// What a motion did over a set of starts: (loaded, in the scoop when the
+/// scoop ended, fell).
+pub type Outcome = (usize, usize, usize);
+
+/// A candidate's fitness: a load counts most, a scoop that held the cube is
+/// partial credit, a fall a penalty.
+pub fn fitness(o: Outcome) -> f32 {
+    o.0 as f32 + 0.3 * o.1 as f32 - 0.5 * o.2 as f32
+}
+
+/// Sums per motion the (loaded, scooped, fell) runs of `jobs` (motion,
+/// start) pairs, in the order the runs came back.
+pub fn tally(motions: usize, jobs: &[(usize, usize)], runs: &[(bool, bool, bool)]) -> Vec<Outcome> {
+    let mut out = vec![(0, 0, 0); motions];
+    for (&(i, _), o) in jobs.iter().zip(runs) {
+        out[i].0 += o.0 as usize;
+        out[i].1 += o.1 as usize;
+        out[i].2 += o.2 as usize;
+    }
+    out
+}
+
+/// The header of [`MotionSearch::progress`]'s lines, `starts` a generation.
+pub fn progress_header(starts: usize) -> String {
+    format!("gen | mean: loads scooped falls of {starts} | best candidate | sigma (scoop rad) | s")
+}
+
 /// A motion's numbers as one vector.
 pub fn to_vector(m: &Motion) -> [f32; N] {
     core::array::from_fn(|i| if i < NP { m.scoop[i] } else { m.toss.0[i - NP] })
@@ -84,6 +111,37 @@ impl MotionSearch {
         }
         self.mean = new;
         order
+    }
+
+    /// One generation: `pop` candidates (the mean first) scored together by
+    /// `score`, then [`Self::update`] by [`fitness`]. Returns the mean's
+    /// outcome and the best candidate's.
+    pub fn generation(
+        &mut self,
+        rng: &mut impl rand::Rng,
+        pop: usize,
+        score: impl FnOnce(&[Motion]) -> Vec<Outcome>,
+    ) -> (Outcome, Outcome) {
+        let xs = self.sample(rng, pop);
+        let ms: Vec<Motion> = xs.iter().map(to_motion).collect();
+        let sc = score(&ms);
+        let f: Vec<f32> = sc.iter().map(|&o| fitness(o)).collect();
+        let order = self.update(&xs, &f);
+        (sc[0], sc[order[0]])
+    }
+
+    /// Generation `g`'s line under [`progress_header`].
+    pub fn progress(&self, g: usize, mean: Outcome, best: Outcome, seconds: f32) -> String {
+        format!(
+            "{g:>3} | {:>2} {:>2} {:>2} | {:>2} {:>2} {:>2} | {:.3} | {seconds:.0}",
+            mean.0,
+            mean.1,
+            mean.2,
+            best.0,
+            best.1,
+            best.2,
+            self.keyframe_sigma()
+        )
     }
 
     /// The mean keyframe std (rad), the search's width in one number.

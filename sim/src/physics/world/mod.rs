@@ -17,8 +17,9 @@ use crate::physics::metrics::{self, EpisodeMetrics};
 pub mod starts;
 pub use starts::StartStates;
 
-/// Standard gravity, m/s^2, along world -z.
-pub const GRAVITY: f32 = 9.81;
+/// Standard gravity, m/s^2, along world -z (defined with the stepping,
+/// [`build::step`]).
+pub use crate::physics::build::GRAVITY;
 
 /// Why an episode ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -447,22 +448,7 @@ impl World {
             bodies[c.handles.child[j]].add_torque(axis * tau, true);
             bodies[c.handles.parent[j]].add_torque(-axis * tau, true);
         }
-        let p = &mut c.physics;
-        self.pipeline.step(
-            Vec3::new(0.0, 0.0, -GRAVITY),
-            &self.params,
-            &mut p.islands,
-            &mut p.broad_phase,
-            &mut p.narrow_phase,
-            &mut p.bodies,
-            &mut p.colliders,
-            &mut p.impulse_joints,
-            &mut p.multibody_joints,
-            &mut p.soft_bodies,
-            &mut p.ccd,
-            &build::ScoopHooks { prediction: build::SCOOP_FLOOR_PREDICTION, dt: self.params.dt },
-            &(),
-        );
+        build::step(&mut self.pipeline, &self.params, &mut c.physics);
     }
 
     fn update_metrics(&mut self, info: &mut StepInfo, scoop_force: f32, trunk_contact: bool) {
