@@ -25,6 +25,12 @@
 //! - [`serve`]: the simulator paired with the controller over iceoryx2;
 //!   [`render`]: episodes as animated GIFs; [`mcap_export`]: recordings as
 //!   MCAP.
+//!
+//! The runtime crate and the paper's task share a name: `scoop_toss` is the
+//! crate, [`tasks::scoop_toss`] the task. Inside the task module (and the
+//! modules beside it that import it) the crate is written `::scoop_toss`, so
+//! a path never means the other one. Renaming either was the dearer fix: the
+//! crate name is the product's, and the task keeps the paper's word.
 
 #![warn(missing_docs)]
 

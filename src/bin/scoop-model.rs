@@ -81,10 +81,10 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Inspect { file } => {
-            let m = Model::load(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            let m = Model::load(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
             println!("file:        {}", file.display());
             println!("role:        {}", m.meta.role.name());
             println!("precision:   {}", m.weights.precision());
@@ -100,7 +100,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         Command::Quantize { input, output, samples, seed, two_digit_inputs } => {
-            let m = Model::load(&input).map_err(|e| format!("{}: {e}", input.display()))?;
+            let m = Model::load(&input).map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
             let obs = synthetic_observations(samples, seed);
             let q = match &two_digit_inputs {
                 Some(layers) => quantize_model_with(&m, layers)?,
@@ -116,7 +116,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         }
         Command::ImportRslRl { input, output, role, provenance } => {
             let m = rsl_rl::import_actor_file(&input, role, &provenance)
-                .map_err(|e| format!("{}: {e}", input.display()))?;
+                .map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
             m.save(&output)?;
             println!("wrote {} ({:?}, {})", output.display(), m.weights.dims(), m.content_hash()?);
         }

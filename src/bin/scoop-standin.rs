@@ -64,7 +64,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: &Cli) -> Result<(), Box<dyn std::error::Error>> {
+fn run(cli: &Cli) -> anyhow::Result<()> {
     scoop_toss::ipc::cleanup_dead_nodes();
     let ports = RobotPorts::open("scoop-standin", &ServiceNames::new(&cli.prefix))?;
     let mut objects = ObjectsMsg::EMPTY;

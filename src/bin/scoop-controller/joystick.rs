@@ -63,14 +63,14 @@ fn apply_key(code: KeyCode, mods: KeyModifiers, msg: &mut TeleopMsg) -> bool {
 }
 
 /// Runs the joystick on `prefix`: from the keyboard, or `script`.
-pub fn run(prefix: &str, script: Option<Script>) -> Result<(), String> {
-    let port = TeleopPort::open("scoop-joystick", &ServiceNames::new(prefix)).map_err(|e| e.to_string())?;
+pub fn run(prefix: &str, script: Option<Script>) -> anyhow::Result<()> {
+    let port = TeleopPort::open("scoop-joystick", &ServiceNames::new(prefix))?;
     // The first message asks for the joystick mode.
     let mut msg = TeleopMsg { mode_request: TELEOP, ..TeleopMsg::IDLE };
     let mut repeats = (0, REQUEST_REPEATS);
-    let mut send = |msg: &mut TeleopMsg| -> Result<(), String> {
+    let mut send = |msg: &mut TeleopMsg| -> anyhow::Result<()> {
         msg.sequence += 1;
-        let r = publish(&port.teleop, *msg).map_err(|e| e.to_string());
+        let r = publish(&port.teleop, *msg).map_err(|e| anyhow::anyhow!("teleop publish: {e}"));
         // A new request restarts the count; the state (stick, button) goes
         // out every period.
         if msg.mode_request != repeats.0 {
@@ -97,12 +97,13 @@ pub fn run(prefix: &str, script: Option<Script>) -> Result<(), String> {
             wait(&mut next);
         }
     } else {
-        crossterm::terminal::enable_raw_mode().map_err(|e| format!("keyboard: {e} (use --stick for a script)"))?;
+        crossterm::terminal::enable_raw_mode()
+            .map_err(|e| anyhow::anyhow!("keyboard: {e} (use --stick for a script)"))?;
         print!("joystick on {prefix}/robot/teleop: w/a/s/d steer, x centre, space scoop, t/g/h/p/k mode, q quit\r\n");
-        let keyboard = (|| -> Result<(), String> {
+        let keyboard = (|| -> anyhow::Result<()> {
             loop {
-                while event::poll(Duration::ZERO).map_err(|e| e.to_string())? {
-                    if let Event::Key(k) = event::read().map_err(|e| e.to_string())?
+                while event::poll(Duration::ZERO)? {
+                    if let Event::Key(k) = event::read()?
                         && k.kind != KeyEventKind::Release
                         && !apply_key(k.code, k.modifiers, &mut msg)
                     {

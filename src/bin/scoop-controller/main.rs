@@ -151,7 +151,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Error>> {
+fn load(args: &ModelArgs) -> anyhow::Result<(Controller, Header)> {
     let precision = args.precision;
     let mode = match args.mode {
         ModeArg::Auto => RunMode::Auto,
@@ -170,7 +170,7 @@ fn load(args: &ModelArgs) -> Result<(Controller, Header), Box<dyn std::error::Er
     Ok((controller, header))
 }
 
-fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Run {
             model,
@@ -236,7 +236,7 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     s.latency.buckets().map(|(up, c)| (up as f64 / 1e3, c as f64 / n)).collect();
                 let title = format!("controller tick latency, {} ticks (state in hand -> command published)", s.ticks);
                 std::fs::write(&path, scoop_toss::plot::latency_histogram(&title, &[("tick", points)]))
-                    .map_err(|e| format!("{}: {e}", path.display()))?;
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
                 println!("wrote {}", path.display());
             }
             Ok(ExitCode::SUCCESS)
@@ -251,28 +251,28 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay { file, model } => {
-            let (header, records) = recorder::read(&file).map_err(|e| format!("{}: {e}", file.display()))?;
+            let (header, records) = recorder::read(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
             let (mut controller, ours) = load(&model)?;
             if header.models != ours.models {
-                return Err(format!(
+                anyhow::bail!(
                     "the recording was made with other models: {:?}, loaded {:?}",
-                    header.models, ours.models
-                )
-                .into());
+                    header.models,
+                    ours.models
+                );
             }
             if !header.precision.is_empty() && header.precision != ours.precision {
-                return Err(format!(
+                anyhow::bail!(
                     "the recording ran {} kernels; pass --precision {} to replay it",
-                    header.precision, header.precision
-                )
-                .into());
+                    header.precision,
+                    header.precision
+                );
             }
             if header.mode != ours.mode || header.auto_start != ours.auto_start {
-                return Err(format!(
+                anyhow::bail!(
                     "the recording used mode {} (auto start {}); pass the same --mode / --no-auto-start",
-                    header.mode, header.auto_start
-                )
-                .into());
+                    header.mode,
+                    header.auto_start
+                );
             }
             // The controller's state carries from tick to tick: a replay is
             // only exact up to the first record the recorder dropped.
@@ -324,7 +324,7 @@ fn io_flags(bits: u8, records_dropped: u32) -> String {
     if set.is_empty() { String::new() } else { format!("  io [{}]", set.join(", ")) }
 }
 
-fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>> {
+fn monitor(prefix: &str, samples: u64) -> anyhow::Result<()> {
     use scoop_toss::controller::Fault;
     use scoop_toss::ipc::{node, open_pubsub, receive_newest};
     use scoop_toss::messages::TelemetryMsg;
@@ -333,7 +333,7 @@ fn monitor(prefix: &str, samples: u64) -> Result<(), Box<dyn std::error::Error>>
     let sub = open_pubsub::<TelemetryMsg>(&node, &names.telemetry)?
         .subscriber_builder()
         .create()
-        .map_err(|e| format!("telemetry subscriber: {e:?}"))?;
+        .map_err(|e| anyhow::anyhow!("telemetry subscriber: {e:?}"))?;
     let mut t = TelemetryMsg::ZERO;
     let mut seen = 0u64;
     let mut last = 0u64;
