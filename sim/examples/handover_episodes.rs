@@ -85,6 +85,10 @@ struct Args {
     /// Warm-start the joint constraints (`SceneConfig::warmstart_joints`).
     #[arg(long)]
     warmstart_joints: bool,
+    /// The world the episodes run in (default nominal): the main job's
+    /// robustness (`--friction 0.6`, `--latency-ms 20`, ...).
+    #[command(flatten)]
+    dynamics: scoop_sim::evaluation::DynamicsArgs,
     /// Print every tick a joint reads past its limit by more than the
     /// controller's margin (`controller::Q_MARGIN`, where it faults).
     #[arg(long)]
@@ -214,6 +218,10 @@ impl Split {
 
 fn main() {
     let a = Args::parse();
+    if let Err(e) = a.dynamics.dynamics() {
+        eprintln!("handover_episodes: {e}");
+        std::process::exit(2);
+    }
     let p = match (a.int8, a.bf16) {
         (true, _) => Precision::Int8,
         (false, true) => Precision::Bf16,
@@ -271,7 +279,7 @@ fn main() {
             use scoop_toss::controller::TickInput;
             use scoop_toss::messages::TeleopMsg;
             let seed = a.seed + e;
-            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations, a.warmstart_joints), seed);
+            let mut w = World::new(scene(&a), seed);
             let mut seq = 0;
             let (mut k, mut last) = (0u64, None);
             let mut last_q = scoop_toss::robot::DEFAULT_POSE;
@@ -321,12 +329,7 @@ fn main() {
             print_report(&report);
             return;
         }
-        let r = scoop_sim::serve::in_process(
-            &scene(a.objects, a.down_limit, a.solver_iterations, a.warmstart_joints),
-            a.seed,
-            a.episodes as u32,
-            &mut c,
-        );
+        let r = scoop_sim::serve::in_process(&scene(&a), a.seed, a.episodes as u32, &mut c);
         r.iter().for_each(print_report);
         let loaded: u32 = r.iter().map(|e| e.loaded).sum();
         let falls = r.iter().filter(|e| e.fell).count();
@@ -348,7 +351,7 @@ fn main() {
         .map(|e| {
             let seed = a.seed + e;
             let mut policy = policy.clone();
-            let mut w = World::new(scene(a.objects, a.down_limit, a.solver_iterations, a.warmstart_joints), seed);
+            let mut w = World::new(scene(&a), seed);
             let mut info = w.reset(seed);
             for _ in 0..a.stand_first {
                 info = w.step(&[0.0; NUM_JOINTS]);
@@ -561,8 +564,9 @@ fn main() {
         })
         .collect();
     // The switch test: falls within 1 s (50 steps) of a switch, by the
-    // expert switched to.
-    let (mut falls, mut soon) = ([0u32; 2], [0u32; 2]);
+    // expert switched to, and within 3 s: approach's falls after a
+    // hand-back mostly come 1.2-1.7 s after it, outside the 1 s window.
+    let (mut falls, mut soon, mut within_3s) = ([0u32; 2], [0u32; 2], [0u32; 2]);
     for (e, (story, loaded, handovers, handbacks, steps, fell, _, _)) in stories.iter().enumerate() {
         println!("episode {e}: {loaded} loaded, {handovers} hand-overs, {:.1} s:{story}", *steps as f32 * CONTROL_DT);
         if let Some((x, since)) = fell {
@@ -572,6 +576,9 @@ fn main() {
             let switched = *x == Expert::ScoopToss || *handbacks > 0;
             if *since <= 50 && switched {
                 soon[*x as usize] += 1;
+            }
+            if *since <= 150 && switched {
+                within_3s[*x as usize] += 1;
             }
         }
     }
@@ -583,8 +590,8 @@ fn main() {
         a.episodes, falls[0], falls[1]
     );
     println!(
-        "switch test: {handovers} switches approach -> scoop_toss, {} falls within 1 s; {handbacks} switches scoop_toss -> approach, {} falls within 1 s",
-        soon[1], soon[0]
+        "switch test: {handovers} switches approach -> scoop_toss, {} falls within 1 s ({} within 3 s); {handbacks} switches scoop_toss -> approach, {} falls within 1 s ({} within 3 s)",
+        soon[1], within_3s[1], soon[0], within_3s[0]
     );
     // Falls within 3 s of a hand-back by the hand-back's tilt.
     let bands = [0.0f32, 5.0, 10.0, 15.0, 20.0, 30.0, 180.0];
@@ -613,21 +620,18 @@ fn print_report(r: &scoop_sim::serve::EpisodeReport) {
     println!("episode {}: {} loaded, {:.1} s{}", r.episode, r.loaded, r.seconds, if r.fell { ", fell" } else { "" });
 }
 
-/// The main job's scene, with the down limit asked.
-fn scene(
-    objects: usize,
-    down_limit: Option<f32>,
-    solver_iterations: Option<usize>,
-    warmstart_joints: bool,
-) -> scoop_sim::SceneConfig {
-    let mut s = scoop_sim::physics::config::collect_scene(objects);
-    s.warmstart_joints = warmstart_joints;
-    if let Some(i) = solver_iterations {
+/// The main job's scene, with the down limit, solver settings and changed
+/// world asked (the world was checked in `main`).
+fn scene(a: &Args) -> scoop_sim::SceneConfig {
+    let mut s = scoop_sim::physics::config::collect_scene(a.objects);
+    s.warmstart_joints = a.warmstart_joints;
+    if let Some(i) = a.solver_iterations {
         s.solver_iterations = i;
     }
-    if let Some(d) = down_limit {
+    if let Some(d) = a.down_limit {
         s.episode.down_limit = d;
     }
+    s.dynamics = a.dynamics.dynamics().expect("checked in main");
     s
 }
 
