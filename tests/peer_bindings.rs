@@ -184,7 +184,7 @@ fn python_module() -> String {
     use scoop_toss::controller::{Fault, Mode, STALE_TICKS};
     use scoop_toss::ipc::settings;
     use scoop_toss::messages::{ServiceNames, status};
-    use scoop_toss::robot::{CONTROL_DT, DEFAULT_POSE, JOINT_NAMES, KD, KP, Q_MAX, Q_MIN, TORQUE_LIMIT};
+    use scoop_toss::robot::{ACTION_SCALE, CONTROL_DT, DEFAULT_POSE, JOINT_NAMES, KD, KP, Q_MAX, Q_MIN, TORQUE_LIMIT};
 
     let floats = |v: &[f32]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>().join(", ");
     let mut py = String::from(
@@ -210,7 +210,7 @@ fn python_module() -> String {
     py.push_str(&format!("DEFAULT_POSE = ({},)\n\"\"\"rad, in JOINT_NAMES order.\"\"\"\n", floats(&DEFAULT_POSE)));
     py.push_str(&format!("Q_MIN = ({},)\nQ_MAX = ({},)\n", floats(&Q_MIN), floats(&Q_MAX)));
     py.push_str(&format!(
-        "TORQUE_LIMIT = ({},)\n\"\"\"N m, in JOINT_NAMES order.\"\"\"\nKP = {KP:?}\nKD = {KD:?}\n\"\"\"The PD gains of the joint targets.\"\"\"\n\n",
+        "TORQUE_LIMIT = ({},)\n\"\"\"N m, in JOINT_NAMES order.\"\"\"\nKP = {KP:?}\nKD = {KD:?}\n\"\"\"The PD gains of the joint targets.\"\"\"\nACTION_SCALE = {ACTION_SCALE:?}\n\"\"\"A policy's joint target: DEFAULT_POSE + ACTION_SCALE * action, clamped into Q_MIN..Q_MAX.\"\"\"\n\n",
         floats(&TORQUE_LIMIT)
     ));
 

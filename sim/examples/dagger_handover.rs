@@ -75,6 +75,11 @@ struct Args {
     /// Seed of the noise, the turn draws and the fit.
     #[arg(long, default_value_t = 7)]
     seed: u64,
+    /// The worlds every episode (recorded and held out) runs in, drawn per
+    /// episode (`--latency-ms-range 0 20`: the clone learns the teacher's
+    /// actions with its targets late). Default nominal.
+    #[command(flatten)]
+    worlds: scoop_sim::evaluation::RandomizationArgs,
     /// Only measure the start actor: its mean |action - teacher's label|
     /// by tick of the turn, in turns that loaded and turns that missed.
     #[arg(long)]
@@ -103,7 +108,9 @@ struct Episode {
 fn episode(policy: &HierarchicalPolicy, m: &Motion, a: &Args, seed: u64, beta: f32, record: bool) -> Episode {
     let scales = scoop_sim::tasks::training_scales();
     let mut policy = policy.clone();
-    let mut w = World::new(scoop_sim::physics::config::collect_scene(10), seed);
+    let mut scene = scoop_sim::physics::config::collect_scene(10);
+    scene.randomization = a.worlds.randomization().expect("checked in main");
+    let mut w = World::new(scene, seed);
     let mut info = w.reset(seed);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ a.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let normal = Normal::new(0.0f32, a.noise.max(1e-12)).expect("finite std");
@@ -189,6 +196,7 @@ fn episodes(
 
 fn main() -> anyhow::Result<()> {
     let a = Args::parse();
+    a.worlds.randomization()?;
     let t = std::time::Instant::now();
     let dir = std::path::Path::new(&a.models);
     let load = |p: std::path::PathBuf| Model::load(&p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()));

@@ -73,6 +73,20 @@ struct Args {
     /// Write the final mean here (JSON: scoop, toss, held-out rates).
     #[arg(long)]
     out: Option<String>,
+    /// The worlds the hand-over episodes run in, drawn per episode (a
+    /// snapshot keeps its world): a motion searched on them must load
+    /// with its targets late or the feet slipping. Default nominal.
+    #[command(flatten)]
+    worlds: scoop_sim::evaluation::RandomizationArgs,
+}
+
+impl Args {
+    /// The main job's scene in the worlds asked for.
+    fn scene(&self) -> anyhow::Result<scoop_sim::SceneConfig> {
+        let mut scene = scoop_sim::physics::config::collect_scene(10);
+        scene.randomization = self.worlds.randomization()?;
+        Ok(scene)
+    }
 }
 
 /// Ticks of the selector's scoop_toss turn (`HandoverRule::scoop_ticks`).
@@ -88,8 +102,11 @@ struct Handover {
 
 /// The hand-overs of main-job episodes `seeds` with the shipped set, each
 /// with a full turn left before the episode's time runs out.
-fn handovers(policy: &HierarchicalPolicy, seeds: std::ops::Range<u64>) -> Vec<Handover> {
-    let scene = scoop_sim::physics::config::collect_scene(10);
+fn handovers(
+    policy: &HierarchicalPolicy,
+    scene: &scoop_sim::SceneConfig,
+    seeds: std::ops::Range<u64>,
+) -> Vec<Handover> {
     let last_start = (scene.episode.timeout / scoop_toss::robot::CONTROL_DT) as u64 - TURN as u64;
     let per: Vec<Vec<Handover>> = seeds
         .into_par_iter()
@@ -171,8 +188,9 @@ fn main() -> anyhow::Result<()> {
         });
     }
     let start = Motion::read(&a.motion)?;
-    let pool = handovers(&policy, a.seed..a.seed + a.episodes);
-    let held = handovers(&policy, a.held_out_seed..a.held_out_seed + a.held_out_episodes);
+    let scene = a.scene()?;
+    let pool = handovers(&policy, &scene, a.seed..a.seed + a.episodes);
+    let held = handovers(&policy, &scene, a.held_out_seed..a.held_out_seed + a.held_out_episodes);
     anyhow::ensure!(!pool.is_empty() && !held.is_empty(), "no hand-overs in the episodes");
     println!("{} hand-overs for the search, {} held out ({:.0} s)", pool.len(), held.len(), t.elapsed().as_secs_f32());
     let base = score(&[start], &held, a.settle, (0.0, 0))[0];

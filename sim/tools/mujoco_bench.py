@@ -2,7 +2,11 @@
 rapier3d simulator builds) to compare physics steps/s.
 
     python3 -m venv /tmp/mj && /tmp/mj/bin/pip install mujoco
-    PYTHONPATH=clients/python /tmp/mj/bin/python sim/tools/mujoco_bench.py
+    PYTHONPATH=clients/python /tmp/mj/bin/python sim/tools/mujoco_bench.py [--noise 2 --steps 2000]
+    target/release/scoop-sim bench --worlds 1 --threads 1 --steps 2000 --noise 2   # ours, the same actions
+
+One thread each, one robot, zero actions and then random actions drawn as
+`scoop-sim bench --noise` draws them.
 
 Position actuators with the contract's gains and torque limits (joint
 order, default pose, gains and limits from the generated
@@ -11,7 +15,7 @@ elliptic cones with impratio 100 (with MuJoCo's default pyramidal cones the
 feet slide out from under the standing robot), a 4 cm 96 g cube on the
 floor in front of the scoop.
 """
-import sys
+import argparse
 import time
 
 import mujoco
@@ -21,6 +25,8 @@ from scoop_toss_peer import messages as contract
 JOINTS = contract.JOINT_NAMES
 DEFAULT = np.array(contract.DEFAULT_POSE)
 LIMIT = contract.TORQUE_LIMIT
+Q_MIN = np.array(contract.Q_MIN)
+Q_MAX = np.array(contract.Q_MAX)
 
 
 def build(path):
@@ -45,22 +51,28 @@ def build(path):
 
 
 def main():
-    path = sys.argv[1] if len(sys.argv) > 1 else "sim/assets/go1_scoop.urdf"
-    model = build(path)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("urdf", nargs="?", default="sim/assets/go1_scoop.urdf")
+    parser.add_argument("--noise", type=float, default=2.0,
+                        help="random actions uniform in +-NOISE (action units), redrawn every policy step, as "
+                             "`scoop-sim bench --noise`: target = DEFAULT_POSE + ACTION_SCALE * action, clamped")
+    parser.add_argument("--steps", type=int, default=2000, help="policy steps (4 physics steps each)")
+    args = parser.parse_args()
+    model = build(args.urdf)
     data = mujoco.MjData(model)
     qadr = [model.jnt_qposadr[model.joint(n + "_joint").id] for n in JOINTS]
-    data.qpos[qadr] = DEFAULT
-    mujoco.mj_forward(model, data)
     trunk = model.body("trunk").id
     rng = np.random.default_rng(0)
-    for label, sigma in [("zero actions (standing)", 0.0), ("random targets sigma 0.3 rad", 0.3)]:
+    for label, noise in [("zero actions (standing)", 0.0), (f"random actions +-{args.noise:g}", args.noise)]:
         mujoco.mj_resetData(model, data)
         data.qpos[qadr] = DEFAULT
-        steps = 8000
+        mujoco.mj_forward(model, data)
+        steps = 4 * args.steps
         t0 = time.perf_counter()
         for k in range(steps):
             if k % 4 == 0:
-                data.ctrl[:] = DEFAULT + (rng.normal(0, sigma, 12) if sigma > 0 else 0)
+                action = rng.uniform(-noise, noise, 12) if noise > 0 else np.zeros(12)
+                data.ctrl[:] = np.clip(DEFAULT + contract.ACTION_SCALE * action, Q_MIN, Q_MAX)
             mujoco.mj_step(model, data)
         dt = time.perf_counter() - t0
         print(f"mujoco {mujoco.__version__}, {label}: {steps / dt:.0f} physics steps/s "

@@ -30,6 +30,8 @@ TORQUE_LIMIT = (23.7, 23.7, 35.55, 23.7, 23.7, 35.55, 23.7, 23.7, 35.55, 23.7, 2
 KP = 20.0
 KD = 0.5
 """The PD gains of the joint targets."""
+ACTION_SCALE = 0.25
+"""A policy's joint target: DEFAULT_POSE + ACTION_SCALE * action, clamped into Q_MIN..Q_MAX."""
 
 SERVICES = {
     "state": "robot/state",

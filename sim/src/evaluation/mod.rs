@@ -148,6 +148,42 @@ impl DynamicsArgs {
     }
 }
 
+/// Worlds drawn per episode from the command line (`--latency-ms-range 0
+/// 20`): each episode's action latency and foot-ground friction from a
+/// range ([`crate::physics::dynamics::Randomization`], the rest nominal),
+/// for the main job's searches and recordings.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct RandomizationArgs {
+    /// Each episode's action latency drawn from this range, ms (0-20).
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    pub latency_ms_range: Option<Vec<f32>>,
+    /// Each episode's effective foot-ground friction drawn from this range
+    /// (nominal 1.0).
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    pub friction_range: Option<Vec<f32>>,
+}
+
+impl RandomizationArgs {
+    /// The randomization these arguments ask for (`None`: the nominal
+    /// world); an error for a range out of bounds.
+    pub fn randomization(&self) -> crate::Result<Option<crate::physics::dynamics::Randomization>> {
+        let range = |r: &Option<Vec<f32>>, name: &str, min: f32, max: f32| match r.as_deref() {
+            None => Ok(None),
+            Some(&[lo, hi]) if lo.is_finite() && hi.is_finite() && min <= lo && lo <= hi && hi <= max => {
+                Ok(Some((lo, hi)))
+            }
+            Some(v) => Err(crate::Error::Options(format!("--{name}: want {min} <= LO <= HI <= {max}, got {v:?}"))),
+        };
+        let latency_ms = range(&self.latency_ms_range, "latency-ms-range", 0.0, 20.0)?;
+        let friction = range(&self.friction_range, "friction-range", 0.05, 2.0)?;
+        Ok((latency_ms.is_some() || friction.is_some()).then_some(crate::physics::dynamics::Randomization {
+            latency_ms,
+            friction,
+            ..Default::default()
+        }))
+    }
+}
+
 impl EvalCli {
     /// The f32 model's path.
     pub fn model_path(&self) -> std::path::PathBuf {
