@@ -210,3 +210,34 @@ pub fn run_eval(cli: &EvalCli) -> crate::Result<()> {
         crate::training::policy_task::TaskName::Approach => approach::run_eval(cli, &mf, &mq),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::RandomizationArgs;
+
+    #[test]
+    fn randomization_args_give_the_ranges_asked_and_refuse_bad_ones() {
+        assert!(RandomizationArgs::default().randomization().unwrap().is_none(), "nothing asked: the nominal world");
+        let r = RandomizationArgs { latency_ms_range: Some(vec![0.0, 10.0]), friction_range: Some(vec![0.6, 1.2]) }
+            .randomization()
+            .unwrap()
+            .expect("ranges asked");
+        assert_eq!((r.latency_ms, r.friction), (Some((0.0, 10.0)), Some((0.6, 1.2))));
+        assert_eq!((r.mass_scale, r.obs_noise, r.push), (None, 0.0, None), "the rest stays nominal");
+        // Draws stay inside the ranges and differ between episodes.
+        let draws: Vec<_> = (0..32).map(|seed| r.draw(seed)).collect();
+        assert!(
+            draws.iter().all(|d| d.latency_substeps <= 2 && d.foot_friction.is_some_and(|f| (0.6..=1.2).contains(&f)))
+        );
+        assert!(draws.iter().any(|d| d.latency_substeps != draws[0].latency_substeps));
+        for bad in [
+            RandomizationArgs { latency_ms_range: Some(vec![5.0, 30.0]), ..Default::default() },
+            RandomizationArgs { latency_ms_range: Some(vec![10.0, 5.0]), ..Default::default() },
+            RandomizationArgs { friction_range: Some(vec![0.0, 1.0]), ..Default::default() },
+            RandomizationArgs { friction_range: Some(vec![f32::NAN, 1.0]), ..Default::default() },
+        ] {
+            let e = bad.randomization().unwrap_err().to_string();
+            assert!(e.contains("-range: want"), "{e}");
+        }
+    }
+}
