@@ -224,16 +224,18 @@ fn main() -> anyhow::Result<()> {
         meta: ModelMeta::contract(
             Role::ScoopToss,
             format!(
-                "DAgger of {} on the main job's hand-overs of {} (round {round}: teacher {} after {} ticks at the default pose, {} episodes a round, teacher share {} halving, noise {}, {} epochs at {} per round)",
+                "DAgger of {} on the main job's hand-overs of {} (round {round}: teacher {} after {} ticks at the default pose, {} episodes a round, teacher share {} {}, noise {}, {} epochs at {} per round; worlds {})",
                 start_path.display(),
                 a.models,
                 a.motion,
                 a.settle,
                 a.episodes,
                 a.beta,
+                if a.keep_beta { "every round" } else { "halving" },
                 a.noise,
                 a.epochs,
-                a.learning_rate
+                a.learning_rate,
+                a.worlds.randomization().ok().flatten().map_or("nominal".to_string(), |r| format!("{r:?}"))
             ),
         ),
         weights: Weights::F32(mlp.to_dense()),
