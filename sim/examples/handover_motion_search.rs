@@ -224,7 +224,8 @@ fn main() -> anyhow::Result<()> {
             serde_json::json!({"motion": a.motion, "loads": base.0, "scooped": base.1, "falls": base.2});
         line["hand_over"] = serde_json::json!({
             "main_job": a.models, "centre": a.centre, "episodes": a.episodes, "seed": a.seed, "settle": a.settle,
-            "generations": a.generations, "population": a.population, "starts": a.starts, "scale": a.scale
+            "generations": a.generations, "population": a.population, "starts": a.starts, "scale": a.scale,
+            "latency_ms_range": a.worlds.latency_ms_range, "friction_range": a.worlds.friction_range
         });
         line["action_noise"] = a.noise.into();
         std::fs::write(p, format!("{line}\n"))?;
