@@ -80,6 +80,10 @@ struct Args {
     /// actions with its targets late). Default nominal.
     #[command(flatten)]
     worlds: scoop_sim::evaluation::RandomizationArgs,
+    /// The main job's scene in those worlds (set in `main` from the
+    /// options, once).
+    #[arg(skip)]
+    scene: scoop_sim::SceneConfig,
     /// Only measure the start actor: its mean |action - teacher's label|
     /// by tick of the turn, in turns that loaded and turns that missed.
     #[arg(long)]
@@ -108,9 +112,7 @@ struct Episode {
 fn episode(policy: &HierarchicalPolicy, m: &Motion, a: &Args, seed: u64, beta: f32, record: bool) -> Episode {
     let scales = scoop_sim::tasks::training_scales();
     let mut policy = policy.clone();
-    let mut scene = scoop_sim::physics::config::collect_scene(10);
-    scene.randomization = a.worlds.randomization().expect("checked in main");
-    let mut w = World::new(scene, seed);
+    let mut w = World::new(a.scene.clone(), seed);
     let mut info = w.reset(seed);
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed ^ a.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let normal = Normal::new(0.0f32, a.noise.max(1e-12)).expect("finite std");
@@ -195,8 +197,9 @@ fn episodes(
 }
 
 fn main() -> anyhow::Result<()> {
-    let a = Args::parse();
-    a.worlds.randomization()?;
+    let mut a = Args::parse();
+    a.scene = scoop_sim::physics::config::collect_scene(10);
+    a.scene.randomization = a.worlds.randomization()?;
     let t = std::time::Instant::now();
     let dir = std::path::Path::new(&a.models);
     let load = |p: std::path::PathBuf| Model::load(&p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()));
@@ -235,7 +238,7 @@ fn main() -> anyhow::Result<()> {
                 a.noise,
                 a.epochs,
                 a.learning_rate,
-                a.worlds.randomization().ok().flatten().map_or("nominal".to_string(), |r| format!("{r:?}"))
+                a.scene.randomization.map_or("nominal".to_string(), |r| format!("{r:?}"))
             ),
         ),
         weights: Weights::F32(mlp.to_dense()),

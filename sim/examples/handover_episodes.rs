@@ -218,10 +218,10 @@ impl Split {
 
 fn main() {
     let a = Args::parse();
-    if let Err(e) = a.dynamics.dynamics() {
+    let scene = scene(&a).unwrap_or_else(|e| {
         eprintln!("handover_episodes: {e}");
         std::process::exit(2);
-    }
+    });
     let p = match (a.int8, a.bf16) {
         (true, _) => Precision::Int8,
         (false, true) => Precision::Bf16,
@@ -279,7 +279,7 @@ fn main() {
             use scoop_toss::controller::TickInput;
             use scoop_toss::messages::TeleopMsg;
             let seed = a.seed + e;
-            let mut w = World::new(scene(&a), seed);
+            let mut w = World::new(scene.clone(), seed);
             let mut seq = 0;
             let (mut k, mut last) = (0u64, None);
             let mut last_q = scoop_toss::robot::DEFAULT_POSE;
@@ -329,7 +329,7 @@ fn main() {
             print_report(&report);
             return;
         }
-        let r = scoop_sim::serve::in_process(&scene(&a), a.seed, a.episodes as u32, &mut c);
+        let r = scoop_sim::serve::in_process(&scene, a.seed, a.episodes as u32, &mut c);
         r.iter().for_each(print_report);
         let loaded: u32 = r.iter().map(|e| e.loaded).sum();
         let falls = r.iter().filter(|e| e.fell).count();
@@ -351,7 +351,7 @@ fn main() {
         .map(|e| {
             let seed = a.seed + e;
             let mut policy = policy.clone();
-            let mut w = World::new(scene(&a), seed);
+            let mut w = World::new(scene.clone(), seed);
             let mut info = w.reset(seed);
             for _ in 0..a.stand_first {
                 info = w.step(&[0.0; NUM_JOINTS]);
@@ -621,8 +621,8 @@ fn print_report(r: &scoop_sim::serve::EpisodeReport) {
 }
 
 /// The main job's scene, with the down limit, solver settings and changed
-/// world asked (the world was checked in `main`).
-fn scene(a: &Args) -> scoop_sim::SceneConfig {
+/// world asked; an error for a world option out of range.
+fn scene(a: &Args) -> scoop_sim::Result<scoop_sim::SceneConfig> {
     let mut s = scoop_sim::physics::config::collect_scene(a.objects);
     s.warmstart_joints = a.warmstart_joints;
     if let Some(i) = a.solver_iterations {
@@ -631,8 +631,8 @@ fn scene(a: &Args) -> scoop_sim::SceneConfig {
     if let Some(d) = a.down_limit {
         s.episode.down_limit = d;
     }
-    s.dynamics = a.dynamics.dynamics().expect("checked in main");
-    s
+    s.dynamics = a.dynamics.dynamics()?;
+    Ok(s)
 }
 
 /// Names of the robot parts pressing on the ground (trace).
