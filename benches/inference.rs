@@ -292,11 +292,16 @@ fn main() {
             bound_ns: 2.0 * bytes as f64 / gbps,
         });
     }
-    {
+    for weight_digits in [false, true] {
         // The shipped scoop_toss's int8 form: its third layer's input in
-        // two digits as well (`QuantizedLayer::two_digit_input`).
-        let mut q = QuantizedMlp::quantize(&DenseMlp::random(&Role::Approach.dims(), 2));
+        // two digits as well (`QuantizedLayer::two_digit_input`); then that
+        // layer's weights too (`QuantizedLayer::weight_residual`).
+        let f = DenseMlp::random(&Role::Approach.dims(), 2);
+        let mut q = QuantizedMlp::quantize(&f);
         q.layers[2].two_digit_input = true;
+        if weight_digits {
+            q.layers[2].add_weight_residual(&f.layers[2]);
+        }
         let m = Model { meta: ModelMeta::contract(Role::ScoopToss, "bench: random init"), weights: Weights::Int8(q) };
         let mut net = PolicyNetwork::with_precision(&m, Role::ScoopToss, Precision::Int8).expect("contract model");
         let mut out = [0.0f32; 12];
@@ -304,7 +309,11 @@ fn main() {
         let cold = time(COLD, &mut net, |net| net.flush_from_cache(), |net| net.run(black_box(&obs), &mut out));
         let bound_ns = net.weight_bytes() as f64 / bw8;
         rows.push(Row {
-            case: "scoop_toss int8, layers 0 and 2 in two digits".into(),
+            case: if weight_digits {
+                "scoop_toss int8, inputs 0 and 2 and layer 2's weights in two digits".into()
+            } else {
+                "scoop_toss int8, layers 0 and 2 in two digits".into()
+            },
             warm,
             cold: Some(cold),
             bound_ns,

@@ -45,6 +45,36 @@ pub fn quantize_model_with(model: &Model, two_digit_inputs: &[usize]) -> Result<
     Ok(int8_model(model, q, "as asked".into()))
 }
 
+/// `q` (an int8 model of `model`) with a second digit for the weights of
+/// the layers `layers` ([`crate::mlp::int8::QuantizedLayer::weight_residual`]),
+/// the provenance saying so. For layers whose rows hold a few weights far
+/// larger than the rest; the mean output error over observations does not
+/// show them (a DART refit's int8 file with the same mean error as the
+/// shipped one put joints off by more than 0.1 on 7 times as many steps),
+/// so the layers are named, not chosen here.
+pub fn with_weight_digits(model: &Model, mut q: Model, layers: &[usize]) -> Result<Model, ModelError> {
+    let net = f32_net(model)?;
+    let Weights::Int8(t) = &mut q.weights else {
+        return Err(ModelError::Incompatible("the model to add weight digits to is not int8".into()));
+    };
+    if t.layers.len() != net.layers.len() {
+        return Err(ModelError::Incompatible(format!(
+            "{} int8 layers against {} f32 layers",
+            t.layers.len(),
+            net.layers.len()
+        )));
+    }
+    if let Some(&k) = layers.iter().find(|&&k| k >= t.layers.len()) {
+        return Err(ModelError::Incompatible(format!("layer {k}: the network has {} layers", t.layers.len())));
+    }
+    for &k in layers {
+        t.layers[k].add_weight_residual(&net.layers[k]);
+    }
+    let digits = t.weight_digits();
+    q.meta.provenance = format!("{}; weight digits per layer {digits:?}", q.meta.provenance);
+    Ok(q)
+}
+
 /// The f32 network of a model to quantize.
 fn f32_net(model: &Model) -> Result<&crate::mlp::DenseMlp, ModelError> {
     match &model.weights {

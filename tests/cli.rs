@@ -26,6 +26,17 @@ fn init_quantize_inspect() {
     let (rc, out, _) = scoop_model(&["inspect", q]);
     assert_eq!(rc, 0);
     assert!(out.contains("precision:   int8") && out.contains("compatible:  yes"), "{out}");
+    assert!(out.contains("weights [1, 1, 1, 1]"), "{out}");
+    // Named digits: two for the inputs of layers 0 and 2, two for layer 2's
+    // weights; a layer the network does not have is refused.
+    let (rc, _, err) = scoop_model(&["quantize", f, q, "--two-digit-inputs", "0,2", "--two-digit-weights", "2"]);
+    assert_eq!(rc, 0, "{err}");
+    let (rc, out, _) = scoop_model(&["inspect", q]);
+    assert_eq!(rc, 0);
+    assert!(out.contains("inputs [2, 1, 2, 1], weights [1, 1, 2, 1]"), "{out}");
+    let (rc, _, err) = scoop_model(&["quantize", f, q, "--two-digit-weights", "7"]);
+    assert_eq!(rc, 1);
+    assert!(err.contains("layer 7"), "{err}");
 }
 
 #[test]

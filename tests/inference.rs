@@ -319,3 +319,47 @@ fn a_second_digit_on_a_wide_hidden_input_restores_precision() {
         }
     }
 }
+
+/// A layer whose rows each hold a few weights far larger than the rest (as
+/// DART refits of the scoop_toss clone grew in its third layer) leaves the
+/// rest a few int8 steps; a second digit for that layer's weights brings
+/// int8 back near the f32 network, on both kernels alike.
+#[test]
+fn a_second_weight_digit_on_a_layer_with_a_few_large_weights_restores_precision() {
+    let mut net = DenseMlp::random(&EXPERT, 22);
+    let l = &mut net.layers[2];
+    for o in 0..l.out_dim {
+        l.weight[o * l.in_dim + o % l.in_dim] *= 40.0;
+    }
+    let one = QuantizedMlp::quantize(&net);
+    let mut two = one.clone();
+    two.layers[2].add_weight_residual(&net.layers[2]);
+    assert_eq!(one.weight_digits(), [1, 1, 1, 1]);
+    assert_eq!(two.weight_digits(), [1, 1, 2, 1]);
+    // The dequantized weights of two digits sit within half a residual
+    // step of the f32 ones.
+    let (deq, f) = (&two.dequantize().layers[2], &net.layers[2]);
+    for (n, (a, b)) in deq.weight.iter().zip(&f.weight).enumerate() {
+        let step = two.layers[2].scale[n / f.in_dim] / 127.0;
+        assert!((a - b).abs() <= 0.51 * step, "weight {n}: {a} against {b}, step {step}");
+    }
+    let err = |q: &QuantizedMlp, isa: Isa| {
+        let k = MlpInt8::with_isa(q, isa).unwrap();
+        let mut s = k.scratch();
+        error_against_f32(&net, 300, |x, o| k.forward(x, &mut s, o))
+    };
+    let (e1, e2) = (err(&one, Isa::Portable).1, err(&two, Isa::Portable).1);
+    eprintln!("mean error against f32: one weight digit {e1:.5}, two {e2:.5}");
+    assert!(e2 < 0.7 * e1, "one digit {e1}, two digits {e2}");
+    if Isa::Avx512Vnni.is_supported() {
+        let (p, v) =
+            (MlpInt8::with_isa(&two, Isa::Portable).unwrap(), MlpInt8::with_isa(&two, Isa::Avx512Vnni).unwrap());
+        let (mut sp, mut sv) = (p.scratch(), v.scratch());
+        for x in inputs(50, 49, 5) {
+            let (mut a, mut b) = ([0.0; 12], [0.0; 12]);
+            p.forward(&x, &mut sp, &mut a);
+            v.forward(&x, &mut sv, &mut b);
+            assert_eq!(a, b, "VNNI and portable agree bit for bit");
+        }
+    }
+}

@@ -93,6 +93,38 @@ fn int8_input_digits_are_stored_and_default_for_older_files() {
     }
 }
 
+/// A second weight digit is part of an int8 file (`weight_digits` and a
+/// `weight_residual` tensor per such layer); a file with one digit
+/// everywhere is written without the entry, and a list or tensor that do
+/// not match are refused by name.
+#[test]
+fn int8_weight_digits_are_stored_and_checked() {
+    let Weights::F32(net) = f32_model(Role::ScoopToss, 5).weights else { unreachable!() };
+    let plain =
+        Model { meta: ModelMeta::contract(Role::ScoopToss, "q"), weights: Weights::Int8(QuantizedMlp::quantize(&net)) };
+    assert!(!parts(&plain).0.contains_key("weight_digits"));
+    let mut q = QuantizedMlp::quantize(&net);
+    q.layers[2].add_weight_residual(&net.layers[2]);
+    let m = Model { meta: ModelMeta::contract(Role::ScoopToss, "q"), weights: Weights::Int8(q) };
+    let back = Model::from_bytes(&m.to_bytes().unwrap()).unwrap();
+    assert_eq!(back, m);
+    let (mut md, tensors) = parts(&m);
+    assert_eq!(md.get("weight_digits").map(String::as_str), Some("[1,1,2,1]"));
+    // The residual tensor without the entry that says it is there.
+    md.remove("weight_digits");
+    let err = Model::from_bytes(&craft(&md, &tensors, true)).unwrap_err();
+    assert!(matches!(&err, ModelError::UnexpectedTensor(n) if n == "layers.2.weight_residual"), "{err}");
+    // The entry naming a layer whose tensor is missing.
+    md.insert("weight_digits".into(), "[1,2,2,1]".into());
+    let err = Model::from_bytes(&craft(&md, &tensors, true)).unwrap_err();
+    assert!(matches!(&err, ModelError::MissingTensor(n) if n == "layers.1.weight_residual"), "{err}");
+    for bad in ["[1,1,3,1]", "[1,2]", "two"] {
+        md.insert("weight_digits".into(), bad.into());
+        let err = Model::from_bytes(&craft(&md, &tensors, true)).unwrap_err();
+        assert!(matches!(&err, ModelError::BadMetadata { key: "weight_digits", .. }), "{bad}: {err}");
+    }
+}
+
 /// A directory with `approach_walk.*`: under the hand-over selector the
 /// walk network runs while the target is far from the ready point, the
 /// approach network near it; so under the meta-policy when it picks

@@ -60,6 +60,11 @@ struct Args {
     /// job's hand-overs) instead of halving it.
     #[arg(long)]
     keep_beta: bool,
+    /// Layers whose weights get a second int8 digit in each round's int8
+    /// file (`scoop-model quantize --two-digit-weights`); the inputs of
+    /// layers 0 and 2 get two digits either way.
+    #[arg(long, value_delimiter = ',')]
+    two_digit_weights: Vec<usize>,
     /// Leave out the pairs of a turn in which the robot fell.
     #[arg(long)]
     drop_falls: bool,
@@ -266,13 +271,17 @@ fn main() -> anyhow::Result<()> {
     for round in 0..=a.rounds {
         let model = model_of(&mlp, round);
         model.save(format!("{}.round{round}", a.out))?;
-        let int8 = scoop_toss::quantize::quantize_model_with(&model, &[0, 2])?;
+        let int8 = scoop_toss::quantize::with_weight_digits(
+            &model,
+            scoop_toss::quantize::quantize_model_with(&model, &[0, 2])?,
+            &a.two_digit_weights,
+        )?;
         let f = episodes(&policy_with(&model, Precision::F32)?, &motion, &a, held_out.clone(), 0.0, false);
         let q = episodes(&policy_with(&int8, Precision::Int8)?, &motion, &a, held_out.clone(), 0.0, false);
-        let all = scoop_toss::quantize::quantize_model_with(&model, &[0, 1, 2, 3])?;
+        let all = scoop_toss::quantize::with_weight_digits(&model, int8.clone(), &[0, 1, 2, 3])?;
         let q4 = episodes(&policy_with(&all, Precision::Int8)?, &motion, &a, held_out.clone(), 0.0, false);
         println!(
-            "  int8 with two input digits in every layer: {} in {}, {} falls",
+            "  int8 with a second weight digit in every layer: {} in {}, {} falls",
             q4.loaded, q4.handovers, q4.data.falls
         );
         println!(

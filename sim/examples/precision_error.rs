@@ -8,7 +8,8 @@
 //!
 //! Then the int8 error taken apart, in an f64 simulation of the int8
 //! arithmetic: the weights' rounding alone, the activations' alone, and
-//! each layer's of either alone (which layer to keep in higher precision).
+//! each layer's of either alone (which layer to keep in higher precision),
+//! and a second weight digit layer by layer.
 //!
 //! `cargo run -p scoop-sim --release --example precision_error -- [--models models/handover] [--episodes 200] [--role approach]`
 
@@ -135,7 +136,14 @@ fn breakdown(dir: &str, role: Role, seen: &[Observation]) {
     let path = std::path::Path::new(dir).join(Precision::F32.file_name(role));
     let model = Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let Weights::F32(net) = &model.weights else { panic!("{}: not f32", path.display()) };
-    let q = QuantizedMlp::quantize(net).dequantize();
+    let q1 = QuantizedMlp::quantize(net);
+    let q = q1.dequantize();
+    // Every layer's weights with their second digit; a row picks the layers.
+    let mut q2 = q1.clone();
+    for (l, f) in q2.layers.iter_mut().zip(&net.layers) {
+        l.add_weight_residual(f);
+    }
+    let q2 = q2.dequantize();
     let inputs: Vec<[f32; scoop_toss::observation::OBS_DIM]> = seen
         .iter()
         .map(|o| {
@@ -146,33 +154,37 @@ fn breakdown(dir: &str, role: Role, seen: &[Observation]) {
         .collect();
     let n = net.layers.len();
     let all = (1u32 << n) - 1;
-    // (name, weights rounded, inputs rounded, inputs with two digits)
-    let mut rows: Vec<(String, u32, u32, u32)> = vec![
-        ("all (int8 as shipped)".into(), all, all, 1),
-        ("weights only".into(), all, 0, 0),
-        ("activations only".into(), 0, all, 1),
+    // (name, weights rounded, inputs rounded, inputs with two digits,
+    // weights with two digits)
+    let mut rows: Vec<(String, u32, u32, u32, u32)> = vec![
+        ("all (int8 as shipped)".into(), all, all, 1, 0),
+        ("weights only".into(), all, 0, 0, 0),
+        ("activations only".into(), 0, all, 1, 0),
     ];
     for k in 0..n {
-        rows.push((format!("layer {k} weights only"), 1 << k, 0, 0));
-        rows.push((format!("layer {k} input activations only"), 0, 1 << k, 1));
-        rows.push((format!("all but layer {k} (weights and input)"), all & !(1 << k), all & !(1 << k), 1));
+        rows.push((format!("layer {k} weights only"), 1 << k, 0, 0, 0));
+        rows.push((format!("layer {k} input activations only"), 0, 1 << k, 1, 0));
+        rows.push((format!("all but layer {k} (weights and input)"), all & !(1 << k), all & !(1 << k), 1, 0));
     }
     for k in 1..n {
-        rows.push((format!("all, layers 0 and {k} inputs with two digits"), all, all, 1 | (1 << k)));
+        rows.push((format!("all, layers 0 and {k} inputs with two digits"), all, all, 1 | (1 << k), 0));
     }
-    rows.push(("all, every input with two digits".into(), all, all, all));
+    rows.push(("all, every input with two digits".into(), all, all, all, 0));
+    for k in 0..n {
+        rows.push((format!("all, inputs 0 and 2, layer {k} weights two digits"), all, all, 0b101, 1 << k));
+    }
     println!("int8 error by source (f64 simulation, {} observations):", inputs.len());
-    for (name, wq, aq, two) in rows {
+    for (name, wq, aq, two, w2) in rows {
         let (mut sum, mut off) = (0.0f64, 0usize);
         for x in &inputs {
-            let r = simulate(net, &q, x, 0, 0, 0);
-            let y = simulate(net, &q, x, wq, aq, two);
+            let r = simulate(net, (&q, &q2), x, (0, 0), 0, 0);
+            let y = simulate(net, (&q, &q2), x, (wq, w2), aq, two);
             let d: Vec<f64> = r.iter().zip(&y).map(|(a, b)| (a - b).abs()).collect();
             sum += d.iter().sum::<f64>() / d.len() as f64;
             off += d.iter().any(|v| *v > 0.1) as usize;
         }
         println!(
-            "  {name:40} mean |action - f32| {:.4}, steps with a joint off by > 0.1: {:.1}%",
+            "  {name:48} mean |action - f32| {:.4}, steps with a joint off by > 0.1: {:.1}%",
             sum / inputs.len().max(1) as f64,
             100.0 * off as f64 / inputs.len().max(1) as f64
         );
@@ -180,13 +192,14 @@ fn breakdown(dir: &str, role: Role, seen: &[Observation]) {
 }
 
 /// The network on `x` in f64, layer k's weights rounded as int8 (per output
-/// channel, `q`) where bit k of `wq` is set, and its input activations
+/// channel, `q.0`) where bit k of `wq.0` is set, with their second digit
+/// (`q.1`) where bit k of `wq.1` is, and its input activations
 /// rounded as the int8 kernel rounds them (u8 over the range with 0, per
 /// call; a second digit for the rounding residual where bit k of `two` is,
 /// as the kernel does for the network input) where bit k of `aq` is.
-fn simulate(net: &DenseMlp, q: &DenseMlp, x: &[f32], wq: u32, aq: u32, two: u32) -> Vec<f64> {
+fn simulate(net: &DenseMlp, q: (&DenseMlp, &DenseMlp), x: &[f32], wq: (u32, u32), aq: u32, two: u32) -> Vec<f64> {
     let mut a: Vec<f64> = x.iter().map(|&v| v as f64).collect();
-    for (k, (l, lq)) in net.layers.iter().zip(&q.layers).enumerate() {
+    for (k, ((l, lq), lq2)) in net.layers.iter().zip(&q.0.layers).zip(&q.1.layers).enumerate() {
         if aq & (1 << k) != 0 {
             let lo = a.iter().fold(0.0f64, |m, &v| m.min(v));
             let hi = a.iter().fold(0.0f64, |m, &v| m.max(v));
@@ -202,7 +215,13 @@ fn simulate(net: &DenseMlp, q: &DenseMlp, x: &[f32], wq: u32, aq: u32, two: u32)
                 *v = d * s + r;
             }
         }
-        let w = if wq & (1 << k) != 0 { &lq.weight } else { &l.weight };
+        let w = if wq.1 & (1 << k) != 0 {
+            &lq2.weight
+        } else if wq.0 & (1 << k) != 0 {
+            &lq.weight
+        } else {
+            &l.weight
+        };
         let mut y: Vec<f64> = (0..l.out_dim)
             .map(|o| {
                 let row = &w[o * l.in_dim..(o + 1) * l.in_dim];

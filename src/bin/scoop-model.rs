@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use scoop_toss::mlp::DenseMlp;
 use scoop_toss::model::{Model, ModelMeta, Role, Weights, rsl_rl};
-use scoop_toss::quantize::{output_error, quantize_model, quantize_model_with, synthetic_observations};
+use scoop_toss::quantize::{
+    output_error, quantize_model, quantize_model_with, synthetic_observations, with_weight_digits,
+};
 
 /// Inspect, quantize and import Scoop-and-Toss policy model files
 /// (self-describing safetensors: weights, scales, joint order, hash).
@@ -42,6 +44,11 @@ enum Command {
         /// network input always, a hidden layer where it cuts the error).
         #[arg(long, value_delimiter = ',')]
         two_digit_inputs: Option<Vec<usize>>,
+        /// The layers whose weights get a second int8 digit (e.g. `2`):
+        /// for a layer whose rows hold a few weights far larger than the
+        /// rest. One more pass over each such layer's weights.
+        #[arg(long, value_delimiter = ',')]
+        two_digit_weights: Vec<usize>,
     },
     /// Import the actor of an rsl_rl state dict saved as safetensors
     /// (`actor.0.weight`, `actor.0.bias`, `actor.2.*`, ...).
@@ -89,6 +96,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("role:        {}", m.meta.role.name());
             println!("precision:   {}", m.weights.precision());
             println!("dims:        {:?} (elu)", m.weights.dims());
+            if let Weights::Int8(q) = &m.weights {
+                println!("digits:      inputs {:?}, weights {:?} per layer", q.input_digits(), q.weight_digits());
+            }
             println!("hash:        {}", m.content_hash()?);
             println!("provenance:  {}", m.meta.provenance);
             println!("obs clip:    {}", m.meta.obs.clip);
@@ -99,13 +109,14 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 Err(e) => println!("compatible:  NO: {e}"),
             }
         }
-        Command::Quantize { input, output, samples, seed, two_digit_inputs } => {
+        Command::Quantize { input, output, samples, seed, two_digit_inputs, two_digit_weights } => {
             let m = Model::load(&input).map_err(|e| anyhow::anyhow!("{}: {e}", input.display()))?;
             let obs = synthetic_observations(samples, seed);
             let q = match &two_digit_inputs {
                 Some(layers) => quantize_model_with(&m, layers)?,
                 None => quantize_model(&m, &obs)?,
             };
+            let q = if two_digit_weights.is_empty() { q } else { with_weight_digits(&m, q, &two_digit_weights)? };
             let err = output_error(&m, &q, &obs)?;
             q.save(&output)?;
             println!("wrote {} ({})", output.display(), q.content_hash()?);

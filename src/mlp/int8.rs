@@ -18,6 +18,15 @@
 //! of hand-over steps (`sim/examples/precision_error.rs`), so that layer
 //! gets the second digit too.
 //!
+//! A layer's weights can get a second digit as well
+//! ([`QuantizedLayer::weight_residual`]): per output channel one scale
+//! covers the row's largest weight, so a row with a few large weights
+//! leaves the rest a few steps. DART refits of the scoop_toss clone grew
+//! such rows in the third layer; their int8 files put a joint off by more
+//! than 0.1 on 6.9% of hand-over steps against 1.0% for the shipped file,
+//! 5.7% from the weights' rounding alone (`sim/examples/precision_error.rs`,
+//! `models/checkpoints/scoop_toss_dart_latency`).
+//!
 //! Per layer, with input `x` (f32) and weights `W[o][i] ~ s_w[o] * q[o][i]`:
 //! `x[i] ~ s_x * (xq[i] - z)` with `s_x = (max(x,0) - min(x,0)) / 255`, so
 //! `y[o] = s_x * s_w[o] * (sum_i xq[i] q[o][i] - z * sum_i q[o][i]) + b[o]`.
@@ -56,6 +65,12 @@ pub struct QuantizedLayer {
     /// the module docs): always for the network input, for a hidden layer
     /// where one wide activation leaves the others a few steps.
     pub two_digit_input: bool,
+    /// The weights' second digit, where the layer has one: `out_dim *
+    /// in_dim` int8 rounding residuals of `weight` at 1/127 of its step, so
+    /// `W[o][i] ~ scale[o] * (weight[o][i] + weight_residual[o][i] / 127)`.
+    /// For a layer whose rows hold a few weights far larger than the rest
+    /// (see the module docs); it costs one more pass over the layer.
+    pub weight_residual: Option<Vec<i8>>,
 }
 
 impl QuantizedLayer {
@@ -69,16 +84,40 @@ impl QuantizedLayer {
             weight.extend(row.iter().map(|w| (w / s).round_ties_even().clamp(-127.0, 127.0) as i8));
             scale.push(s);
         }
-        Self { in_dim: l.in_dim, out_dim: l.out_dim, weight, scale, bias: l.bias.clone(), two_digit_input: false }
+        Self {
+            in_dim: l.in_dim,
+            out_dim: l.out_dim,
+            weight,
+            scale,
+            bias: l.bias.clone(),
+            two_digit_input: false,
+            weight_residual: None,
+        }
+    }
+
+    /// Adds the weights' second digit: what rounding `l` (the f32 layer
+    /// these weights were quantized from) to `weight` left, at 1/127 of
+    /// a step. The residual is within half a step, so it fits in +-64.
+    pub fn add_weight_residual(&mut self, l: &DenseLayer) {
+        let residual = l
+            .weight
+            .chunks_exact(self.in_dim)
+            .zip(self.weight.chunks_exact(self.in_dim))
+            .zip(&self.scale)
+            .flat_map(|((row, q), &s)| {
+                row.iter().zip(q).map(move |(&w, &q)| {
+                    ((w / s - q as f32) * RESIDUAL_STEPS).round_ties_even().clamp(-127.0, 127.0) as i8
+                })
+            })
+            .collect();
+        self.weight_residual = Some(residual);
     }
 
     /// The f32 layer these int8 weights stand for.
     pub fn dequantize(&self) -> DenseLayer {
-        let weight = self
-            .weight
-            .chunks_exact(self.in_dim)
-            .zip(&self.scale)
-            .flat_map(|(row, &s)| row.iter().map(move |&q| q as f32 * s))
+        let residual = |n: usize| self.weight_residual.as_ref().map_or(0.0, |r| r[n] as f32 / RESIDUAL_STEPS);
+        let weight = (0..self.weight.len())
+            .map(|n| (self.weight[n] as f32 + residual(n)) * self.scale[n / self.in_dim])
             .collect();
         DenseLayer { in_dim: self.in_dim, out_dim: self.out_dim, weight, bias: self.bias.clone() }
     }
@@ -110,6 +149,12 @@ impl QuantizedMlp {
         self.layers.iter().map(|l| 1 + l.two_digit_input as u8).collect()
     }
 
+    /// Per layer, how many int8 digits its weights have (1 or 2,
+    /// [`QuantizedLayer::weight_residual`]).
+    pub fn weight_digits(&self) -> Vec<u8> {
+        self.layers.iter().map(|l| 1 + l.weight_residual.is_some() as u8).collect()
+    }
+
     /// The f32 network of the dequantized weights.
     pub fn dequantize(&self) -> DenseMlp {
         DenseMlp { layers: self.layers.iter().map(QuantizedLayer::dequantize).collect(), activation: self.activation }
@@ -136,22 +181,16 @@ struct PackedLayer {
     scale: Vec<f32>,
     bias: Vec<f32>,
     two_digit: bool,
+    /// The weights' second digit packed as `weight`, and its sums.
+    residual: Option<(Vec<Line>, Vec<i32>)>,
 }
 
 impl PackedLayer {
     fn pack(l: &QuantizedLayer) -> Self {
         let in_pad = l.in_dim.next_multiple_of(4);
         let out_pad = l.out_dim.next_multiple_of(16);
-        let groups = in_pad / 4;
-        let mut weight = vec![Line([0; 64]); out_pad / 16 * groups];
-        let mut weight_sum = vec![0i32; out_pad];
-        for o in 0..l.out_dim {
-            for i in 0..l.in_dim {
-                let q = l.weight[o * l.in_dim + i];
-                weight[line_index(out_pad / 16, groups, o / 16, i / 4)].0[(o % 16) * 4 + i % 4] = q;
-                weight_sum[o] += q as i32;
-            }
-        }
+        let (weight, weight_sum) = pack_weights(l.in_dim, l.out_dim, &l.weight);
+        let residual = l.weight_residual.as_ref().map(|r| pack_weights(l.in_dim, l.out_dim, r));
         let mut scale = vec![0.0; out_pad];
         scale[..l.out_dim].copy_from_slice(&l.scale);
         let mut bias = vec![0.0; out_pad];
@@ -166,8 +205,27 @@ impl PackedLayer {
             scale,
             bias,
             two_digit: l.two_digit_input,
+            residual,
         }
     }
+}
+
+/// `out_dim x in_dim` int8 weights (row-major) in [`line_index`] order,
+/// with each output's sum for the zero-point correction.
+fn pack_weights(in_dim: usize, out_dim: usize, w: &[i8]) -> (Vec<Line>, Vec<i32>) {
+    let in_pad = in_dim.next_multiple_of(4);
+    let out_pad = out_dim.next_multiple_of(16);
+    let groups = in_pad / 4;
+    let mut lines = vec![Line([0; 64]); out_pad / 16 * groups];
+    let mut sum = vec![0i32; out_pad];
+    for o in 0..out_dim {
+        for i in 0..in_dim {
+            let q = w[o * in_dim + i];
+            lines[line_index(out_pad / 16, groups, o / 16, i / 4)].0[(o % 16) * 4 + i % 4] = q;
+            sum[o] += q as i32;
+        }
+    }
+    (lines, sum)
 }
 
 /// The runs of blocks the kernel processes together: `(first block, run
@@ -235,7 +293,13 @@ impl MlpInt8 {
 
     /// Bytes of packed weights, scales, sums and biases a forward reads.
     pub fn weight_bytes(&self) -> usize {
-        self.layers.iter().map(|l| l.weight.len() * 64 + l.out_pad * 12).sum()
+        self.layers
+            .iter()
+            .map(|l| {
+                let residual = l.residual.as_ref().map_or(0, |(w, _)| w.len() * 64 + l.out_pad * 4);
+                l.weight.len() * 64 + l.out_pad * 12 + residual
+            })
+            .sum()
     }
 
     /// Evicts this network's weights from the CPU caches (benchmarks: the
@@ -247,6 +311,10 @@ impl MlpInt8 {
             flush_from_cache(as_bytes(&l.weight_sum));
             flush_from_cache(as_bytes(&l.scale));
             flush_from_cache(as_bytes(&l.bias));
+            if let Some((w, sum)) = &l.residual {
+                flush_from_cache(as_bytes(w));
+                flush_from_cache(as_bytes(sum));
+            }
         }
     }
 
@@ -281,10 +349,10 @@ impl MlpInt8 {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx512vnni,avx2,fma")]
 unsafe fn forward_vnni(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
-    forward_generic(net, input, scratch, out, |l, xq, run, acc| {
+    forward_generic(net, input, scratch, out, |l, w, xq, run, acc| {
         // SAFETY: this function only runs where VNNI is supported, and the
         // packed layer and buffers have the sizes `dot_run_vnni` reads.
-        unsafe { dot_run_vnni(l, xq, run, acc) }
+        unsafe { dot_run_vnni(l, w, xq, run, acc) }
     })
 }
 
@@ -369,7 +437,7 @@ fn forward_generic(
     input: &[f32],
     scratch: &mut Scratch,
     out: &mut [f32],
-    dot_run: impl Fn(&PackedLayer, &[u8], (usize, usize), &mut [i32]),
+    dot_run: impl Fn(&PackedLayer, &[Line], &[u8], (usize, usize), &mut [i32]),
 ) {
     let Scratch { a, q, acc, .. } = scratch;
     let last = net.layers.len() - 1;
@@ -393,7 +461,7 @@ fn forward_generic(
         range = Range::ZERO;
         for (start, u) in block_runs(l.out_pad / 16) {
             let o = start * 16..(start + u) * 16;
-            dot_run(l, xq, (start, u), &mut acc[o.clone()]);
+            dot_run(l, &l.weight, xq, (start, u), &mut acc[o.clone()]);
             let y = &mut a[o.clone()];
             // Zipped equal-length slices: indexing here kept bounds checks in
             // the loop and stopped it vectorizing.
@@ -405,10 +473,23 @@ fn forward_generic(
             if l.two_digit {
                 let mut acc_r = [0i32; 128];
                 let acc_r = &mut acc_r[..u * 16];
-                dot_run(l, &xr[..l.in_pad], (start, u), acc_r);
-                let terms = acc_r.iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o]);
+                dot_run(l, &l.weight, &xr[..l.in_pad], (start, u), acc_r);
+                let terms = acc_r.iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o.clone()]);
                 for (y, ((&acc, &sum), &scale)) in y.iter_mut().zip(terms) {
                     *y += (acc - RESIDUAL_ZERO * sum) as f32 * (s_r * scale);
+                }
+            }
+            // The weights' second digit against the input's first (its
+            // product with the input's second digit is 1/127 smaller still
+            // and left out).
+            if let Some((w_r, sum_r)) = &l.residual {
+                let mut acc_r = [0i32; 128];
+                let acc_r = &mut acc_r[..u * 16];
+                dot_run(l, w_r, xq, (start, u), acc_r);
+                let s_w = s_x * (1.0 / RESIDUAL_STEPS);
+                let terms = acc_r.iter().zip(&sum_r[o.clone()]).zip(&l.scale[o.clone()]);
+                for (y, ((&acc, &sum), &scale)) in y.iter_mut().zip(terms) {
+                    *y += (acc - z * sum) as f32 * (s_w * scale);
                 }
             }
             if hidden {
@@ -426,7 +507,8 @@ fn forward_generic(
     }
 }
 
-/// Steps of the input's second digit per step of its first.
+/// Steps of a second digit (an input's or the weights') per step of the
+/// first.
 const RESIDUAL_STEPS: f32 = 127.0;
 /// Zero point of the input's second digit.
 const RESIDUAL_ZERO: i32 = 128;
@@ -468,14 +550,14 @@ fn round_to_u8(t: f32) -> u8 {
 
 /// Integer dot products of the blocks `run = (first, count)` of one layer,
 /// plain Rust; `acc` holds the run's `16 * count` outputs.
-fn dot_run_portable(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
+fn dot_run_portable(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
     let groups = l.in_pad / 4;
     let blocks = l.out_pad / 16;
     for (b, a) in acc.chunks_exact_mut(16).enumerate() {
         let blk = run.0 + b;
         let mut s = [0i32; 16];
         for (g, x4) in xq[..l.in_pad].chunks_exact(4).enumerate() {
-            let w = &l.weight[line_index(blocks, groups, blk, g)].0;
+            let w = &weight[line_index(blocks, groups, blk, g)].0;
             for j in 0..16 {
                 for k in 0..4 {
                     s[j] += x4[k] as i32 * w[j * 4 + k] as i32;
@@ -488,21 +570,23 @@ fn dot_run_portable(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [
 
 /// Integer dot products of one run of 8, 4 or 1 blocks with `vpdpbusd`;
 /// the run's independent accumulators hide the instruction's latency.
+/// `weight` is the layer's weights or their second digit, packed alike.
 ///
 /// # Safety
 /// The CPU must support AVX512-VNNI; `run` is one of the layer's
-/// [`block_runs`], `xq` holds `in_pad` bytes and `acc` `16 * run.1` values.
+/// [`block_runs`], `weight` holds the layer's lines, `xq` holds `in_pad`
+/// bytes and `acc` `16 * run.1` values.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
-unsafe fn dot_run_vnni(l: &PackedLayer, xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
+unsafe fn dot_run_vnni(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
     let groups = l.in_pad / 4;
-    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1);
+    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1 && weight.len() == l.weight.len());
     debug_assert!(matches!(run.1, 8 | 4 | 1) && run.0 + run.1 <= l.out_pad / 16, "{run:?}");
     // SAFETY: the run `first..first + count` owns lines `first * groups ..
     // (first + count) * groups` of `weight` (the packing order of
     // `block_runs`), which has `blocks * groups` lines.
     unsafe {
-        let w = l.weight.as_ptr().cast::<i8>().add(run.0 * groups * 64);
+        let w = weight.as_ptr().cast::<i8>().add(run.0 * groups * 64);
         match run.1 {
             8 => vnni_blocks::<8>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
             4 => vnni_blocks::<4>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),

@@ -16,8 +16,12 @@
 //! `joint_order` (12 names), `provenance` (free text: how it was trained),
 //! for int8 files `input_digits` (per layer 1 or 2: how many u8 digits its
 //! input is rounded to, [`QuantizedLayer::two_digit_input`]; a file without
-//! it has 2 for the first layer and 1 for the rest), and `content_hash` (`sha256:` + hex over every other metadata entry and
-//! every tensor, see [`content_hash`]).
+//! it has 2 for the first layer and 1 for the rest), for int8 files whose
+//! weights have a second digit in some layer `weight_digits` (per layer 1
+//! or 2, [`QuantizedLayer::weight_residual`]; each layer with 2 has an I8
+//! `[out, in]` tensor `layers.{k}.weight_residual`; a file without the entry
+//! has one digit everywhere), and `content_hash` (`sha256:` + hex over
+//! every other metadata entry and every tensor, see [`content_hash`]).
 //!
 //! Loading checks all of it and refuses a bad file with a [`ModelError`]
 //! that names the problem; it never panics and never builds a network from
@@ -320,14 +324,32 @@ impl Model {
                         l.two_digit_input = d == 2;
                     }
                 }
+                if let Some(v) = md.get("weight_digits") {
+                    let digits: Vec<u8> = serde_json::from_str(v).map_err(|e| bad("weight_digits", e.to_string()))?;
+                    if digits.len() != net.layers.len() || digits.iter().any(|d| !(1..=2).contains(d)) {
+                        return Err(bad(
+                            "weight_digits",
+                            format!("need {} values of 1 or 2, got {digits:?}", net.layers.len()),
+                        ));
+                    }
+                    for (k, (l, d)) in net.layers.iter_mut().zip(digits).enumerate() {
+                        if d == 2 {
+                            l.weight_residual =
+                                Some(read_i8(&st, &format!("layers.{k}.weight_residual"), &[l.out_dim, l.in_dim])?);
+                        }
+                    }
+                }
                 Weights::Int8(net)
             }
             other => return Err(bad("precision", format!("{other:?}: expected f32 or int8"))),
         };
         let expected: usize = dims.len() - 1;
-        let per_layer = if matches!(weights, Weights::F32(_)) { 2 } else { 3 };
-        if st.len() != expected * per_layer {
-            let known = |n: &str| layer_tensor_names(expected, per_layer == 3).iter().any(|k| k == n);
+        let names = match &weights {
+            Weights::F32(_) => layer_tensor_names(expected, None),
+            Weights::Int8(net) => layer_tensor_names(expected, Some(&net.weight_digits())),
+        };
+        if st.len() != names.len() {
+            let known = |n: &str| names.iter().any(|k| k == n);
             let extra = st.names().into_iter().find(|n| !known(n)).unwrap_or("?").to_owned();
             return Err(ModelError::UnexpectedTensor(extra));
         }
@@ -374,9 +396,18 @@ impl Model {
             }
             Weights::Int8(net) => {
                 md.insert("input_digits".into(), to_json(&net.input_digits()));
+                // Only where a layer has them, so a file with one digit
+                // everywhere is written as before.
+                if net.layers.iter().any(|l| l.weight_residual.is_some()) {
+                    md.insert("weight_digits".into(), to_json(&net.weight_digits()));
+                }
                 for (k, l) in net.layers.iter().enumerate() {
                     let q = l.weight.iter().map(|&v| v as u8).collect();
                     tensors.push((format!("layers.{k}.weight"), Dtype::I8, vec![l.out_dim, l.in_dim], q));
+                    if let Some(r) = &l.weight_residual {
+                        let r = r.iter().map(|&v| v as u8).collect();
+                        tensors.push((format!("layers.{k}.weight_residual"), Dtype::I8, vec![l.out_dim, l.in_dim], r));
+                    }
                     tensors.push((
                         format!("layers.{k}.weight_scale"),
                         Dtype::F32,
@@ -492,12 +523,17 @@ fn f32_bytes(v: &[f32]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
-fn layer_tensor_names(layers: usize, int8: bool) -> Vec<String> {
+/// The tensors a file of `layers` layers holds: f32 (`None`) or int8 with
+/// these weight digits per layer.
+fn layer_tensor_names(layers: usize, int8_weight_digits: Option<&[u8]>) -> Vec<String> {
     (0..layers)
         .flat_map(|k| {
             let mut v = vec![format!("layers.{k}.weight"), format!("layers.{k}.bias")];
-            if int8 {
+            if let Some(digits) = int8_weight_digits {
                 v.push(format!("layers.{k}.weight_scale"));
+                if digits[k] == 2 {
+                    v.push(format!("layers.{k}.weight_residual"));
+                }
             }
             v
         })
@@ -580,20 +616,24 @@ fn read_int8_layers(st: &SafeTensors<'_>, dims: &[usize], activation: Activation
         .enumerate()
         .map(|(k, w)| {
             let (in_dim, out_dim) = (w[0], w[1]);
-            let name = format!("layers.{k}.weight");
-            let t = tensor(st, &name, &[out_dim, in_dim])?;
-            if t.dtype() != Dtype::I8 {
-                return Err(ModelError::Dtype { name, expected: "I8".into(), found: format!("{:?}", t.dtype()) });
-            }
-            let weight = t.data().iter().map(|&b| b as i8).collect();
+            let weight = read_i8(st, &format!("layers.{k}.weight"), &[out_dim, in_dim])?;
             let scale_name = format!("layers.{k}.weight_scale");
             let scale = read_f32(st, &scale_name, &[out_dim])?;
             if let Some((index, &value)) = scale.iter().enumerate().find(|(_, s)| **s <= 0.0) {
                 return Err(ModelError::BadValue { name: scale_name, index, value });
             }
             let bias = read_f32(st, &format!("layers.{k}.bias"), &[out_dim])?;
-            Ok(QuantizedLayer { in_dim, out_dim, weight, scale, bias, two_digit_input: k == 0 })
+            Ok(QuantizedLayer { in_dim, out_dim, weight, scale, bias, two_digit_input: k == 0, weight_residual: None })
         })
         .collect::<Result<_, ModelError>>()?;
     Ok(QuantizedMlp { layers, activation })
+}
+
+/// Reads a tensor as int8, checking dtype and shape.
+fn read_i8(st: &SafeTensors<'_>, name: &str, shape: &[usize]) -> Result<Vec<i8>, ModelError> {
+    let t = tensor(st, name, shape)?;
+    if t.dtype() != Dtype::I8 {
+        return Err(ModelError::Dtype { name: name.into(), expected: "I8".into(), found: format!("{:?}", t.dtype()) });
+    }
+    Ok(t.data().iter().map(|&b| b as i8).collect())
 }
