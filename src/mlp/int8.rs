@@ -25,7 +25,10 @@
 //! such rows in the third layer; their int8 files put a joint off by more
 //! than 0.1 on 6.9% of hand-over steps against 1.0% for the shipped file,
 //! 5.7% from the weights' rounding alone (`sim/examples/precision_error.rs`,
-//! `models/checkpoints/scoop_toss_dart_latency`).
+//! `models/checkpoints/scoop_toss_dart_latency`). With a second digit in
+//! layer 2 that share fell to 0.9%, and the refit's int8 file loaded 590
+//! cubes in the main job where the one-digit file loaded 377 (f32 650).
+//! The shipped scoop_toss has the second digit in every layer.
 //!
 //! Per layer, with input `x` (f32) and weights `W[o][i] ~ s_w[o] * q[o][i]`:
 //! `x[i] ~ s_x * (xq[i] - z)` with `s_x = (max(x,0) - min(x,0)) / 255`, so
