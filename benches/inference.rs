@@ -23,7 +23,7 @@ use std::time::Instant;
 use scoop_toss::mlp::DenseMlp;
 use scoop_toss::mlp::cpu::Isa;
 use scoop_toss::mlp::f32_kernel::MlpF32;
-use scoop_toss::mlp::int8::QuantizedMlp;
+use scoop_toss::mlp::int8::{MlpInt8, QuantizedMlp};
 use scoop_toss::model::{Model, ModelMeta, Role, Weights};
 use scoop_toss::observation::{Observation, RobotState, build_observation};
 use scoop_toss::policy::{HierarchicalPolicy, PolicyNetwork, Precision, Selection};
@@ -69,8 +69,38 @@ fn peak_gflops() -> f64 {
             black_box(unsafe { fma_loop_avx512(iters) });
             return (iters * 16 * 16 * 2) as f64 / t.elapsed().as_secs_f64() / 1e9;
         }
+        if Isa::Avx2.is_supported() {
+            let iters = 20_000_000u64;
+            let t = Instant::now();
+            // SAFETY: AVX2 and FMA checked above.
+            black_box(unsafe { fma_loop_avx2(iters) });
+            return (iters * 16 * 8 * 2) as f64 / t.elapsed().as_secs_f64() / 1e9;
+        }
     }
     f64::NAN
+}
+
+/// 16 independent 256-bit FMA chains (the AVX2 peak, as [`fma_loop_avx512`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn fma_loop_avx2(iters: u64) -> f32 {
+    use core::arch::x86_64::*;
+    let mut acc = [_mm256_set1_ps(1.0); 16];
+    let m = _mm256_set1_ps(0.999_999);
+    let a = _mm256_set1_ps(1e-7);
+    for _ in 0..iters {
+        for v in &mut acc {
+            *v = _mm256_fmadd_ps(*v, m, a);
+        }
+    }
+    let mut s = _mm256_setzero_ps();
+    for v in acc {
+        s = _mm256_add_ps(s, v);
+    }
+    let mut lanes = [0.0f32; 8];
+    // SAFETY: `lanes` holds the 8 floats stored.
+    unsafe { _mm256_storeu_ps(lanes.as_mut_ptr(), s) };
+    lanes.iter().sum()
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -221,7 +251,7 @@ fn main() {
     println!("# Inference latency, batch 1\n");
     println!(
         "CPU: {cpu}; kernels: f32 {isa}, int8 {}, bf16 {}",
-        if isa == Isa::Avx512Vnni { "avx512-vnni" } else { "portable" },
+        MlpInt8::new(&QuantizedMlp::quantize(&DenseMlp::random(&Role::Approach.dims(), 1))).isa(),
         if scoop_toss::mlp::bf16::has_avx512_bf16() { "avx512-bf16" } else { "portable" }
     );
 
@@ -292,15 +322,15 @@ fn main() {
             bound_ns: 2.0 * bytes as f64 / gbps,
         });
     }
-    for weight_digits in [false, true] {
+    for weight_digits in [&[][..], &[2], &[0, 1, 2, 3]] {
         // The shipped scoop_toss's int8 form: its third layer's input in
         // two digits as well (`QuantizedLayer::two_digit_input`); then that
         // layer's weights too (`QuantizedLayer::weight_residual`).
         let f = DenseMlp::random(&Role::Approach.dims(), 2);
         let mut q = QuantizedMlp::quantize(&f);
         q.layers[2].two_digit_input = true;
-        if weight_digits {
-            q.layers[2].add_weight_residual(&f.layers[2]);
+        for &k in weight_digits {
+            q.layers[k].add_weight_residual(&f.layers[k]);
         }
         let m = Model { meta: ModelMeta::contract(Role::ScoopToss, "bench: random init"), weights: Weights::Int8(q) };
         let mut net = PolicyNetwork::with_precision(&m, Role::ScoopToss, Precision::Int8).expect("contract model");
@@ -309,11 +339,7 @@ fn main() {
         let cold = time(COLD, &mut net, |net| net.flush_from_cache(), |net| net.run(black_box(&obs), &mut out));
         let bound_ns = net.weight_bytes() as f64 / bw8;
         rows.push(Row {
-            case: if weight_digits {
-                "scoop_toss int8, inputs 0 and 2 and layer 2's weights in two digits".into()
-            } else {
-                "scoop_toss int8, layers 0 and 2 in two digits".into()
-            },
+            case: format!("scoop_toss int8, inputs 0 and 2 in two digits, weights of layers {weight_digits:?}"),
             warm,
             cold: Some(cold),
             bound_ns,
@@ -324,6 +350,14 @@ fn main() {
         let (mut s, mut out, x) = (net.scratch(), [0.0f32; 12], [0.3f32; 49]);
         let warm = time(WARM / 4, &mut s, |_| (), |s| net.forward(black_box(&x), s, &mut out));
         rows.push(Row { case: format!("approach f32 on {alt}"), warm, cold: None, bound_ns: f32_bytes as f64 / bw });
+    }
+    let int8_isa = MlpInt8::new(&QuantizedMlp::quantize(&DenseMlp::random(&Role::Approach.dims(), 1))).isa();
+    for alt in [Isa::Portable, Isa::Avx2].into_iter().filter(|&i| i.is_supported() && i != int8_isa) {
+        let net =
+            MlpInt8::with_isa(&QuantizedMlp::quantize(&DenseMlp::random(&Role::Approach.dims(), 1)), alt).unwrap();
+        let (mut s, mut out, x) = (net.scratch(), [0.0f32; 12], [0.3f32; 49]);
+        let warm = time(WARM / 4, &mut s, |_| (), |s| net.forward(black_box(&x), s, &mut out));
+        rows.push(Row { case: format!("approach int8 on {alt}"), warm, cold: None, bound_ns: int8_bytes as f64 / bw8 });
     }
     #[cfg(feature = "peers")]
     let peer_rows = peer_rows(&obs);

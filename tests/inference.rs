@@ -98,21 +98,41 @@ fn int8_is_within_the_stated_bound_of_f32() {
 
 #[test]
 fn int8_vnni_is_bit_identical_to_portable() {
-    if !Isa::Avx512Vnni.is_supported() {
-        eprintln!("skipped: no AVX512-VNNI on this CPU");
+    int8_isa_is_bit_identical_to_portable(Isa::Avx512Vnni);
+}
+
+#[test]
+fn int8_avx2_is_bit_identical_to_portable() {
+    int8_isa_is_bit_identical_to_portable(Isa::Avx2);
+}
+
+/// The `isa` int8 path gives the portable path's bits, also with second
+/// digits for hidden inputs and weights.
+fn int8_isa_is_bit_identical_to_portable(isa: Isa) {
+    if !isa.is_supported() {
+        eprintln!("skipped: no {isa} on this CPU");
         return;
     }
     for dims in [&EXPERT[..], &META[..], &[5, 20, 3][..]] {
-        let q = QuantizedMlp::quantize(&DenseMlp::random(dims, 5));
-        let v = MlpInt8::with_isa(&q, Isa::Avx512Vnni).unwrap();
-        let p = MlpInt8::with_isa(&q, Isa::Portable).unwrap();
-        assert_eq!(v.isa(), Isa::Avx512Vnni);
-        let (mut sv, mut sp) = (v.scratch(), p.scratch());
-        let (mut ov, mut op) = (vec![0.0; v.out_dim()], vec![0.0; p.out_dim()]);
-        for x in inputs(200, dims[0], 4) {
-            v.forward(&x, &mut sv, &mut ov);
-            p.forward(&x, &mut sp, &mut op);
-            assert_eq!(ov, op);
+        let f = DenseMlp::random(dims, 5);
+        let mut q2 = QuantizedMlp::quantize(&f);
+        for (k, (l, fl)) in q2.layers.iter_mut().zip(&f.layers).enumerate() {
+            l.two_digit_input = true;
+            if k % 2 == 0 {
+                l.add_weight_residual(fl);
+            }
+        }
+        for q in [QuantizedMlp::quantize(&f), q2] {
+            let v = MlpInt8::with_isa(&q, isa).unwrap();
+            let p = MlpInt8::with_isa(&q, Isa::Portable).unwrap();
+            assert_eq!(v.isa(), isa);
+            let (mut sv, mut sp) = (v.scratch(), p.scratch());
+            let (mut ov, mut op) = (vec![0.0; v.out_dim()], vec![0.0; p.out_dim()]);
+            for x in inputs(200, dims[0], 4) {
+                v.forward(&x, &mut sv, &mut ov);
+                p.forward(&x, &mut sp, &mut op);
+                assert_eq!(ov, op);
+            }
         }
     }
 }

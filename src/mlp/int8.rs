@@ -263,19 +263,20 @@ pub struct MlpInt8 {
 }
 
 impl MlpInt8 {
-    /// Packs `net` for the best path on this CPU (VNNI, else portable).
+    /// Packs `net` for the best path on this CPU (VNNI, else AVX2, else
+    /// portable).
     pub fn new(net: &QuantizedMlp) -> Self {
-        let isa = if Isa::detect() == Isa::Avx512Vnni { Isa::Avx512Vnni } else { Isa::Portable };
-        Self::with_isa(net, isa).expect("detected ISA is supported")
+        Self::with_isa(net, Isa::detect()).expect("detected ISA is supported")
     }
 
-    /// Packs `net` for a given path. Only `Avx512Vnni` and `Portable` have
-    /// int8 kernels (other levels map to portable).
+    /// Packs `net` for a given path: `Avx512Vnni` (`vpdpbusd`), `Avx2`
+    /// (the plain-Rust dot product compiled for AVX2; `Avx512` without
+    /// VNNI maps to it) or `Portable`. All give the same bits.
     pub fn with_isa(net: &QuantizedMlp, isa: Isa) -> Result<Self, UnsupportedIsa> {
         if !isa.is_supported() {
             return Err(UnsupportedIsa(isa));
         }
-        let isa = if isa == Isa::Avx512Vnni { isa } else { Isa::Portable };
+        let isa = if isa == Isa::Avx512 { Isa::Avx2 } else { isa };
         Ok(Self { layers: net.layers.iter().map(PackedLayer::pack).collect(), activation: net.activation, isa })
     }
 
@@ -344,6 +345,9 @@ impl MlpInt8 {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `with_isa` checked the CPU supports AVX512-VNNI.
             Isa::Avx512Vnni => unsafe { forward_vnni(self, input, scratch, out) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `with_isa` checked the CPU supports AVX2 and FMA.
+            Isa::Avx2 => unsafe { forward_avx2(self, input, scratch, out) },
             _ => forward_generic(self, input, scratch, out, dot_run_portable),
         }
     }
@@ -357,6 +361,17 @@ unsafe fn forward_vnni(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out:
         // packed layer and buffers have the sizes `dot_run_vnni` reads.
         unsafe { dot_run_vnni(l, w, xq, run, acc) }
     })
+}
+
+/// The portable kernel compiled for AVX2 (the build target's baseline is
+/// SSE2, where the widening integer dot product vectorizes poorly; see
+/// `benches/inference.rs` for what it gains). Integer sums
+/// are exact and the float stages are plain mul/add (never fused), so the
+/// bits are the portable path's.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn forward_avx2(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
+    forward_generic(net, input, scratch, out, dot_run_plain)
 }
 
 /// Running min and max of a layer's outputs in sixteen independent lanes
@@ -554,13 +569,22 @@ fn round_to_u8(t: f32) -> u8 {
 /// Integer dot products of the blocks `run = (first, count)` of one layer,
 /// plain Rust; `acc` holds the run's `16 * count` outputs.
 fn dot_run_portable(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
+    dot_run_plain(l, weight, xq, run, acc)
+}
+
+/// [`dot_run_portable`]'s body, inlined into each caller so that it is
+/// compiled for the caller's target features.
+#[inline(always)]
+fn dot_run_plain(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
     let groups = l.in_pad / 4;
-    let blocks = l.out_pad / 16;
+    let (start, u) = run;
     for (b, a) in acc.chunks_exact_mut(16).enumerate() {
-        let blk = run.0 + b;
+        // Block `start + b`'s line of group g is `start * groups + g * u +
+        // b` ([`line_index`]), computed here once rather than per group.
+        let first = start * groups + b;
         let mut s = [0i32; 16];
         for (g, x4) in xq[..l.in_pad].chunks_exact(4).enumerate() {
-            let w = &weight[line_index(blocks, groups, blk, g)].0;
+            let w = &weight[first + g * u].0;
             for j in 0..16 {
                 for k in 0..4 {
                     s[j] += x4[k] as i32 * w[j * 4 + k] as i32;
