@@ -36,6 +36,8 @@
 //! Dynamic (per call) activation ranges need no calibration set and cannot be
 //! out of range for inputs the calibration never saw. The u8 x i8 product is
 //! exactly what AVX512-VNNI `vpdpbusd` computes, 64 MACs per instruction.
+//! Without VNNI, AVX2 widens both to i16 for `vpmaddwd` (16 MACs per
+//! instruction, plus the widening).
 //!
 //! Packed weights: one 64-byte line holds, for 16 outputs (a block), the 4
 //! weights of 4 consecutive inputs (a group), the operand layout of
@@ -270,8 +272,8 @@ impl MlpInt8 {
     }
 
     /// Packs `net` for a given path: `Avx512Vnni` (`vpdpbusd`), `Avx2`
-    /// (the plain-Rust dot product compiled for AVX2; `Avx512` without
-    /// VNNI maps to it) or `Portable`. All give the same bits.
+    /// (`vpmaddwd`; `Avx512` without VNNI maps to it) or `Portable`. All
+    /// give the same bits.
     pub fn with_isa(net: &QuantizedMlp, isa: Isa) -> Result<Self, UnsupportedIsa> {
         if !isa.is_supported() {
             return Err(UnsupportedIsa(isa));
@@ -363,15 +365,78 @@ unsafe fn forward_vnni(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out:
     })
 }
 
-/// The portable kernel compiled for AVX2 (the build target's baseline is
-/// SSE2, where the widening integer dot product vectorizes poorly; see
-/// `benches/inference.rs` for what it gains). Integer sums
+/// The int8 network on AVX2: the dot products through `vpmaddwd`
+/// ([`dot_run_avx2`]), the float stages compiled for AVX2. Integer sums
 /// are exact and the float stages are plain mul/add (never fused), so the
 /// bits are the portable path's.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn forward_avx2(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out: &mut [f32]) {
-    forward_generic(net, input, scratch, out, dot_run_plain)
+    forward_generic(net, input, scratch, out, |l, w, xq, run, acc| {
+        // SAFETY: this function only runs where AVX2 is supported, and the
+        // packed layer and buffers have the sizes `dot_run_avx2` reads.
+        unsafe { dot_run_avx2(l, w, xq, run, acc) }
+    })
+}
+
+/// Integer dot products of one run of blocks with AVX2, which has no u8 x
+/// i8 -> i32 dot product (`vpmaddubsw` saturates at i16): each line's 64
+/// weights are widened to i16 and multiplied against the group's 4 inputs,
+/// also widened, by `vpmaddwd` (pairs summed exactly into i32); the two
+/// pair sums of each output are added once, after the last group.
+///
+/// # Safety
+/// The CPU must support AVX2; `run` is one of the layer's [`block_runs`],
+/// `weight` holds the layer's lines, `xq` holds `in_pad` bytes and `acc`
+/// `16 * run.1` values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn dot_run_avx2(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
+    let groups = l.in_pad / 4;
+    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1 && weight.len() == l.weight.len());
+    // SAFETY: as in `dot_run_vnni`, the run owns lines `first * groups ..
+    // (first + count) * groups`.
+    unsafe {
+        let w = weight.as_ptr().cast::<i8>().add(run.0 * groups * 64);
+        match run.1 {
+            8 => avx2_blocks::<8>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
+            4 => avx2_blocks::<4>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
+            _ => avx2_blocks::<1>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn avx2_blocks<const U: usize>(w: *const i8, xq: *const u8, groups: usize, out: *mut i32) {
+    use core::arch::x86_64::*;
+    // SAFETY: the caller guarantees AVX2 support and in-bounds pointers.
+    unsafe {
+        // Per block, four accumulators of 8 i32: outputs 4q..4q+4, each as
+        // two pair sums (inputs 0+1 and 2+3 of every group).
+        let mut acc = [[_mm256_setzero_si256(); 4]; U];
+        for g in 0..groups {
+            let x = xq.add(4 * g);
+            let x4 = (*x as i64) | (*x.add(1) as i64) << 16 | (*x.add(2) as i64) << 32 | (*x.add(3) as i64) << 48;
+            let xv = _mm256_set1_epi64x(x4);
+            for (u, a) in acc.iter_mut().enumerate() {
+                let line = w.add((g * U + u) * 64);
+                for (q, a) in a.iter_mut().enumerate() {
+                    let wv = _mm256_cvtepi8_epi16(_mm_load_si128(line.add(16 * q).cast()));
+                    *a = _mm256_add_epi32(*a, _mm256_madd_epi16(wv, xv));
+                }
+            }
+        }
+        for (u, a) in acc.iter().enumerate() {
+            // hadd gives [o0 o1 o4 o5 | o2 o3 o6 o7] per pair of
+            // accumulators; the 64-bit permute puts them in order.
+            for h in 0..2 {
+                let r = _mm256_hadd_epi32(a[2 * h], a[2 * h + 1]);
+                let r = _mm256_permute4x64_epi64(r, 0b11_01_10_00);
+                _mm256_storeu_si256(out.add(16 * u + 8 * h).cast(), r);
+            }
+        }
+    }
 }
 
 /// Running min and max of a layer's outputs in sixteen independent lanes

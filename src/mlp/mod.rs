@@ -6,7 +6,7 @@
 //! - [`f32_kernel::MlpF32`]: weights packed in column blocks, SIMD with
 //!   runtime ISA detection.
 //! - [`int8::MlpInt8`]: per-output-channel symmetric int8 weights, dynamic
-//!   per-layer u8 activations, i32 accumulation (AVX512-VNNI when present).
+//!   per-layer u8 activations, i32 accumulation (AVX512-VNNI, else AVX2).
 //! - [`bf16::MlpBf16`]: f32 networks rounded to bfloat16, f32 accumulation
 //!   (AVX512-BF16 when present): half the bytes of f32, no calibration.
 //!
