@@ -123,17 +123,22 @@ fn int8_isa_is_bit_identical_to_portable(isa: Isa) {
             }
         }
         for q in [QuantizedMlp::quantize(&f), q2] {
-            let v = MlpInt8::with_isa(&q, isa).unwrap();
-            let p = MlpInt8::with_isa(&q, Isa::Portable).unwrap();
-            assert_eq!(v.isa(), isa);
-            let (mut sv, mut sp) = (v.scratch(), p.scratch());
-            let (mut ov, mut op) = (vec![0.0; v.out_dim()], vec![0.0; p.out_dim()]);
-            for x in inputs(200, dims[0], 4) {
-                v.forward(&x, &mut sv, &mut ov);
-                p.forward(&x, &mut sp, &mut op);
-                assert_eq!(ov, op);
-            }
+            assert_int8_paths_agree(&q, isa, inputs(200, dims[0], 4));
         }
+    }
+}
+
+/// `q` on the `isa` int8 path gives the portable path's bits on `xs`.
+fn assert_int8_paths_agree(q: &QuantizedMlp, isa: Isa, xs: Vec<Vec<f32>>) {
+    let v = MlpInt8::with_isa(q, isa).unwrap();
+    let p = MlpInt8::with_isa(q, Isa::Portable).unwrap();
+    assert_eq!(v.isa(), isa);
+    let (mut sv, mut sp) = (v.scratch(), p.scratch());
+    let (mut ov, mut op) = (vec![0.0; v.out_dim()], vec![0.0; p.out_dim()]);
+    for x in xs {
+        v.forward(&x, &mut sv, &mut ov);
+        p.forward(&x, &mut sp, &mut op);
+        assert_eq!(ov, op, "{isa} and portable agree bit for bit");
     }
 }
 
@@ -327,16 +332,8 @@ fn a_second_digit_on_a_wide_hidden_input_restores_precision() {
     let (e1, e2) = (err(&one, Isa::Portable).1, err(&two, Isa::Portable).1);
     eprintln!("mean error against the dequantized weights: one digit {e1:.5}, two digits {e2:.5}");
     assert!(e2 < 0.3 * e1, "one digit {e1}, two digits {e2}");
-    if Isa::Avx512Vnni.is_supported() {
-        let (p, v) =
-            (MlpInt8::with_isa(&two, Isa::Portable).unwrap(), MlpInt8::with_isa(&two, Isa::Avx512Vnni).unwrap());
-        let (mut sp, mut sv) = (p.scratch(), v.scratch());
-        for x in inputs(50, 49, 4) {
-            let (mut a, mut b) = ([0.0; 12], [0.0; 12]);
-            p.forward(&x, &mut sp, &mut a);
-            v.forward(&x, &mut sv, &mut b);
-            assert_eq!(a, b, "VNNI and portable agree bit for bit");
-        }
+    for isa in [Isa::Avx512Vnni, Isa::Avx2].into_iter().filter(|i| i.is_supported()) {
+        assert_int8_paths_agree(&two, isa, inputs(50, 49, 4));
     }
 }
 
@@ -371,15 +368,7 @@ fn a_second_weight_digit_on_a_layer_with_a_few_large_weights_restores_precision(
     let (e1, e2) = (err(&one, Isa::Portable).1, err(&two, Isa::Portable).1);
     eprintln!("mean error against f32: one weight digit {e1:.5}, two {e2:.5}");
     assert!(e2 < 0.7 * e1, "one digit {e1}, two digits {e2}");
-    if Isa::Avx512Vnni.is_supported() {
-        let (p, v) =
-            (MlpInt8::with_isa(&two, Isa::Portable).unwrap(), MlpInt8::with_isa(&two, Isa::Avx512Vnni).unwrap());
-        let (mut sp, mut sv) = (p.scratch(), v.scratch());
-        for x in inputs(50, 49, 5) {
-            let (mut a, mut b) = ([0.0; 12], [0.0; 12]);
-            p.forward(&x, &mut sp, &mut a);
-            v.forward(&x, &mut sv, &mut b);
-            assert_eq!(a, b, "VNNI and portable agree bit for bit");
-        }
+    for isa in [Isa::Avx512Vnni, Isa::Avx2].into_iter().filter(|i| i.is_supported()) {
+        assert_int8_paths_agree(&two, isa, inputs(50, 49, 5));
     }
 }

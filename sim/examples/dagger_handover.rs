@@ -203,8 +203,7 @@ fn episodes(
 
 fn main() -> anyhow::Result<()> {
     let mut a = Args::parse();
-    a.scene = scoop_sim::physics::config::collect_scene(10);
-    a.scene.randomization = a.worlds.randomization()?;
+    a.scene = a.worlds.applied_to(scoop_sim::physics::config::collect_scene(10))?;
     let t = std::time::Instant::now();
     let dir = std::path::Path::new(&a.models);
     let load = |p: std::path::PathBuf| Model::load(&p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()));

@@ -80,15 +80,6 @@ struct Args {
     worlds: scoop_sim::evaluation::RandomizationArgs,
 }
 
-impl Args {
-    /// The main job's scene in the worlds asked for.
-    fn scene(&self) -> anyhow::Result<scoop_sim::SceneConfig> {
-        let mut scene = scoop_sim::physics::config::collect_scene(10);
-        scene.randomization = self.worlds.randomization()?;
-        Ok(scene)
-    }
-}
-
 /// Ticks of the selector's scoop_toss turn (`HandoverRule::scoop_ticks`).
 const TURN: usize = 130;
 
@@ -188,7 +179,8 @@ fn main() -> anyhow::Result<()> {
         });
     }
     let start = Motion::read(&a.motion)?;
-    let scene = a.scene()?;
+    // The main job's scene in the worlds asked for.
+    let scene = a.worlds.applied_to(scoop_sim::physics::config::collect_scene(10))?;
     let pool = handovers(&policy, &scene, a.seed..a.seed + a.episodes);
     let held = handovers(&policy, &scene, a.held_out_seed..a.held_out_seed + a.held_out_episodes);
     anyhow::ensure!(!pool.is_empty() && !held.is_empty(), "no hand-overs in the episodes");

@@ -392,12 +392,10 @@ unsafe fn forward_avx2(net: &MlpInt8, input: &[f32], scratch: &mut Scratch, out:
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn dot_run_avx2(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
-    let groups = l.in_pad / 4;
-    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1 && weight.len() == l.weight.len());
-    // SAFETY: as in `dot_run_vnni`, the run owns lines `first * groups ..
-    // (first + count) * groups`.
+    let (w, groups) = run_lines(l, weight, xq, run, acc);
+    // SAFETY: `run_lines` gives the run's first line; the caller's
+    // guarantees cover the rest.
     unsafe {
-        let w = weight.as_ptr().cast::<i8>().add(run.0 * groups * 64);
         match run.1 {
             8 => avx2_blocks::<8>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
             4 => avx2_blocks::<4>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
@@ -553,27 +551,25 @@ fn forward_generic(
             for (y, (((&acc, &sum), &scale), &bias)) in y.iter_mut().zip(terms) {
                 *y = (acc - z * sum) as f32 * (s_x * scale) + bias;
             }
-            if l.two_digit {
+            // A second digit's product, added to the first's: `(weights,
+            // their sums)` against an input digit at `(zero point, step)`.
+            let add_digit = |y: &mut [f32], (w, sum): (&[Line], &[i32]), x: &[u8], (zero, step): (i32, f32)| {
                 let mut acc_r = [0i32; 128];
                 let acc_r = &mut acc_r[..u * 16];
-                dot_run(l, &l.weight, &xr[..l.in_pad], (start, u), acc_r);
-                let terms = acc_r.iter().zip(&l.weight_sum[o.clone()]).zip(&l.scale[o.clone()]);
+                dot_run(l, w, x, (start, u), acc_r);
+                let terms = acc_r.iter().zip(&sum[o.clone()]).zip(&l.scale[o.clone()]);
                 for (y, ((&acc, &sum), &scale)) in y.iter_mut().zip(terms) {
-                    *y += (acc - RESIDUAL_ZERO * sum) as f32 * (s_r * scale);
+                    *y += (acc - zero * sum) as f32 * (step * scale);
                 }
+            };
+            if l.two_digit {
+                add_digit(y, (&l.weight, &l.weight_sum), &xr[..l.in_pad], (RESIDUAL_ZERO, s_r));
             }
             // The weights' second digit against the input's first (its
             // product with the input's second digit is 1/127 smaller still
             // and left out).
             if let Some((w_r, sum_r)) = &l.residual {
-                let mut acc_r = [0i32; 128];
-                let acc_r = &mut acc_r[..u * 16];
-                dot_run(l, w_r, xq, (start, u), acc_r);
-                let s_w = s_x * (1.0 / RESIDUAL_STEPS);
-                let terms = acc_r.iter().zip(&sum_r[o.clone()]).zip(&l.scale[o.clone()]);
-                for (y, ((&acc, &sum), &scale)) in y.iter_mut().zip(terms) {
-                    *y += (acc - z * sum) as f32 * (s_w * scale);
-                }
+                add_digit(y, (w_r, sum_r), xq, (z, s_x * (1.0 / RESIDUAL_STEPS)));
             }
             if hidden {
                 // The padding outputs are 0 (zero weights, scale and bias),
@@ -671,20 +667,29 @@ fn dot_run_plain(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
 unsafe fn dot_run_vnni(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &mut [i32]) {
-    let groups = l.in_pad / 4;
-    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1 && weight.len() == l.weight.len());
-    debug_assert!(matches!(run.1, 8 | 4 | 1) && run.0 + run.1 <= l.out_pad / 16, "{run:?}");
-    // SAFETY: the run `first..first + count` owns lines `first * groups ..
-    // (first + count) * groups` of `weight` (the packing order of
-    // `block_runs`), which has `blocks * groups` lines.
+    let (w, groups) = run_lines(l, weight, xq, run, acc);
+    // SAFETY: `run_lines` gives the run's first line; the caller's
+    // guarantees cover the rest.
     unsafe {
-        let w = weight.as_ptr().cast::<i8>().add(run.0 * groups * 64);
         match run.1 {
             8 => vnni_blocks::<8>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
             4 => vnni_blocks::<4>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
             _ => vnni_blocks::<1>(w, xq.as_ptr(), groups, acc.as_mut_ptr()),
         }
     }
+}
+
+/// The first line of the run `run = (first, count)` in `weight` and the
+/// layer's groups, for the SIMD dot products: the run owns lines `first *
+/// groups .. (first + count) * groups` (the packing order of
+/// [`block_runs`]) of the `blocks * groups` lines.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn run_lines(l: &PackedLayer, weight: &[Line], xq: &[u8], run: (usize, usize), acc: &[i32]) -> (*const i8, usize) {
+    let groups = l.in_pad / 4;
+    debug_assert!(xq.len() >= l.in_pad && acc.len() >= 16 * run.1 && weight.len() == l.weight.len());
+    debug_assert!(matches!(run.1, 8 | 4 | 1) && run.0 + run.1 <= l.out_pad / 16, "{run:?}");
+    (weight[run.0 * groups..].as_ptr().cast::<i8>(), groups)
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -312,26 +312,12 @@ impl Model {
             "f32" => Weights::F32(read_f32_layers(&st, &dims, activation)?),
             "int8" => {
                 let mut net = read_int8_layers(&st, &dims, activation)?;
-                if let Some(v) = md.get("input_digits") {
-                    let digits: Vec<u8> = serde_json::from_str(v).map_err(|e| bad("input_digits", e.to_string()))?;
-                    if digits.len() != net.layers.len() || digits.iter().any(|d| !(1..=2).contains(d)) {
-                        return Err(bad(
-                            "input_digits",
-                            format!("need {} values of 1 or 2, got {digits:?}", net.layers.len()),
-                        ));
-                    }
+                if let Some(digits) = layer_digits(&md, "input_digits", net.layers.len())? {
                     for (l, d) in net.layers.iter_mut().zip(digits) {
                         l.two_digit_input = d == 2;
                     }
                 }
-                if let Some(v) = md.get("weight_digits") {
-                    let digits: Vec<u8> = serde_json::from_str(v).map_err(|e| bad("weight_digits", e.to_string()))?;
-                    if digits.len() != net.layers.len() || digits.iter().any(|d| !(1..=2).contains(d)) {
-                        return Err(bad(
-                            "weight_digits",
-                            format!("need {} values of 1 or 2, got {digits:?}", net.layers.len()),
-                        ));
-                    }
+                if let Some(digits) = layer_digits(&md, "weight_digits", net.layers.len())? {
                     for (k, (l, d)) in net.layers.iter_mut().zip(digits).enumerate() {
                         if d == 2 {
                             l.weight_residual =
@@ -627,6 +613,17 @@ fn read_int8_layers(st: &SafeTensors<'_>, dims: &[usize], activation: Activation
         })
         .collect::<Result<_, ModelError>>()?;
     Ok(QuantizedMlp { layers, activation })
+}
+
+/// A per-layer digit count entry (`input_digits`, `weight_digits`): one
+/// value of 1 or 2 per layer, or `None` where the file has no such entry.
+fn layer_digits(md: &HashMap<String, String>, key: &'static str, layers: usize) -> Result<Option<Vec<u8>>, ModelError> {
+    let Some(v) = md.get(key) else { return Ok(None) };
+    let digits: Vec<u8> = serde_json::from_str(v).map_err(|e| bad(key, e.to_string()))?;
+    if digits.len() != layers || digits.iter().any(|d| !(1..=2).contains(d)) {
+        return Err(bad(key, format!("need {layers} values of 1 or 2, got {digits:?}")));
+    }
+    Ok(Some(digits))
 }
 
 /// Reads a tensor as int8, checking dtype and shape.

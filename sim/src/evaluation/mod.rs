@@ -184,6 +184,14 @@ impl RandomizationArgs {
     }
 }
 
+impl RandomizationArgs {
+    /// `scene` with its worlds drawn as these arguments ask.
+    pub fn applied_to(&self, mut scene: crate::SceneConfig) -> crate::Result<crate::SceneConfig> {
+        scene.randomization = self.randomization()?;
+        Ok(scene)
+    }
+}
+
 impl EvalCli {
     /// The f32 model's path.
     pub fn model_path(&self) -> std::path::PathBuf {
